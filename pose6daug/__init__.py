@@ -1,0 +1,8 @@
+"""Pose6DAug: 3D object swapping for multi-view robot demonstrations."""
+
+from pose6daug import runtime as _runtime
+
+__version__ = "0.1.0"
+
+# MuJoCo reads MUJOCO_GL when it is first imported, so the backend is chosen before anything else can import it.
+_runtime.configure_gl()

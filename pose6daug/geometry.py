@@ -1,0 +1,105 @@
+"""Rigid transforms and pinhole cameras, in the conventions of DESIGN.md section 2.
+
+Transforms are 4x4 float64 matrices named ``T_<to>_<from>``; quaternions are named by their order
+(``quat_wxyz`` is MuJoCo's, ``quat_xyzw`` is robosuite's). Cameras follow OpenCV: x right, y down, z forward,
+pixel (0, 0) is the *centre* of the top-left pixel.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+# A MuJoCo/OpenGL camera looks down -z with y up; OpenCV looks down +z with y down.  The two camera frames differ
+# by a rotation of pi about x: p_cv = R_CV_GL @ p_gl.
+R_CV_GL = np.diag([1.0, -1.0, -1.0])
+
+
+def make_T(R: np.ndarray, p: np.ndarray) -> np.ndarray:
+    """4x4 transform from a rotation (3, 3) and a translation (3,)."""
+    T = np.eye(4)
+    T[:3, :3] = R
+    T[:3, 3] = p
+    return T
+
+
+def inv_T(T: np.ndarray) -> np.ndarray:
+    """Inverse of one transform (4, 4) or a stack (..., 4, 4), using R^T."""
+    T = np.asarray(T, dtype=np.float64)
+    R = T[..., :3, :3]
+    p = T[..., :3, 3]
+    out = np.zeros_like(T)
+    Rt = np.swapaxes(R, -1, -2)
+    out[..., :3, :3] = Rt
+    out[..., :3, 3] = -np.einsum("...ij,...j->...i", Rt, p)
+    out[..., 3, 3] = 1.0
+    return out
+
+
+def quat_xyzw_from_wxyz(quat_wxyz: np.ndarray) -> np.ndarray:
+    q = np.asarray(quat_wxyz, dtype=np.float64)
+    return np.concatenate([q[..., 1:], q[..., :1]], axis=-1)
+
+
+def quat_wxyz_from_xyzw(quat_xyzw: np.ndarray) -> np.ndarray:
+    q = np.asarray(quat_xyzw, dtype=np.float64)
+    return np.concatenate([q[..., 3:], q[..., :3]], axis=-1)
+
+
+def T_from_pos_quat_wxyz(pos: np.ndarray, quat_wxyz: np.ndarray) -> np.ndarray:
+    R = Rotation.from_quat(quat_xyzw_from_wxyz(quat_wxyz)).as_matrix()
+    return make_T(R, np.asarray(pos, dtype=np.float64))
+
+
+def T_from_pos_mat(pos: np.ndarray, xmat: np.ndarray) -> np.ndarray:
+    """From MuJoCo's ``xpos`` (3,) and row-major ``xmat`` (9,) or (3, 3)."""
+    return make_T(np.asarray(xmat, dtype=np.float64).reshape(3, 3), np.asarray(pos, dtype=np.float64))
+
+
+def rot_z(yaw: float) -> np.ndarray:
+    c, s = np.cos(yaw), np.sin(yaw)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def T_world_camcv_from_gl(T_world_camgl: np.ndarray) -> np.ndarray:
+    """Pose of the OpenCV camera frame from the pose of the MuJoCo/OpenGL camera frame (same optical centre)."""
+    T = np.array(T_world_camgl, dtype=np.float64, copy=True)
+    T[..., :3, :3] = T[..., :3, :3] @ R_CV_GL.T
+    return T
+
+
+def T_cam_world_from_mujoco(cam_xpos: np.ndarray, cam_xmat: np.ndarray) -> np.ndarray:
+    """``T_cam_world`` (OpenCV) from MuJoCo's ``data.cam_xpos[i]`` and ``data.cam_xmat[i]``: the one conversion."""
+    return inv_T(T_world_camcv_from_gl(T_from_pos_mat(cam_xpos, cam_xmat)))
+
+
+def intrinsics_from_fovy(fovy_deg: float, width: int, height: int) -> np.ndarray:
+    """``K`` (3, 3) of a MuJoCo camera: square pixels, vertical field of view ``fovy``, centred principal point.
+
+    MuJoCo's frustum spans the image edges, so the principal point is at ((W-1)/2, (H-1)/2) in OpenCV's
+    pixel-centre convention.
+    """
+    f = 0.5 * height / np.tan(np.deg2rad(fovy_deg) / 2.0)
+    return np.array([[f, 0.0, (width - 1) / 2.0], [0.0, f, (height - 1) / 2.0], [0.0, 0.0, 1.0]])
+
+
+def transform_points(T_b_a: np.ndarray, p_a: np.ndarray) -> np.ndarray:
+    """Apply ``T_b_a`` (4, 4) to points ``p_a`` (N, 3): returns ``p_b`` (N, 3)."""
+    p_a = np.asarray(p_a, dtype=np.float64)
+    return p_a @ T_b_a[:3, :3].T + T_b_a[:3, 3]
+
+
+def project_points(K: np.ndarray, T_cam_world: np.ndarray, p_world: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Project world points (N, 3): returns pixel coordinates ``uv`` (N, 2) and camera-frame depth ``z`` (N,)."""
+    p_cam = transform_points(T_cam_world, p_world)
+    z = p_cam[:, 2]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        uv = (p_cam[:, :2] / z[:, None]) @ K[:2, :2].T + K[:2, 2]
+    return uv, z
+
+
+def rotation_angle_deg(R_a: np.ndarray, R_b: np.ndarray) -> np.ndarray:
+    """Geodesic angle between rotations (..., 3, 3), in degrees."""
+    R = np.swapaxes(R_a, -1, -2) @ R_b
+    cos = (np.trace(R, axis1=-2, axis2=-1) - 1.0) / 2.0
+    return np.rad2deg(np.arccos(np.clip(cos, -1.0, 1.0)))

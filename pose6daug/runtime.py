@@ -1,0 +1,64 @@
+"""Process set-up for simulation and offscreen rendering on machines without a GPU.
+
+Two things must happen before MuJoCo renders anything:
+
+* ``MUJOCO_GL`` must name a backend that works here. :func:`configure_gl` keeps a user's choice, else probes EGL in a
+  child process (a failed EGL initialisation can leave the parent unusable) and falls back to OSMesa.
+* robosuite's numba functions must be compiled before the first OpenGL context exists.  Mesa's software rasteriser
+  (llvmpipe) and numba both drive LLVM; when numba compiles (a fresh virtual environment, a cold cache) after a
+  context was made, every later render of that process comes out wrong (cameras swapped, depth 1e23 or NaN,
+  segmentation all zero).  :func:`ensure_jit_warm` runs one step of a camera-less environment first, which compiles
+  every jitted function with the argument types the controllers use.  The renderer calls it itself.
+"""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+
+# A real render, not only a context: on some Mesa set-ups an EGL context is made but every image comes out black.
+_EGL_PROBE = (
+    "import mujoco; m = mujoco.MjModel.from_xml_string('<mujoco><worldbody><light pos=\"0 0 3\"/>"
+    "<geom type=\"box\" size=\".2 .2 .2\" rgba=\"1 0 0 1\"/></worldbody></mujoco>');"
+    "r = mujoco.Renderer(m, 32, 32); r.update_scene(mujoco.MjData(m)); img = r.render(); r.close();"
+    "raise SystemExit(0 if img[..., 0].max() > 50 else 1)"
+)
+_jit_warm = False
+
+
+def configure_gl() -> str:
+    """Choose ``MUJOCO_GL`` (and ``PYOPENGL_PLATFORM``) before mujoco is imported; returns the backend."""
+    backend = os.environ.get("MUJOCO_GL")
+    if not backend:
+        env = dict(os.environ, MUJOCO_GL="egl", PYOPENGL_PLATFORM="egl")
+        probe = subprocess.run([sys.executable, "-c", _EGL_PROBE], env=env, capture_output=True, timeout=120)
+        backend = "egl" if probe.returncode == 0 else "osmesa"
+        os.environ["MUJOCO_GL"] = backend
+    os.environ.setdefault("PYOPENGL_PLATFORM", backend)
+    return backend
+
+
+def numba_disabled() -> bool:
+    return os.environ.get("NUMBA_DISABLE_JIT", "0") not in ("", "0")
+
+
+def ensure_jit_warm() -> None:
+    """Compile robosuite's jitted functions in this process, before any renderer exists (see module doc)."""
+    global _jit_warm
+    if _jit_warm or numba_disabled():
+        _jit_warm = True
+        return
+    from pose6daug.scene import make_env  # local import: scene imports robosuite
+
+    env = make_env(object_dir=None, seed=0, horizon=2)
+    env.reset()
+    env.step([0.0] * env.action_dim)
+    env.close()
+    _jit_warm = True
+
+
+def mark_jit_warm() -> None:
+    """Record that an environment has already stepped in this process (no renderer existed before)."""
+    global _jit_warm
+    _jit_warm = True

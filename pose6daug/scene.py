@@ -1,0 +1,236 @@
+"""The Counter-to-Cabinet scene: a registered robosuite environment (RoboCasa's PnPCounterToCab, reduced).
+
+A Panda stands at a kitchen counter.  One object from the library rests on the counter at a seeded position and yaw
+inside a placement region; a cabinet with an open front, facing the robot, stands on the counter within reach.
+Cameras ``left`` and ``right`` are fixed exocentric views from either side of the robot (like RoboCasa's
+``robot0_agentview_left/right``); ``wrist`` is robosuite's eye-in-hand camera.  Success follows RoboCasa: the object's
+bounding box is inside the cabinet interior (with a tolerance), the gripper is open and away from the object.
+
+Frames: world z up; the robot faces +x; the cabinet's opening faces -x.
+"""
+
+from __future__ import annotations
+
+import os
+import xml.etree.ElementTree as ET
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from pose6daug import runtime
+from pose6daug.geometry import T_from_pos_mat, inv_T, rot_z, transform_points
+
+runtime.configure_gl()
+
+import robosuite  # noqa: E402
+from robosuite.controllers import load_composite_controller_config  # noqa: E402
+from robosuite.environments.manipulation.manipulation_env import ManipulationEnv  # noqa: E402
+from robosuite.models.arenas import TableArena  # noqa: E402
+from robosuite.models.objects import BoxObject  # noqa: E402
+from robosuite.models.tasks import ManipulationTask  # noqa: E402
+from scipy.spatial.transform import Rotation  # noqa: E402
+
+# Names of the recorded cameras and the MuJoCo cameras behind them.
+CAMERAS = {"left": "left", "right": "right", "wrist": "robot0_eye_in_hand"}
+TASK = "pick the object from the counter and place it inside the cabinet"
+
+
+@dataclass
+class SceneParams:
+    """Geometry of the Counter-to-Cabinet scene (metres, radians); every field has a config key."""
+
+    counter_size: tuple[float, float, float] = (0.8, 1.2, 0.05)
+    counter_height: float = 0.8
+    region_x: tuple[float, float] = (-0.24, -0.12)  # object placement region on the counter (world x, y)
+    region_y: tuple[float, float] = (-0.26, -0.08)
+    yaw_range: tuple[float, float] = (-np.pi, np.pi)
+    cabinet_open_x: float = -0.12  # world x of the open front
+    cabinet_y: float = 0.22
+    cabinet_inner: tuple[float, float, float] = (0.22, 0.30, 0.60)  # interior depth (x), width (y), height (z)
+    cabinet_wall: float = 0.015
+    success_tolerance_m: float = 0.01
+    gripper_far_m: float = 0.12
+    gripper_open_m: float = 0.05  # finger opening above which the gripper counts as open
+    camera_fovy_deg: float = 60.0
+    cameras: dict = field(default_factory=lambda: {
+        "left": {"pos": (-0.40, 0.80, 1.45), "lookat": (-0.12, 0.02, 0.85)},
+        "right": {"pos": (-0.40, -0.80, 1.45), "lookat": (-0.12, -0.02, 0.85)},
+    })
+
+    @classmethod
+    def from_config(cls, scene_cfg: dict | None) -> "SceneParams":
+        p = cls()
+        for k, v in (scene_cfg or {}).items():
+            if not hasattr(p, k):
+                raise ValueError(f"scene: unknown key {k!r}")
+            setattr(p, k, tuple(v) if isinstance(v, list) else v)
+        return p
+
+    @property
+    def interior_lo_hi(self) -> tuple[np.ndarray, np.ndarray]:
+        """Axis-aligned cabinet interior (world): lower and upper corners."""
+        d, w, h = self.cabinet_inner
+        z0 = self.counter_height + self.cabinet_wall
+        lo = np.array([self.cabinet_open_x, self.cabinet_y - w / 2, z0])
+        return lo, lo + np.array([d, w, h])
+
+
+def quat_wxyz_look_at(pos, lookat) -> np.ndarray:
+    """Orientation of a MuJoCo camera (looks down -z, y up) at ``pos`` looking at ``lookat``."""
+    f = np.asarray(lookat, float) - np.asarray(pos, float)
+    f /= np.linalg.norm(f)
+    x = np.cross(f, [0.0, 0.0, 1.0])
+    x /= np.linalg.norm(x)
+    y = np.cross(-f, x)
+    q_xyzw = Rotation.from_matrix(np.stack([x, y, -f], 1)).as_quat()
+    return np.roll(q_xyzw, 1)
+
+
+def _cabinet_element(p: SceneParams) -> ET.Element:
+    d, w, h = p.cabinet_inner
+    t = p.cabinet_wall
+    cx = p.cabinet_open_x + d / 2
+    body = ET.Element("body", name="cabinet", pos=f"{cx} {p.cabinet_y} {p.counter_height}")
+    panels = {  # name: (centre, half size) in the cabinet frame (origin at the counter, centre of the footprint)
+        "bottom": ((t / 2, 0, t / 2), (d / 2 + t / 2, w / 2 + t, t / 2)),
+        "top": ((t / 2, 0, t * 1.5 + h), (d / 2 + t / 2, w / 2 + t, t / 2)),
+        "back": ((d / 2 + t / 2, 0, t + h / 2), (t / 2, w / 2 + t, h / 2)),
+        "left": ((t / 2, w / 2 + t / 2, t + h / 2), (d / 2 + t / 2, t / 2, h / 2)),
+        "right": ((t / 2, -w / 2 - t / 2, t + h / 2), (d / 2 + t / 2, t / 2, h / 2)),
+    }
+    for name, (c, s) in panels.items():
+        attrs = dict(type="box", pos=" ".join(map(str, c)), size=" ".join(map(str, s)))
+        ET.SubElement(body, "geom", name=f"cabinet_{name}", group="0", friction="1 0.005 0.0001", **attrs)
+        ET.SubElement(body, "geom", name=f"cabinet_{name}_visual", group="1", contype="0", conaffinity="0",
+                      material="cabinet_mat", **attrs)
+    ET.SubElement(body, "site", name="cabinet_interior", type="box", pos=f"0 0 {t + h / 2}",
+                  size=f"{d / 2} {w / 2} {h / 2}", rgba="0 1 0 0", group="3")
+    return body
+
+
+class CounterToCabinet(ManipulationEnv):
+    """Pick the object from the counter and place it inside the cabinet.
+
+    Args:
+        object_dir: a library entry (``results/objects/{obj}``); ``None`` puts a small box (used for warm-up).
+        scene: :class:`SceneParams`.
+        placement_seed: seeds the object's position and yaw at every reset.
+    """
+
+    def __init__(self, robots="Panda", object_dir=None, scene: SceneParams | None = None, placement_seed=0,
+                 **kwargs):
+        self.object_dir = object_dir
+        self.scene = scene or SceneParams()
+        self.placement_seed = placement_seed
+        self._placement_rng = np.random.default_rng(placement_seed)
+        super().__init__(robots=robots, **kwargs)
+
+    # --- model -----------------------------------------------------------------------------------------------
+    def _load_model(self):
+        super()._load_model()
+        p = self.scene
+        robot = self.robots[0].robot_model
+        robot.set_base_xpos(robot.base_xpos_offset["table"](p.counter_size[0]))
+        arena = TableArena(table_full_size=p.counter_size, table_offset=(0, 0, p.counter_height),
+                           table_friction=(1.0, 0.005, 0.0001))
+        arena.set_origin([0, 0, 0])
+        for name, cam in p.cameras.items():
+            arena.set_camera(name, cam["pos"], quat_wxyz_look_at(cam["pos"], cam["lookat"]),
+                             camera_attribs={"fovy": str(p.camera_fovy_deg)})
+        root = robosuite.models.assets_root
+        arena.asset.append(ET.Element("texture", name="cabinet_tex", type="cube",
+                                      file=os.path.join(root, "textures", "light-wood.png")))
+        arena.asset.append(ET.Element("material", name="cabinet_mat", texture="cabinet_tex", specular="0.1",
+                                      shininess="0.1"))
+        arena.worldbody.append(_cabinet_element(p))
+
+        if self.object_dir is None:
+            self.obj = BoxObject(name="obj", size=[0.025, 0.025, 0.04], rgba=[0.8, 0.2, 0.2, 1])
+            self.obj_dims = np.array([0.05, 0.05, 0.08])
+            self.T_body_canon = np.eye(4)
+            self.T_body_canon[2, 3] = -0.04  # BoxObject's body sits at its centre
+        else:
+            from pose6daug.objects import load_object
+            from pose6daug.objects.physics_check import load_xml_object
+
+            info = load_object(self.object_dir)
+            self.obj = load_xml_object(info.mjcf, "obj")
+            self.obj_dims = info.dims_m
+            self.T_body_canon = info.T_body_canon
+        self.model = ManipulationTask(mujoco_arena=arena, mujoco_robots=[robot], mujoco_objects=[self.obj])
+
+    def _setup_references(self):
+        super()._setup_references()
+        self.obj_body_id = self.sim.model.body_name2id(self.obj.root_body)
+
+    def _setup_observables(self):
+        return super()._setup_observables()  # robot proprioception; images are rendered by pose6daug.render
+
+    def _reset_internal(self):
+        super()._reset_internal()
+        if self.deterministic_reset:
+            return
+        p, rng = self.scene, self._placement_rng
+        xy = np.array([rng.uniform(*p.region_x), rng.uniform(*p.region_y)])
+        yaw = rng.uniform(*p.yaw_range)
+        T_world_canon = np.eye(4)
+        T_world_canon[:3, :3] = rot_z(yaw)
+        T_world_canon[:3, 3] = [xy[0], xy[1], p.counter_height + 0.002]
+        T_world_body = T_world_canon @ inv_T(self.T_body_canon)
+        q_xyzw = Rotation.from_matrix(T_world_body[:3, :3]).as_quat()
+        self.sim.data.set_joint_qpos(self.obj.joints[0],
+                                     np.concatenate([T_world_body[:3, 3], np.roll(q_xyzw, 1)]))
+        self.initial_object_pose = (xy, yaw)
+
+    def reseed_placement(self, seed: int) -> None:
+        self._placement_rng = np.random.default_rng(seed)
+
+    # --- state -----------------------------------------------------------------------------------------------
+    def T_world_obj(self) -> np.ndarray:
+        """Pose of the object's canonical frame (the frame of the library mesh)."""
+        d = self.sim.data
+        return T_from_pos_mat(d.body_xpos[self.obj_body_id], d.body_xmat[self.obj_body_id]) @ self.T_body_canon
+
+    def T_world_eef(self) -> np.ndarray:
+        sid = self.robots[0].eef_site_id["right"]
+        return T_from_pos_mat(self.sim.data.site_xpos[sid], self.sim.data.site_xmat[sid])
+
+    def gripper_opening(self) -> float:
+        """Distance between the two finger joints' positions (metres; about 0.08 fully open)."""
+        idx = self.robots[0]._ref_gripper_joint_pos_indexes["right"]
+        q = self.sim.data.qpos[idx]
+        return float(q[0] - q[1])
+
+    def object_corners_world(self) -> np.ndarray:
+        dx, dy, dz = self.obj_dims
+        c = np.array([[sx * dx / 2, sy * dy / 2, z] for sx in (-1, 1) for sy in (-1, 1) for z in (0.0, dz)])
+        return transform_points(self.T_world_obj(), c)
+
+    def object_in_cabinet(self) -> bool:
+        lo, hi = self.scene.interior_lo_hi
+        tol = self.scene.success_tolerance_m
+        c = self.object_corners_world()
+        return bool(np.all(c >= lo - tol) and np.all(c <= hi + tol))
+
+    def gripper_far(self) -> bool:
+        p_obj = self.T_world_obj()[:3, 3] + np.array([0, 0, self.obj_dims[2] / 2])
+        return bool(np.linalg.norm(self.T_world_eef()[:3, 3] - p_obj) > self.scene.gripper_far_m)
+
+    def _check_success(self):
+        return (self.object_in_cabinet() and self.gripper_opening() > self.scene.gripper_open_m
+                and self.gripper_far())
+
+    def reward(self, action=None):
+        return float(self._check_success())
+
+
+def make_env(object_dir=None, seed: int = 0, horizon: int = 500, scene: SceneParams | None = None,
+             control_freq: int = 20) -> CounterToCabinet:
+    """A camera-less Counter-to-Cabinet environment with robosuite's default Panda OSC_POSE controller."""
+    controller = load_composite_controller_config(controller="BASIC", robot="Panda")
+    return robosuite.make(
+        "CounterToCabinet", robots="Panda", object_dir=None if object_dir is None else str(object_dir),
+        scene=scene, placement_seed=seed, controller_configs=controller, has_renderer=False,
+        has_offscreen_renderer=False, use_camera_obs=False, control_freq=control_freq, horizon=horizon,
+        ignore_done=True, hard_reset=False, initialization_noise=None, seed=seed,
+    )

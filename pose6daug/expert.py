@@ -31,8 +31,8 @@ class Waypoint:
 
 @dataclass
 class ExpertParams:
-    max_step_m: float = 0.02  # per control step (0.4 m/s at 20 Hz)
-    max_rot_rad: float = 0.1
+    max_step_m: float = 0.03  # per control step (0.6 m/s at 20 Hz)
+    max_rot_rad: float = 0.15
     grasp_below_top_m: float = 0.03  # grasp point below the object's top ...
     grasp_min_height_m: float = 0.018  # ... but fingertips clear the counter
     clearance_m: float = 0.04  # object bottom above the cabinet floor while carrying

@@ -51,10 +51,10 @@ class SceneParams:
     success_tolerance_m: float = 0.01
     gripper_far_m: float = 0.12
     gripper_open_m: float = 0.05  # finger opening above which the gripper counts as open
-    camera_fovy_deg: float = 60.0
+    camera_fovy_deg: float = 50.0
     cameras: dict = field(default_factory=lambda: {
-        "left": {"pos": (-0.40, 0.80, 1.45), "lookat": (-0.12, 0.02, 0.85)},
-        "right": {"pos": (-0.40, -0.80, 1.45), "lookat": (-0.12, -0.02, 0.85)},
+        "left": {"pos": (-0.70, 0.62, 1.45), "lookat": (-0.12, 0.04, 0.88)},
+        "right": {"pos": (-0.70, -0.62, 1.45), "lookat": (-0.12, -0.04, 0.88)},
     })
 
     @classmethod

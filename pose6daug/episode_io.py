@@ -1,0 +1,136 @@
+"""Read and write episode folders (DESIGN.md section 3): the contract every later stage reads.
+
+``write_episode`` writes the whole folder atomically; ``load_episode`` validates what it reads and names the file and
+field when something is wrong.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from pose6daug.io_utils import atomic_dir, read_json, write_json
+
+MATRIX_COLUMNS = ("T_world_eef", "T_world_obj")
+VECTOR_COLUMNS = ("action", "joint_pos", "sim_state")
+REQUIRED_COLUMNS = MATRIX_COLUMNS + VECTOR_COLUMNS + ("gripper_opening_m", "gripper_closed")
+
+
+@dataclass
+class CameraFrames:
+    rgb: np.ndarray  # (T, H, W, 3) uint8
+    depth_m: np.ndarray  # (T, H, W) float32
+    seg: np.ndarray  # (T, H, W) uint8 labels
+
+
+@dataclass
+class Episode:
+    dir: Path | None
+    meta: dict
+    K: dict[str, np.ndarray]  # camera -> (3, 3)
+    T_cam_world: dict[str, np.ndarray]  # camera -> (T, 4, 4)
+    frames: dict[str, CameraFrames]
+    trajectory: pd.DataFrame
+    extra_files: dict[str, Path] = field(default_factory=dict)
+
+    @property
+    def cameras(self) -> list[str]:
+        return list(self.meta["cameras"])
+
+    @property
+    def n_frames(self) -> int:
+        return len(self.trajectory)
+
+    def matrices(self, column: str) -> np.ndarray:
+        """A matrix column as (T, 4, 4)."""
+        return np.stack(self.trajectory[column].to_numpy()).reshape(-1, 4, 4)
+
+    def vectors(self, column: str) -> np.ndarray:
+        return np.stack(self.trajectory[column].to_numpy())
+
+
+def write_episode(out_dir: str | os.PathLike, ep: Episode, object_mesh: str | os.PathLike,
+                  preview_fps: int | None = None) -> None:
+    """Write an episode folder atomically (``object_mesh`` is copied in as ``object_mesh.glb``)."""
+    from pose6daug.video import write_preview
+
+    with atomic_dir(out_dir) as tmp:
+        write_json(tmp / "meta.json", ep.meta)
+        cams = {}
+        for c in ep.cameras:
+            cams[f"K_{c}"] = ep.K[c]
+            cams[f"T_cam_world_{c}"] = ep.T_cam_world[c]
+        np.savez(tmp / "cameras.npz", **cams)
+        (tmp / "frames").mkdir()
+        for c in ep.cameras:
+            f = ep.frames[c]
+            np.savez_compressed(tmp / "frames" / f"{c}.npz", rgb=f.rgb, depth=f.depth_m, seg=f.seg)
+        table = ep.trajectory.copy()
+        for col in MATRIX_COLUMNS:
+            table[col] = [np.asarray(m, np.float64).reshape(16).tolist() for m in table[col]]
+        table.to_parquet(tmp / "trajectory.parquet", index=False)
+        shutil.copyfile(object_mesh, tmp / "object_mesh.glb")
+        write_preview(tmp / "preview.mp4", [ep.frames[c].rgb for c in ep.cameras], preview_fps or ep.meta["fps"])
+
+
+def _fail(path: Path, msg: str):
+    raise ValueError(f"{path}: {msg}")
+
+
+def load_episode(ep_dir: str | os.PathLike, frames: bool = True) -> Episode:
+    """Load and validate an episode folder; ``frames=False`` skips the (large) image arrays."""
+    ep_dir = Path(ep_dir)
+    if not ep_dir.is_dir():
+        raise FileNotFoundError(f"{ep_dir}: episode folder not found")
+    meta = read_json(ep_dir / "meta.json")
+    for key in ("cameras", "image_size", "fps", "object_id", "task", "success"):
+        if key not in meta:
+            _fail(ep_dir / "meta.json", f"missing field {key!r}")
+    traj_path = ep_dir / "trajectory.parquet"
+    try:
+        traj = pd.read_parquet(traj_path)
+    except FileNotFoundError:
+        _fail(traj_path, "file not found")
+    except Exception as e:  # pyarrow raises several kinds on corrupt files
+        _fail(traj_path, f"cannot be read as parquet ({e})")
+    missing = [c for c in REQUIRED_COLUMNS if c not in traj.columns]
+    if missing:
+        _fail(traj_path, f"missing columns {missing}")
+    T = len(traj)
+    for col in MATRIX_COLUMNS:
+        m = np.stack(traj[col].to_numpy())
+        if m.shape != (T, 16) or not np.all(np.isfinite(m)):
+            _fail(traj_path, f"column {col!r} must hold 16 finite floats per row, got shape {m.shape}")
+    cams_path = ep_dir / "cameras.npz"
+    with np.load(cams_path) as z:
+        K = {}
+        T_cw = {}
+        for c in meta["cameras"]:
+            for key in (f"K_{c}", f"T_cam_world_{c}"):
+                if key not in z:
+                    _fail(cams_path, f"missing array {key!r} for camera {c!r} (has {sorted(z.files)})")
+            K[c], T_cw[c] = z[f"K_{c}"], z[f"T_cam_world_{c}"]
+            if K[c].shape != (3, 3):
+                _fail(cams_path, f"K_{c} must be (3, 3), got {K[c].shape}")
+            if T_cw[c].shape != (T, 4, 4):
+                _fail(cams_path, f"T_cam_world_{c} must be ({T}, 4, 4) for {T} frames, got {T_cw[c].shape}")
+    out = {}
+    if frames:
+        H, W = meta["image_size"]
+        for c in meta["cameras"]:
+            p = ep_dir / "frames" / f"{c}.npz"
+            if not p.exists():
+                _fail(p, f"frames of camera {c!r} not found")
+            with np.load(p) as z:
+                f = CameraFrames(z["rgb"], z["depth"], z["seg"])
+            for name, arr, shape in (("rgb", f.rgb, (T, H, W, 3)), ("depth", f.depth_m, (T, H, W)),
+                                     ("seg", f.seg, (T, H, W))):
+                if arr.shape != shape:
+                    _fail(p, f"array {name!r} must have shape {shape}, got {arr.shape}")
+            out[c] = f
+    return Episode(ep_dir, meta, K, T_cw, out, traj)

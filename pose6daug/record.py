@@ -1,0 +1,171 @@
+"""Record one source episode (rule ``episode``): simulate the scripted expert, keep it only if it succeeds, then
+render every camera from the recorded simulator states and write the episode folder.
+
+Simulating first and rendering afterwards keeps rendering (the cost here) to the kept episodes only.
+
+    python -m pose6daug.record --spec '{"episode": "ep000", "object": "can_0", "seed": 0, ...}' \
+        --object-dir results/objects/can_0 --out results/episodes/ep000
+"""
+
+from __future__ import annotations
+
+import argparse
+import hashlib
+import json
+import logging
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+import pose6daug
+from pose6daug import runtime
+from pose6daug.episode_io import CameraFrames, Episode, write_episode
+
+log = logging.getLogger("pose6daug.record")
+
+
+def spec_hash(spec: dict) -> str:
+    return hashlib.sha256(json.dumps(spec, sort_keys=True).encode()).hexdigest()[:16]
+
+
+def attempt_seed(seed: int, attempt: int) -> int:
+    """Placement seed of one attempt: a pure function of the episode's scene seed and the attempt number."""
+    return int(np.random.SeedSequence([seed, attempt]).generate_state(1)[0])
+
+
+def simulate(env, expert, horizon: int, settle_steps: int = 5) -> tuple[pd.DataFrame, bool]:
+    """Run the expert from the current reset; one row per frame (state before the frame's action)."""
+    rows = []
+    for t in range(horizon):
+        if expert.done and settle_steps <= 0:
+            break
+        if expert.done:
+            settle_steps -= 1
+        state = env.sim.get_state().flatten()
+        action = expert.act(env)
+        rows.append({
+            "frame": t,
+            "time_s": t / env.control_freq,
+            "phase": expert.phase,
+            "action": action.astype(np.float64),
+            "joint_pos": np.asarray(env.sim.data.qpos[env.robots[0]._ref_joint_pos_indexes], np.float64),
+            "T_world_eef": env.T_world_eef(),
+            "gripper_opening_m": env.gripper_opening(),
+            "gripper_closed": bool(action[-1] > 0),
+            "T_world_obj": env.T_world_obj(),
+            "sim_state": np.asarray(state, np.float64),
+        })
+        env.step(action)
+        runtime.mark_jit_warm()
+    return pd.DataFrame(rows), bool(env._check_success())
+
+
+def render_states(env, states: np.ndarray, cameras: dict[str, str], width: int, height: int,
+                  shadows: bool = True):
+    """Render every camera at every recorded simulator state: frames and (K, T_cam_world) per camera."""
+    from pose6daug.render import MultiCameraRenderer
+
+    model, data = env.sim.model._model, env.sim.data._data
+    buf = {c: ([], [], []) for c in cameras}
+    T_cw = {c: [] for c in cameras}
+    with MultiCameraRenderer(model, cameras, width, height, shadows=shadows) as r:
+        K = r.intrinsics()
+        for s in states:
+            env.sim.set_state_from_flattened(s)
+            env.sim.forward()
+            out = r.render(data)
+            ext = r.extrinsics(data)
+            for c in cameras:
+                for lst, arr in zip(buf[c], out[c]):
+                    lst.append(arr)
+                T_cw[c].append(ext[c])
+    frames = {c: CameraFrames(*(np.stack(lst) for lst in buf[c])) for c in cameras}
+    return frames, K, {c: np.stack(v) for c, v in T_cw.items()}
+
+
+def record_episode(spec: dict, object_dir: str, out_dir: str) -> dict:
+    from pose6daug.expert import ScriptedExpert
+    from pose6daug.objects import load_object
+    from pose6daug.scene import CAMERAS, TASK, SceneParams, make_env
+
+    info = load_object(object_dir)
+    if info.id != spec["object"]:
+        raise ValueError(f"{object_dir}/info.json: object id {info.id!r} does not match the episode's object "
+                         f"{spec['object']!r}")
+    scene = SceneParams.from_config(spec.get("scene"))
+    render = spec["render"]
+    cameras = {c: CAMERAS[c] for c in render["cameras"]}
+    env = make_env(object_dir, seed=spec["seed"], horizon=spec["horizon"], scene=scene, control_freq=spec["fps"])
+    expert = ScriptedExpert()
+    t0 = time.process_time()
+    failures = []
+    for attempt in range(spec["max_attempts"]):
+        env.reseed_placement(attempt_seed(spec["seed"], attempt))
+        env.reset()
+        expert.reset(env)
+        traj, success = simulate(env, expert, spec["horizon"])
+        log.info("attempt %d: %s after %d steps (last phase %s)", attempt, "success" if success else "failure",
+                 len(traj), expert.phase)
+        if success:
+            break
+        failures.append({"attempt": attempt, "steps": len(traj), "last_phase": expert.phase})
+    else:
+        raise RuntimeError(f"episode {spec['episode']}: the expert failed all {spec['max_attempts']} attempts "
+                           f"on object {spec['object']} (scene seed {spec['seed']}): {failures}")
+    sim_cpu = time.process_time() - t0
+    t1 = time.process_time()
+    frames, K, T_cw = render_states(env, np.stack(traj["sim_state"].to_numpy()), cameras, render["width"],
+                                    render["height"], render.get("shadows", True))
+    render_cpu = time.process_time() - t1
+    meta = {
+        "episode": spec["episode"],
+        "task": TASK,
+        "object_id": info.id,
+        "object_category": info.category,
+        "object_split": info.split,
+        "scene_seed": spec["seed"],
+        "attempt": attempt,
+        "failed_attempts": failures,
+        "placement_seed": attempt_seed(spec["seed"], attempt),
+        "fps": spec["fps"],
+        "cameras": list(cameras),
+        "mujoco_cameras": cameras,
+        "image_size": [render["height"], render["width"]],
+        "n_frames": len(traj),
+        "success": True,
+        "T_body_canon": info.T_body_canon.tolist(),
+        "object_dims_m": info.dims_m.tolist(),
+        "segmentation_labels": {"background": 0, "robot": 1, "object": 2, "fixture": 3},
+        "software": {"pose6daug": pose6daug.__version__, "robosuite": __import__("robosuite").__version__,
+                     "mujoco": __import__("mujoco").__version__, "gl": runtime.configure_gl()},
+        "config_hash": spec_hash(spec),
+        "cpu_seconds": {"simulate": sim_cpu, "render": render_cpu},
+    }
+    env.close()
+    write_episode(out_dir, Episode(None, meta, K, T_cw, frames, traj), info.mesh_path)
+    log.info("wrote %s: %d frames, %d failed attempts, simulate %.1f s, render %.1f s CPU", out_dir, len(traj),
+             len(failures), sim_cpu, render_cpu)
+    return meta
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--spec", required=True, help="episode spec as JSON (what the workflow passes)")
+    ap.add_argument("--object-dir", required=True)
+    ap.add_argument("--out", required=True)
+    args = ap.parse_args(argv)
+    logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s %(levelname)s %(message)s")
+    try:
+        spec = json.loads(args.spec)
+    except json.JSONDecodeError as e:
+        print(f"--spec: not valid JSON ({e})", file=sys.stderr)
+        return 2
+    record_episode(spec, args.object_dir, args.out)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,41 @@
+# Pose6DAug: `make run` sets up (if needed) and runs the default workflow; `make test` sets up and runs the tests.
+# Set-up happens once: a second `make` finds .venv/.installed newer than uv.lock and installs nothing.
+
+SHELL := /bin/bash
+VENV := .venv
+STAMP := $(VENV)/.installed
+CORES ?= 2
+# Python 3.12: from PATH, else pyenv's or Debian's install.
+PYTHON312 ?= $(shell for p in python3.12 $$HOME/.pyenv/versions/3.12*/bin/python3.12 /usr/local/bin/python3.12 /usr/bin/python3.12; do \
+	command -v $$p >/dev/null 2>&1 && $$p -c 'import sys; assert sys.version_info[:2] == (3, 12)' 2>/dev/null && { command -v $$p; break; }; done)
+export PATH := $(CURDIR)/$(VENV)/bin:$(PATH)
+export UV_PYTHON_DOWNLOADS := never
+
+.PHONY: setup run test lint dry-run benchmark clean
+
+setup: $(STAMP)
+
+$(STAMP): pyproject.toml uv.lock scripts/setup_system.sh
+	bash scripts/setup_system.sh
+	@test -n "$(PYTHON312)" || { echo "error: Python 3.12 not found (install python3.12 or set PYTHON312=/path/to/python3.12)"; exit 1; }
+	command -v uv >/dev/null 2>&1 || python3 -m pip install --quiet "uv==0.13.14"
+	uv sync --frozen --extra test --python "$(PYTHON312)"
+	touch $(STAMP)
+
+run: $(STAMP)
+	snakemake --cores $(CORES)
+
+dry-run: $(STAMP)
+	snakemake -n
+
+lint: $(STAMP)
+	snakemake --lint
+
+test: $(STAMP)
+	python -m pytest
+
+benchmark: $(STAMP)
+	python benchmarks/bench_foundation.py
+
+clean:
+	rm -rf results .snakemake

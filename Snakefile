@@ -1,0 +1,31 @@
+# Pose6DAug: turn successful robot episodes into new multi-view demonstrations by swapping the object in 3D.
+#
+# Path scheme (all outputs under results/, see DESIGN.md):
+#   results/objects/{obj}/              object library entry: canonical mesh, MJCF, info.json, thumbnail
+#   results/objects/library.json        index of the library
+#   results/report/object_library.png   contact sheet of the library
+#   results/episodes/{ep}/              source episode: frames (rgb, depth, seg), cameras, trajectory, preview
+#   results/logs/{rule}/{wildcards}.log       stderr and stdout of each job
+#   results/benchmarks/{rule}/{wildcards}.tsv  wall time and memory of each job
+#
+# Usage: snakemake -n (dry run) | snakemake --cores 2 | snakemake results/episodes/ep000 | snakemake --lint
+
+
+from snakemake.utils import min_version
+
+min_version("9.0")
+
+
+configfile: "config.yaml"
+
+
+include: "rules/common.smk"
+include: "rules/objects.smk"
+include: "rules/episodes.smk"
+
+
+rule all:
+    input:
+        rules.object_library.output.index,
+        expand("results/episodes/{ep}", ep=EPISODES),
+    default_target: True

@@ -1,0 +1,32 @@
+# Pose6DAug default configuration: a few minutes on 2 CPU cores.
+# Every key is documented (type, default, bounds) in workflow/schemas/config.schema.yaml and checked on load.
+
+objects:
+  robosuite_assets: [bottle, can, cereal, lemon, milk, bread]
+  procedural:
+    seed: 0
+    categories: [bottle, can, box, jar, cup, fruit]
+    per_category: 4
+    ood_per_category: 1
+  density_kg_m3: 400
+  mass_range_kg: [0.05, 0.5]
+  friction: [1.2, 0.01, 0.002]
+
+scene:
+  fps: 20
+  horizon: 600
+  max_attempts: 5
+
+render:
+  width: 128
+  height: 128
+  cameras: [left, right, wrist]
+  shadows: true
+  reflections: false
+
+# Source episodes: id -> library object and scene seed.
+episodes:
+  ep000: {object: rs_can, seed: 0}
+  ep001: {object: bottle_0, seed: 1}
+  ep002: {object: box_1, seed: 2}
+  ep003: {object: cup_0, seed: 3}

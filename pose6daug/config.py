@@ -1,0 +1,75 @@
+"""Load and validate the workflow configuration against ``workflow/schemas/config.schema.yaml``.
+
+Validation fills in defaults and fails with the dotted path of the offending key, e.g.
+``config.yaml: render.width: 'big' is not of type 'integer'``.
+"""
+
+from __future__ import annotations
+
+import copy
+from pathlib import Path
+
+import jsonschema
+import yaml
+
+SCHEMA_PATH = Path(__file__).resolve().parent.parent / "workflow" / "schemas" / "config.schema.yaml"
+
+
+class ConfigError(ValueError):
+    pass
+
+
+def _with_defaults(validator_class):
+    validate_properties = validator_class.VALIDATORS["properties"]
+
+    def set_defaults(validator, properties, instance, schema):
+        if isinstance(instance, dict):
+            for key, sub in properties.items():
+                if "default" in sub and key not in instance:
+                    instance[key] = copy.deepcopy(sub["default"])
+        yield from validate_properties(validator, properties, instance, schema)
+
+    return jsonschema.validators.extend(validator_class, {"properties": set_defaults})
+
+
+def load_schema(path: str | Path = SCHEMA_PATH) -> dict:
+    return yaml.safe_load(Path(path).read_text())
+
+
+def validate_config(config: dict, source: str = "config", schema: dict | None = None) -> dict:
+    """Validate ``config`` in place (defaults filled in); raises :class:`ConfigError` naming the key."""
+    schema = schema or load_schema()
+    validator = _with_defaults(jsonschema.Draft202012Validator)(schema)
+    errors = sorted(validator.iter_errors(config), key=lambda e: list(map(str, e.absolute_path)))
+    if errors:
+        lines = []
+        for e in errors:
+            path = ".".join(map(str, e.absolute_path)) or "<top level>"
+            lines.append(f"{source}: {path}: {e.message}")
+        raise ConfigError("invalid configuration:\n  " + "\n  ".join(lines))
+    _check_references(config, source)
+    return config
+
+
+def _check_references(config: dict, source: str) -> None:
+    from pose6daug.objects.library import library_specs
+
+    try:
+        known = library_specs(config["objects"])
+    except ValueError as e:
+        raise ConfigError(f"{source}: {e}") from None
+    for ep, spec in config["episodes"].items():
+        if spec["object"] not in known:
+            raise ConfigError(f"{source}: episodes.{ep}.object: unknown object id {spec['object']!r}; "
+                              f"known ids: {', '.join(sorted(known))}")
+
+
+def load_config(path: str | Path) -> dict:
+    path = Path(path)
+    try:
+        config = yaml.safe_load(path.read_text()) or {}
+    except FileNotFoundError:
+        raise ConfigError(f"{path}: file not found") from None
+    except yaml.YAMLError as e:
+        raise ConfigError(f"{path}: not valid YAML ({e})") from None
+    return validate_config(config, source=str(path))

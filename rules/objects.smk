@@ -1,0 +1,40 @@
+rule objects:
+    """One object-library entry: canonical mesh, MJCF, drop test in MuJoCo, thumbnail."""
+    output:
+        obj=directory("results/objects/{obj}"),
+    params:
+        spec=get_object_spec,
+    log:
+        "results/logs/objects/{obj}.log",
+    benchmark:
+        "results/benchmarks/objects/{obj}.tsv"
+    threads: 1
+    resources:
+        mem_mb=1000,
+        runtime=5,
+    conda:
+        "../envs/sim.yaml"
+    shell:
+        "python -m pose6daug.objects build --spec {params.spec:q} --out {output.obj} > {log} 2>&1"
+
+
+rule object_library:
+    """Index and contact sheet of the whole library."""
+    input:
+        objs=expand("results/objects/{obj}", obj=OBJECTS),
+    output:
+        index="results/objects/library.json",
+        sheet=report("results/report/object_library.png", caption="../workflow/report/object_library.rst",
+                     category="Object library"),
+    log:
+        "results/logs/object_library.log",
+    benchmark:
+        "results/benchmarks/object_library.tsv"
+    threads: 1
+    resources:
+        mem_mb=1000,
+        runtime=5,
+    conda:
+        "../envs/sim.yaml"
+    shell:
+        "python -m pose6daug.objects sheet --out-json {output.index} --out-png {output.sheet} {input.objs} > {log} 2>&1"

@@ -1,0 +1,86 @@
+"""Shared fixtures: small real configurations, run through the real workflow and simulator."""
+
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+import yaml
+
+import pose6daug  # noqa: F401  (chooses MUJOCO_GL before anything imports mujoco)
+
+REPO = Path(__file__).resolve().parent.parent
+SNAKEMAKE = [sys.executable, "-m", "snakemake"]
+
+# A library of two objects and one episode: the whole workflow in about a minute.
+TEST_CONFIG = {
+    "objects": {
+        "robosuite_assets": ["can"],
+        "procedural": {"seed": 0, "categories": ["box"], "per_category": 1, "ood_per_category": 0},
+    },
+    "scene": {"fps": 20, "horizon": 600, "max_attempts": 3},
+    "render": {"width": 96, "height": 96, "cameras": ["left", "right", "wrist"]},
+    "episodes": {"t000": {"object": "box_0", "seed": 3}},
+}
+
+
+def run_snakemake(workdir: Path, *args: str, check: bool = True) -> subprocess.CompletedProcess:
+    cmd = SNAKEMAKE + ["--snakefile", str(REPO / "Snakefile"), "--directory", str(workdir), "--cores", "2", *args]
+    proc = subprocess.run(cmd, capture_output=True, text=True, env=dict(os.environ))
+    if check and proc.returncode != 0:
+        raise AssertionError(f"{' '.join(cmd)} failed ({proc.returncode}):\n{proc.stdout[-4000:]}\n{proc.stderr[-4000:]}")
+    return proc
+
+
+def write_config(workdir: Path, config: dict) -> Path:
+    workdir.mkdir(parents=True, exist_ok=True)
+    path = workdir / "config.yaml"
+    path.write_text(yaml.safe_dump(config, sort_keys=False))
+    return path
+
+
+@pytest.fixture(scope="session")
+def workflow_run(tmp_path_factory):
+    """The test config run end to end through Snakemake: returns the working directory."""
+    workdir = tmp_path_factory.mktemp("workflow")
+    write_config(workdir, TEST_CONFIG)
+    dry = run_snakemake(workdir, "-n")
+    run_snakemake(workdir)
+    return {"dir": workdir, "dry_run": dry.stdout + dry.stderr}
+
+
+@pytest.fixture(scope="session")
+def object_dir(tmp_path_factory):
+    """One library entry (a procedural box) built into a temporary folder."""
+    from pose6daug.objects.library import build_object, library_specs
+    from pose6daug.config import validate_config
+
+    cfg = validate_config({"objects": TEST_CONFIG["objects"]})
+    spec = library_specs(cfg["objects"])["box_0"]
+    out = tmp_path_factory.mktemp("objects") / "box_0"
+    build_object(spec, out)
+    return out
+
+
+@pytest.fixture(scope="session")
+def expert_rollout(object_dir):
+    """A full scripted-expert rollout (no rendering): the environment and its per-frame table."""
+    from pose6daug.expert import ScriptedExpert
+    from pose6daug.record import simulate
+    from pose6daug.scene import make_env
+
+    env = make_env(object_dir, seed=5)
+    env.reset()
+    expert = ScriptedExpert()
+    expert.reset(env)
+    traj, success = simulate(env, expert, horizon=600)
+    assert success, "the scripted expert failed on the test object"
+    return env, traj
+
+
+def copy_tree(src: Path, dst: Path) -> None:
+    shutil.copytree(src, dst, dirs_exist_ok=True)

@@ -1,0 +1,108 @@
+"""The camera convention, proved against the simulator: the canonical mesh, posed with ``T_world_obj`` and projected
+with ``K`` and ``T_cam_world``, must cover the simulator's object mask, and its depth must match."""
+
+import numpy as np
+import open3d as o3d
+import pytest
+
+from pose6daug import runtime
+from pose6daug.geometry import inv_T
+from pose6daug.objects import load_object
+from pose6daug.record import render_states
+from pose6daug.render import LABEL_OBJECT
+from pose6daug.scene import CAMERAS
+
+SIZE = 128
+
+
+def o3d_mesh(mesh) -> o3d.t.geometry.TriangleMesh:
+    m = o3d.t.geometry.TriangleMesh()
+    m.vertex.positions = o3d.core.Tensor(np.asarray(mesh.vertices, np.float32))
+    m.triangle.indices = o3d.core.Tensor(np.asarray(mesh.faces, np.int32))
+    return m
+
+
+def raycast(mesh_world: o3d.t.geometry.TriangleMesh, K: np.ndarray, T_cam_world: np.ndarray, h: int, w: int):
+    """Mask and camera-frame depth of a mesh, casting one ray through each pixel centre (OpenCV convention)."""
+    scene = o3d.t.geometry.RaycastingScene()
+    scene.add_triangles(mesh_world)
+    v, u = np.mgrid[0:h, 0:w]
+    d_cam = np.stack([u, v, np.ones_like(u)], -1).reshape(-1, 3) @ np.linalg.inv(K).T
+    T_world_cam = inv_T(T_cam_world)
+    d_world = d_cam @ T_world_cam[:3, :3].T
+    o_world = np.broadcast_to(T_world_cam[:3, 3], d_world.shape)
+    rays = o3d.core.Tensor(np.concatenate([o_world, d_world], 1).astype(np.float32))
+    t = scene.cast_rays(rays)["t_hit"].numpy().reshape(h, w)
+    hit = np.isfinite(t)
+    return hit, np.where(hit, t, np.nan).astype(np.float32)  # d_cam has z = 1, so t is the z-depth
+
+
+@pytest.fixture(scope="module")
+def rendered(expert_rollout, object_dir):
+    env, traj = expert_rollout
+    runtime.mark_jit_warm()
+    phases = traj["phase"].to_numpy()
+    picks = {
+        "start": 0,
+        "descend": int(np.flatnonzero(phases == "descend")[0]),
+        "carry": int(np.flatnonzero(phases == "carry")[len(np.flatnonzero(phases == "carry")) // 2]),
+        "lift": int(np.flatnonzero(phases == "lift")[-1]),
+    }
+    idx = list(picks.values())
+    frames, K, T_cw = render_states(env, np.stack(traj["sim_state"].to_numpy()[idx]), CAMERAS, SIZE, SIZE)
+    return picks, traj, frames, K, T_cw
+
+
+def test_mesh_projection_matches_simulator_mask_and_depth(rendered, object_dir):
+    picks, traj, frames, K, T_cw = rendered
+    mesh = load_object(object_dir).load_mesh()
+    checked = {c: 0 for c in CAMERAS}
+    for k, frame in enumerate(picks.values()):
+        T_world_obj = np.asarray(traj["T_world_obj"].iloc[frame])
+        posed = mesh.copy().apply_transform(T_world_obj)
+        tmesh = o3d_mesh(posed)
+        for cam in CAMERAS:
+            rgb, depth, seg = frames[cam].rgb[k], frames[cam].depth_m[k], frames[cam].seg[k]
+            hit, z = raycast(tmesh, K[cam], T_cw[cam][k], SIZE, SIZE)
+            # Pixels where something else (fingers, cabinet) is in front of the object are not the object's.
+            occluded = hit & (depth < 0.98 * z - 0.003)
+            visible = hit & ~occluded
+            if visible.sum() < 30 or occluded.sum() > 0.5 * hit.sum():
+                continue
+            sim = seg == LABEL_OBJECT
+            iou = (visible & sim).sum() / (visible | sim).sum()
+            assert iou >= 0.9, f"{cam} frame {frame}: silhouette IoU {iou:.3f}"
+            both = visible & sim
+            err = np.abs(depth[both] - z[both])
+            assert np.median(err) < 0.005 and np.percentile(err, 95) < 0.01, (cam, frame, np.percentile(err, 95))
+            checked[cam] += 1
+    assert all(n >= 1 for n in checked.values()), f"views never checked: {checked}"
+
+
+def test_wrist_camera_moves_and_fixed_cameras_do_not(rendered):
+    picks, traj, frames, K, T_cw = rendered
+    assert np.allclose(T_cw["left"], T_cw["left"][0]) and np.allclose(T_cw["right"], T_cw["right"][0])
+    moved = np.linalg.norm(T_cw["wrist"][:, :3, 3] - T_cw["wrist"][0, :3, 3], axis=1)
+    assert moved.max() > 0.05
+
+
+def test_mid_motion_wrist_view_sees_the_grasped_object(rendered, object_dir):
+    """During the carry the object moves with the gripper: it stays in the wrist image and the mesh projection
+    lands on it."""
+    picks, traj, frames, K, T_cw = rendered
+    k = list(picks).index("carry")
+    seg = frames["wrist"].seg[k]
+    assert (seg == LABEL_OBJECT).sum() > 50
+    mesh = load_object(object_dir).load_mesh().apply_transform(np.asarray(traj["T_world_obj"].iloc[picks["carry"]]))
+    hit, _ = raycast(o3d_mesh(mesh), K["wrist"], T_cw["wrist"][k], SIZE, SIZE)
+    sim = seg == LABEL_OBJECT
+    assert (hit & sim).sum() / sim.sum() > 0.9  # every visible object pixel is explained by the posed mesh
+
+
+def test_segmentation_has_every_label_and_sane_depth(rendered):
+    _, _, frames, _, _ = rendered
+    for cam in ("left", "right"):
+        labels = set(np.unique(frames[cam].seg))
+        assert {0, 1, 2, 3} <= labels, (cam, labels)
+        d = frames[cam].depth_m
+        assert np.all(np.isfinite(d)) and 0.05 < d.min() and d.max() < 20

@@ -1,0 +1,88 @@
+"""The workflow end to end on a tiny real configuration: dry run, run, outputs, caching, replay."""
+
+import re
+
+import numpy as np
+import pytest
+import yaml
+
+from pose6daug.episode_io import load_episode
+from pose6daug.render import LABEL_OBJECT, LABEL_ROBOT
+from tests.conftest import TEST_CONFIG, run_snakemake
+
+pytestmark = pytest.mark.slow
+
+
+def job_counts(dry_run_output: str) -> dict[str, int]:
+    table = dry_run_output.split("Job stats:")[1]
+    return {m.group(1): int(m.group(2)) for m in re.finditer(r"^(\w+)\s+(\d+)$", table, re.M) if m.group(1) != "total"}
+
+
+def test_dry_run_lists_the_expected_jobs(workflow_run):
+    assert job_counts(workflow_run["dry_run"]) == {"objects": 2, "object_library": 1, "episode": 1, "all": 1}
+
+
+def test_second_run_has_nothing_to_do(workflow_run):
+    out = run_snakemake(workflow_run["dir"], "-n")
+    assert "Nothing to be done" in out.stdout + out.stderr
+
+
+def test_new_episode_schedules_only_its_job(workflow_run, tmp_path):
+    cfg = yaml.safe_load(yaml.safe_dump(TEST_CONFIG))
+    cfg["episodes"]["t001"] = {"object": "rs_can", "seed": 1}
+    extra = tmp_path / "more.yaml"
+    extra.write_text(yaml.safe_dump(cfg))
+    out = run_snakemake(workflow_run["dir"], "-n", "--configfile", str(extra))
+    assert job_counts(out.stdout + out.stderr) == {"episode": 1, "all": 1}
+
+
+def test_episode_folder_follows_the_contract(workflow_run):
+    ep = load_episode(workflow_run["dir"] / "results" / "episodes" / "t000")
+    T = ep.n_frames
+    assert ep.meta["success"] and ep.meta["object_id"] == "box_0" and ep.cameras == ["left", "right", "wrist"]
+    assert ep.meta["image_size"] == [96, 96] and ep.meta["fps"] == 20 and T > 100
+    for cam in ep.cameras:
+        f = ep.frames[cam]
+        assert f.rgb.dtype == np.uint8 and f.depth_m.dtype == np.float32 and f.rgb.shape == (T, 96, 96, 3)
+        assert ep.T_cam_world[cam].shape == (T, 4, 4)
+        assert (f.seg == LABEL_ROBOT).any() and (f.seg == LABEL_OBJECT).any()
+    closed = ep.trajectory["gripper_closed"].to_numpy()
+    onset, release = np.flatnonzero(closed)[[0, -1]]
+    assert 0 < onset < release < T - 1 and closed[onset:release + 1].all()  # one grasp interval
+    T_obj = ep.matrices("T_world_obj")
+    assert np.linalg.norm(T_obj[-1, :3, 3] - T_obj[0, :3, 3]) > 0.2  # the object was carried away
+    np.testing.assert_allclose(T_obj[:onset, :3, 3], T_obj[0, :3, 3], atol=0.002)  # static before the grasp
+    assert (workflow_run["dir"] / "results" / "episodes" / "t000" / "preview.mp4").stat().st_size > 10_000
+
+
+def test_replaying_recorded_states_reproduces_the_frames(workflow_run):
+    from pose6daug.record import render_states
+    from pose6daug.scene import CAMERAS, SceneParams, make_env
+
+    wd = workflow_run["dir"]
+    ep = load_episode(wd / "results" / "episodes" / "t000")
+    env = make_env(wd / "results" / "objects" / "box_0", seed=0, scene=SceneParams())
+    env.reset()
+    env.step(np.zeros(env.action_dim))
+    idx = [0, ep.n_frames // 3, 2 * ep.n_frames // 3, ep.n_frames - 1]
+    states = np.stack(ep.trajectory["sim_state"].to_numpy()[idx])
+    frames, K, T_cw = render_states(env, states, CAMERAS, 96, 96)
+    for cam in ep.cameras:
+        np.testing.assert_array_equal(frames[cam].rgb, ep.frames[cam].rgb[idx])
+        np.testing.assert_array_equal(frames[cam].seg, ep.frames[cam].seg[idx])
+        np.testing.assert_allclose(frames[cam].depth_m, ep.frames[cam].depth_m[idx], atol=1e-6)
+        np.testing.assert_allclose(T_cw[cam], ep.T_cam_world[cam][idx], atol=1e-9)
+        np.testing.assert_allclose(K[cam], ep.K[cam])
+
+
+def test_object_library_index_lists_every_object(workflow_run):
+    import json
+
+    index = json.loads((workflow_run["dir"] / "results" / "objects" / "library.json").read_text())
+    assert sorted(index) == ["box_0", "rs_can"]
+    assert index["rs_can"]["category"] == "can"
+
+
+def test_unsafe_target_is_refused(workflow_run):
+    out = run_snakemake(workflow_run["dir"], "-n", "results/episodes/x;ls", check=False)
+    assert out.returncode != 0

@@ -1,0 +1,106 @@
+$schema: "https://json-schema.org/draft/2020-12/schema"
+description: Pose6DAug workflow configuration. Every key is checked when the workflow loads; unknown keys are errors.
+type: object
+additionalProperties: false
+properties:
+  objects:
+    type: object
+    description: The object library (rule objects).
+    additionalProperties: false
+    default: {}
+    properties:
+      robosuite_assets:
+        type: array
+        description: robosuite's graspable assets to include (ids become rs_<name>).
+        items: {type: string, enum: [bottle, can, cereal, lemon, milk, bread]}
+        uniqueItems: true
+        default: [bottle, can, cereal, lemon, milk, bread]
+      procedural:
+        type: object
+        description: Procedurally generated instances, deterministic from the seed (ids <category>_<k>).
+        additionalProperties: false
+        default: {}
+        properties:
+          seed: {type: integer, minimum: 0, default: 0, description: Seed of every generated shape and texture.}
+          categories:
+            type: array
+            description: Categories to generate.
+            items: {type: string, enum: [bottle, can, box, jar, cup, fruit]}
+            uniqueItems: true
+            default: [bottle, can, box, jar, cup, fruit]
+          per_category: {type: integer, minimum: 0, maximum: 1000, default: 4, description: Instances per category.}
+          ood_per_category:
+            type: integer
+            minimum: 0
+            maximum: 1000
+            default: 1
+            description: Of those, how many are held out (split ood, other shape families and palettes).
+      density_kg_m3:
+        type: number
+        exclusiveMinimum: 0
+        maximum: 5000
+        default: 400
+        description: Density applied to the convex hull to get an object's mass.
+      mass_range_kg:
+        type: array
+        description: Masses are clipped into this range [min, max] (kg).
+        items: {type: number, exclusiveMinimum: 0, maximum: 5}
+        minItems: 2
+        maxItems: 2
+        default: [0.05, 0.5]
+      friction:
+        type: array
+        description: MuJoCo friction of the object (sliding, torsional, rolling).
+        items: {type: number, minimum: 0, maximum: 10}
+        minItems: 3
+        maxItems: 3
+        default: [1.2, 0.01, 0.002]
+  scene:
+    type: object
+    description: The Counter-to-Cabinet scene and its scripted expert.
+    additionalProperties: false
+    default: {}
+    properties:
+      fps: {type: integer, minimum: 1, maximum: 500, default: 20, description: Control frequency (Hz); one frame per step.}
+      horizon: {type: integer, minimum: 10, maximum: 100000, default: 600, description: Most steps of one attempt.}
+      max_attempts:
+        type: integer
+        minimum: 1
+        maximum: 1000
+        default: 5
+        description: Attempts (fresh placements) per episode before the job fails; failures are logged.
+      geometry:
+        type: object
+        description: >-
+          Overrides of pose6daug.scene.SceneParams (placement region, cabinet, success thresholds, cameras);
+          unknown keys fail when an episode is recorded.
+        default: {}
+  render:
+    type: object
+    description: Rendering of recorded episodes.
+    additionalProperties: false
+    default: {}
+    properties:
+      width: {type: integer, minimum: 16, maximum: 2048, default: 128, description: Image width (pixels).}
+      height: {type: integer, minimum: 16, maximum: 2048, default: 128, description: Image height (pixels).}
+      cameras:
+        type: array
+        description: Cameras recorded, in this order.
+        items: {type: string, enum: [left, right, wrist]}
+        minItems: 1
+        uniqueItems: true
+        default: [left, right, wrist]
+      shadows: {type: boolean, default: true, description: Shadow maps (about 2x the cost on a software renderer).}
+      reflections: {type: boolean, default: false, description: Mirror reflections of reflective materials.}
+  episodes:
+    type: object
+    description: Source episodes by id; each names a library object and a scene seed.
+    default: {}
+    propertyNames: {pattern: "^[A-Za-z0-9_-]+$"}
+    additionalProperties:
+      type: object
+      additionalProperties: false
+      required: [object, seed]
+      properties:
+        object: {type: string, pattern: "^[A-Za-z0-9_-]+$", description: Object id from the library.}
+        seed: {type: integer, minimum: 0, description: Scene seed (object placement).}

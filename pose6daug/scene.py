@@ -175,7 +175,7 @@ class CounterToCabinet(ManipulationEnv):
         yaw = rng.uniform(*p.yaw_range)
         T_world_canon = np.eye(4)
         T_world_canon[:3, :3] = rot_z(yaw)
-        T_world_canon[:3, 3] = [xy[0], xy[1], p.counter_height + 0.002]
+        T_world_canon[:3, 3] = [xy[0], xy[1], p.counter_height + 0.0002]  # resting on the counter
         T_world_body = T_world_canon @ inv_T(self.T_body_canon)
         q_xyzw = Rotation.from_matrix(T_world_body[:3, :3]).as_quat()
         self.sim.data.set_joint_qpos(self.obj.joints[0],

@@ -51,7 +51,7 @@ def test_episode_folder_follows_the_contract(workflow_run):
     assert 0 < onset < release < T - 1 and closed[onset:release + 1].all()  # one grasp interval
     T_obj = ep.matrices("T_world_obj")
     assert np.linalg.norm(T_obj[-1, :3, 3] - T_obj[0, :3, 3]) > 0.2  # the object was carried away
-    np.testing.assert_allclose(T_obj[:onset, :3, 3], T_obj[0, :3, 3], atol=0.002)  # static before the grasp
+    assert np.abs(T_obj[:onset, :3, 3] - T_obj[0, :3, 3]).max() < 0.002  # static before the grasp
     assert (workflow_run["dir"] / "results" / "episodes" / "t000" / "preview.mp4").stat().st_size > 10_000
 
 

@@ -57,6 +57,7 @@ def test_mesh_projection_matches_simulator_mask_and_depth(rendered, object_dir):
     picks, traj, frames, K, T_cw = rendered
     mesh = load_object(object_dir).load_mesh()
     checked = {c: 0 for c in CAMERAS}
+    ious = []
     for k, frame in enumerate(picks.values()):
         T_world_obj = np.asarray(traj["T_world_obj"].iloc[frame])
         posed = mesh.copy().apply_transform(T_world_obj)
@@ -65,18 +66,20 @@ def test_mesh_projection_matches_simulator_mask_and_depth(rendered, object_dir):
             rgb, depth, seg = frames[cam].rgb[k], frames[cam].depth_m[k], frames[cam].seg[k]
             hit, z = raycast(tmesh, K[cam], T_cw[cam][k], SIZE, SIZE)
             # Pixels where something else (fingers, cabinet) is in front of the object are not the object's.
-            occluded = hit & (depth < 0.98 * z - 0.003)
+            occluded = hit & (depth < z - 0.003)
             visible = hit & ~occluded
             if visible.sum() < 30 or occluded.sum() > 0.5 * hit.sum():
                 continue
             sim = seg == LABEL_OBJECT
             iou = (visible & sim).sum() / (visible | sim).sum()
             assert iou >= 0.9, f"{cam} frame {frame}: silhouette IoU {iou:.3f}"
+            ious.append(iou)
             both = visible & sim
             err = np.abs(depth[both] - z[both])
-            assert np.median(err) < 0.005 and np.percentile(err, 95) < 0.01, (cam, frame, np.percentile(err, 95))
+            assert np.median(err) < 0.001 and np.percentile(err, 95) < 0.01, (cam, frame, np.percentile(err, 95))
             checked[cam] += 1
     assert all(n >= 1 for n in checked.values()), f"views never checked: {checked}"
+    assert np.median(ious) > 0.97
 
 
 def test_wrist_camera_moves_and_fixed_cameras_do_not(rendered):

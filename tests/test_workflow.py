@@ -86,3 +86,24 @@ def test_object_library_index_lists_every_object(workflow_run):
 def test_unsafe_target_is_refused(workflow_run):
     out = run_snakemake(workflow_run["dir"], "-n", "results/episodes/x;ls", check=False)
     assert out.returncode != 0
+
+
+def test_default_config_dry_run_lists_the_default_jobs(tmp_path):
+    import shutil
+
+    from tests.conftest import REPO
+
+    shutil.copy(REPO / "config.yaml", tmp_path / "config.yaml")
+    out = run_snakemake(tmp_path, "-n")
+    cfg = yaml.safe_load((REPO / "config.yaml").read_text())
+    n_objects = len(cfg["objects"]["robosuite_assets"]) + len(cfg["objects"]["procedural"]["categories"]) * cfg[
+        "objects"]["procedural"]["per_category"]
+    assert job_counts(out.stdout + out.stderr) == {"objects": n_objects, "object_library": 1,
+                                                   "episode": len(cfg["episodes"]), "all": 1}
+
+
+def test_bad_config_stops_the_workflow_naming_the_key(tmp_path):
+    write_config_text = (tmp_path / "config.yaml").write_text
+    write_config_text("render:\n  width: huge\nepisodes: {}\n")
+    out = run_snakemake(tmp_path, "-n", check=False)
+    assert out.returncode != 0 and "render.width: 'huge' is not of type 'integer'" in out.stdout + out.stderr

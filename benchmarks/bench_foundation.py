@@ -94,11 +94,21 @@ def robosuite_render_speed(obj_dir: Path, size: int, frames: int = 30) -> float:
     from pose6daug.scene import CAMERAS
 
     env = robosuite.make(
-        "CounterToCabinet", robots="Panda", object_dir=str(obj_dir),
+        "CounterToCabinet",
+        robots="Panda",
+        object_dir=str(obj_dir),
         controller_configs=load_composite_controller_config(controller="BASIC", robot="Panda"),
-        has_renderer=False, has_offscreen_renderer=True, use_camera_obs=True, camera_names=list(CAMERAS.values()),
-        camera_heights=size, camera_widths=size, camera_depths=True, camera_segmentations="class",
-        ignore_done=True, hard_reset=False)
+        has_renderer=False,
+        has_offscreen_renderer=True,
+        use_camera_obs=True,
+        camera_names=list(CAMERAS.values()),
+        camera_heights=size,
+        camera_widths=size,
+        camera_depths=True,
+        camera_segmentations="class",
+        ignore_done=True,
+        hard_reset=False,
+    )
     env.reset()
     env.step(np.zeros(env.action_dim))
     t = time.perf_counter()
@@ -114,16 +124,26 @@ def episode_cost(cfg: dict, dirs: dict[str, Path], n: int) -> list[dict]:
 
     out = []
     for ep_id, ep in list(cfg["episodes"].items())[:n]:
-        spec = {"episode": ep_id, "object": ep["object"], "seed": ep["seed"], "fps": cfg["scene"]["fps"],
-                "horizon": cfg["scene"]["horizon"], "max_attempts": cfg["scene"]["max_attempts"],
-                "scene": cfg["scene"]["geometry"], "render": cfg["render"]}
+        spec = {
+            "episode": ep_id,
+            "object": ep["object"],
+            "seed": ep["seed"],
+            "fps": cfg["scene"]["fps"],
+            "horizon": cfg["scene"]["horizon"],
+            "max_attempts": cfg["scene"]["max_attempts"],
+            "scene": cfg["scene"]["geometry"],
+            "render": cfg["render"],
+        }
         with tempfile.TemporaryDirectory() as tmp:
             t = time.perf_counter()
             meta = record_episode(spec, str(dirs[ep["object"]]), str(Path(tmp) / ep_id))
             wall = time.perf_counter() - t
         out.append({"episode": ep_id, "frames": meta["n_frames"], "wall_s": wall, **meta["cpu_seconds"]})
-        print(f"  {ep_id}: {meta['n_frames']} frames, {wall:.1f} s wall (simulate {meta['cpu_seconds']['simulate']:.1f}"
-              f" s, render {meta['cpu_seconds']['render']:.1f} s CPU)", flush=True)
+        print(
+            f"  {ep_id}: {meta['n_frames']} frames, {wall:.1f} s wall (simulate {meta['cpu_seconds']['simulate']:.1f}"
+            f" s, render {meta['cpu_seconds']['render']:.1f} s CPU)",
+            flush=True,
+        )
     return out
 
 
@@ -148,11 +168,16 @@ def main() -> None:
             for shadows in (True, False):
                 key = f"direct_{size}{'' if shadows else '_noshadow'}"
                 results[key] = direct_render_speed(probe, size, shadows=shadows)
-                print(f"  mujoco direct {size}x{size} rgb+depth+seg {'shadows' if shadows else 'no shadows':10s} "
-                      f"{results[key]:7.1f}", flush=True)
+                print(
+                    f"  mujoco direct {size}x{size} rgb+depth+seg {'shadows' if shadows else 'no shadows':10s} "
+                    f"{results[key]:7.1f}",
+                    flush=True,
+                )
             results[f"robosuite_{size}"] = robosuite_render_speed(probe, size)
-            print(f"  robosuite path {size}x{size} rgb+depth+seg         {results[f'robosuite_{size}']:7.1f}",
-                  flush=True)
+            print(
+                f"  robosuite path {size}x{size} rgb+depth+seg         {results[f'robosuite_{size}']:7.1f}",
+                flush=True,
+            )
 
         print("== Seconds per recorded episode (default config)")
         results["episodes"] = episode_cost(cfg, dirs, args.episodes)

@@ -60,8 +60,10 @@ def _check_references(config: dict, source: str) -> None:
         raise ConfigError(f"{source}: {e}") from None
     for ep, spec in config["episodes"].items():
         if spec["object"] not in known:
-            raise ConfigError(f"{source}: episodes.{ep}.object: unknown object id {spec['object']!r}; "
-                              f"known ids: {', '.join(sorted(known))}")
+            raise ConfigError(
+                f"{source}: episodes.{ep}.object: unknown object id {spec['object']!r}; "
+                f"known ids: {', '.join(sorted(known))}"
+            )
 
 
 def load_config(path: str | Path) -> dict:

@@ -54,8 +54,9 @@ class Episode:
         return np.stack(self.trajectory[column].to_numpy())
 
 
-def write_episode(out_dir: str | os.PathLike, ep: Episode, object_mesh: str | os.PathLike,
-                  preview_fps: int | None = None) -> None:
+def write_episode(
+    out_dir: str | os.PathLike, ep: Episode, object_mesh: str | os.PathLike, preview_fps: int | None = None
+) -> None:
     """Write an episode folder atomically (``object_mesh`` is copied in as ``object_mesh.glb``)."""
     from pose6daug.video import write_preview
 
@@ -128,8 +129,11 @@ def load_episode(ep_dir: str | os.PathLike, frames: bool = True) -> Episode:
                 _fail(p, f"frames of camera {c!r} not found")
             with np.load(p) as z:
                 f = CameraFrames(z["rgb"], z["depth"], z["seg"])
-            for name, arr, shape in (("rgb", f.rgb, (T, H, W, 3)), ("depth", f.depth_m, (T, H, W)),
-                                     ("seg", f.seg, (T, H, W))):
+            for name, arr, shape in (
+                ("rgb", f.rgb, (T, H, W, 3)),
+                ("depth", f.depth_m, (T, H, W)),
+                ("seg", f.seg, (T, H, W)),
+            ):
                 if arr.shape != shape:
                     _fail(p, f"array {name!r} must have shape {shape}, got {arr.shape}")
             out[c] = f

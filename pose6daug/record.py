@@ -15,7 +15,6 @@ import json
 import logging
 import sys
 import time
-from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -46,32 +45,41 @@ def simulate(env, expert, horizon: int, settle_steps: int = 5) -> tuple[pd.DataF
             settle_steps -= 1
         state = env.sim.get_state().flatten()
         action = expert.act(env)
-        rows.append({
-            "frame": t,
-            "time_s": t / env.control_freq,
-            "phase": expert.phase,
-            "action": action.astype(np.float64),
-            "joint_pos": np.asarray(env.sim.data.qpos[env.robots[0]._ref_joint_pos_indexes], np.float64),
-            "T_world_eef": env.T_world_eef(),
-            "gripper_opening_m": env.gripper_opening(),
-            "gripper_closed": bool(action[-1] > 0),
-            "T_world_obj": env.T_world_obj(),
-            "sim_state": np.asarray(state, np.float64),
-        })
+        rows.append(
+            {
+                "frame": t,
+                "time_s": t / env.control_freq,
+                "phase": expert.phase,
+                "action": action.astype(np.float64),
+                "joint_pos": np.asarray(env.sim.data.qpos[env.robots[0]._ref_joint_pos_indexes], np.float64),
+                "T_world_eef": env.T_world_eef(),
+                "gripper_opening_m": env.gripper_opening(),
+                "gripper_closed": bool(action[-1] > 0),
+                "T_world_obj": env.T_world_obj(),
+                "sim_state": np.asarray(state, np.float64),
+            }
+        )
         env.step(action)
         runtime.mark_jit_warm()
     return pd.DataFrame(rows), bool(env._check_success())
 
 
-def render_states(env, states: np.ndarray, cameras: dict[str, str], width: int, height: int,
-                  shadows: bool = True):
+def render_states(
+    env,
+    states: np.ndarray,
+    cameras: dict[str, str],
+    width: int,
+    height: int,
+    shadows: bool = True,
+    reflections: bool = False,
+):
     """Render every camera at every recorded simulator state: frames and (K, T_cam_world) per camera."""
     from pose6daug.render import MultiCameraRenderer
 
     model, data = env.sim.model._model, env.sim.data._data
     buf = {c: ([], [], []) for c in cameras}
     T_cw = {c: [] for c in cameras}
-    with MultiCameraRenderer(model, cameras, width, height, shadows=shadows) as r:
+    with MultiCameraRenderer(model, cameras, width, height, shadows=shadows, reflections=reflections) as r:
         K = r.intrinsics()
         for s in states:
             env.sim.set_state_from_flattened(s)
@@ -93,8 +101,9 @@ def record_episode(spec: dict, object_dir: str, out_dir: str) -> dict:
 
     info = load_object(object_dir)
     if info.id != spec["object"]:
-        raise ValueError(f"{object_dir}/info.json: object id {info.id!r} does not match the episode's object "
-                         f"{spec['object']!r}")
+        raise ValueError(
+            f"{object_dir}/info.json: object id {info.id!r} does not match the episode's object {spec['object']!r}"
+        )
     scene = SceneParams.from_config(spec.get("scene"))
     render = spec["render"]
     cameras = {c: CAMERAS[c] for c in render["cameras"]}
@@ -107,18 +116,32 @@ def record_episode(spec: dict, object_dir: str, out_dir: str) -> dict:
         env.reset()
         expert.reset(env)
         traj, success = simulate(env, expert, spec["horizon"])
-        log.info("attempt %d: %s after %d steps (last phase %s)", attempt, "success" if success else "failure",
-                 len(traj), expert.phase)
+        log.info(
+            "attempt %d: %s after %d steps (last phase %s)",
+            attempt,
+            "success" if success else "failure",
+            len(traj),
+            expert.phase,
+        )
         if success:
             break
         failures.append({"attempt": attempt, "steps": len(traj), "last_phase": expert.phase})
     else:
-        raise RuntimeError(f"episode {spec['episode']}: the expert failed all {spec['max_attempts']} attempts "
-                           f"on object {spec['object']} (scene seed {spec['seed']}): {failures}")
+        raise RuntimeError(
+            f"episode {spec['episode']}: the expert failed all {spec['max_attempts']} attempts "
+            f"on object {spec['object']} (scene seed {spec['seed']}): {failures}"
+        )
     sim_cpu = time.process_time() - t0
     t1 = time.process_time()
-    frames, K, T_cw = render_states(env, np.stack(traj["sim_state"].to_numpy()), cameras, render["width"],
-                                    render["height"], render.get("shadows", True))
+    frames, K, T_cw = render_states(
+        env,
+        np.stack(traj["sim_state"].to_numpy()),
+        cameras,
+        render["width"],
+        render["height"],
+        render.get("shadows", True),
+        render.get("reflections", False),
+    )
     render_cpu = time.process_time() - t1
     meta = {
         "episode": spec["episode"],
@@ -139,15 +162,25 @@ def record_episode(spec: dict, object_dir: str, out_dir: str) -> dict:
         "T_body_canon": info.T_body_canon.tolist(),
         "object_dims_m": info.dims_m.tolist(),
         "segmentation_labels": {"background": 0, "robot": 1, "object": 2, "fixture": 3},
-        "software": {"pose6daug": pose6daug.__version__, "robosuite": __import__("robosuite").__version__,
-                     "mujoco": __import__("mujoco").__version__, "gl": runtime.configure_gl()},
+        "software": {
+            "pose6daug": pose6daug.__version__,
+            "robosuite": __import__("robosuite").__version__,
+            "mujoco": __import__("mujoco").__version__,
+            "gl": runtime.configure_gl(),
+        },
         "config_hash": spec_hash(spec),
         "cpu_seconds": {"simulate": sim_cpu, "render": render_cpu},
     }
     env.close()
     write_episode(out_dir, Episode(None, meta, K, T_cw, frames, traj), info.mesh_path)
-    log.info("wrote %s: %d frames, %d failed attempts, simulate %.1f s, render %.1f s CPU", out_dir, len(traj),
-             len(failures), sim_cpu, render_cpu)
+    log.info(
+        "wrote %s: %d frames, %d failed attempts, simulate %.1f s, render %.1f s CPU",
+        out_dir,
+        len(traj),
+        len(failures),
+        sim_cpu,
+        render_cpu,
+    )
     return meta
 
 

@@ -1,8 +1,8 @@
 """Multi-camera offscreen rendering straight through MuJoCo's renderer: RGB, metric depth and segmentation labels.
 
-One OpenGL context and one ``MjrContext`` (without multisampling) serve every camera.  Colour and depth come from the same render pass (one
-``mjr_readPixels`` reads both); the segmentation pass renders geom ids, which a lookup table turns into the labels of
-DESIGN.md section 3.  Camera parameters are converted to the OpenCV convention here, once.
+One OpenGL context and one ``MjrContext`` (without multisampling) serve every camera.  Colour and depth come from
+the same render pass (one ``mjr_readPixels`` reads both); the segmentation pass renders geom ids, which a lookup
+table turns into the labels of DESIGN.md section 3.  Camera parameters are converted to the OpenCV convention here, once.
 """
 
 from __future__ import annotations
@@ -38,8 +38,15 @@ def geom_labels(model: mujoco.MjModel, object_body_prefix: str = "obj_") -> np.n
 class MultiCameraRenderer:
     """Renders named MuJoCo cameras of one model; ``render(data)`` returns per camera ``(rgb, depth_m, seg)``."""
 
-    def __init__(self, model: mujoco.MjModel, cameras: dict[str, str], width: int, height: int,
-                 shadows: bool = True, reflections: bool = False):
+    def __init__(
+        self,
+        model: mujoco.MjModel,
+        cameras: dict[str, str],
+        width: int,
+        height: int,
+        shadows: bool = True,
+        reflections: bool = False,
+    ):
         runtime.ensure_jit_warm()  # see pose6daug.runtime: no numba compilation once a context exists
         from mujoco.rendering.classic.gl_context import GLContext
 
@@ -80,8 +87,10 @@ class MultiCameraRenderer:
         self._near, self._far = model.vis.map.znear * extent, model.vis.map.zfar * extent
 
     def intrinsics(self) -> dict[str, np.ndarray]:
-        return {n: intrinsics_from_fovy(self.model.cam_fovy[c], self.width, self.height)
-                for n, c in self.cam_ids.items()}
+        return {
+            n: intrinsics_from_fovy(self.model.cam_fovy[c], self.width, self.height)
+            for n, c in self.cam_ids.items()
+        }
 
     def extrinsics(self, data: mujoco.MjData) -> dict[str, np.ndarray]:
         """``T_cam_world`` (4, 4), OpenCV convention, of every camera for the current ``data`` (after forward)."""
@@ -100,8 +109,9 @@ class MultiCameraRenderer:
         out = {}
         for name, cid in self.cam_ids.items():
             self._cam.fixedcamid = cid
-            mujoco.mjv_updateScene(self.model, data, self._opt, None, self._cam, mujoco.mjtCatBit.mjCAT_ALL,
-                                   self._scene)
+            mujoco.mjv_updateScene(
+                self.model, data, self._opt, None, self._cam, mujoco.mjtCatBit.mjCAT_ALL, self._scene
+            )
             rgb = np.empty((h, w, 3), np.uint8)
             zbuf = np.empty((h, w), np.float32)
             mujoco.mjr_render(self._rect, self._scene, self._con)
@@ -120,7 +130,11 @@ class MultiCameraRenderer:
         return out
 
     def _decode_labels(self, ids: np.ndarray) -> np.ndarray:
-        segid = ids[..., 0].astype(np.int32) + (ids[..., 1].astype(np.int32) << 8) + (ids[..., 2].astype(np.int32) << 16)
+        segid = (
+            ids[..., 0].astype(np.int32)
+            + (ids[..., 1].astype(np.int32) << 8)
+            + (ids[..., 2].astype(np.int32) << 16)
+        )
         n = self._scene.ngeom
         table = np.zeros(n + 1, np.uint8)  # segid 0: nothing drawn
         for i in range(n):

@@ -19,8 +19,8 @@ import sys
 
 # A real render, not only a context: on some Mesa set-ups an EGL context is made but every image comes out black.
 _EGL_PROBE = (
-    "import mujoco; m = mujoco.MjModel.from_xml_string('<mujoco><worldbody><light pos=\"0 0 3\"/>"
-    "<geom type=\"box\" size=\".2 .2 .2\" rgba=\"1 0 0 1\"/></worldbody></mujoco>');"
+    'import mujoco; m = mujoco.MjModel.from_xml_string(\'<mujoco><worldbody><light pos="0 0 3"/>'
+    '<geom type="box" size=".2 .2 .2" rgba="1 0 0 1"/></worldbody></mujoco>\');'
     "r = mujoco.Renderer(m, 32, 32); r.update_scene(mujoco.MjData(m)); img = r.render(); r.close();"
     "raise SystemExit(0 if img[..., 0].max() > 50 else 1)"
 )

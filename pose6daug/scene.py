@@ -52,10 +52,12 @@ class SceneParams:
     gripper_far_m: float = 0.12
     gripper_open_m: float = 0.05  # finger opening above which the gripper counts as open
     camera_fovy_deg: float = 50.0
-    cameras: dict = field(default_factory=lambda: {
-        "left": {"pos": (-0.70, 0.62, 1.45), "lookat": (-0.12, 0.04, 0.88)},
-        "right": {"pos": (-0.70, -0.62, 1.45), "lookat": (-0.12, -0.04, 0.88)},
-    })
+    cameras: dict = field(
+        default_factory=lambda: {
+            "left": {"pos": (-0.70, 0.62, 1.45), "lookat": (-0.12, 0.04, 0.88)},
+            "right": {"pos": (-0.70, -0.62, 1.45), "lookat": (-0.12, -0.04, 0.88)},
+        }
+    )
 
     @classmethod
     def from_config(cls, scene_cfg: dict | None) -> "SceneParams":
@@ -101,10 +103,26 @@ def _cabinet_element(p: SceneParams) -> ET.Element:
     for name, (c, s) in panels.items():
         attrs = dict(type="box", pos=" ".join(map(str, c)), size=" ".join(map(str, s)))
         ET.SubElement(body, "geom", name=f"cabinet_{name}", group="0", friction="1 0.005 0.0001", **attrs)
-        ET.SubElement(body, "geom", name=f"cabinet_{name}_visual", group="1", contype="0", conaffinity="0",
-                      material="cabinet_mat", **attrs)
-    ET.SubElement(body, "site", name="cabinet_interior", type="box", pos=f"0 0 {t + h / 2}",
-                  size=f"{d / 2} {w / 2} {h / 2}", rgba="0 1 0 0", group="3")
+        ET.SubElement(
+            body,
+            "geom",
+            name=f"cabinet_{name}_visual",
+            group="1",
+            contype="0",
+            conaffinity="0",
+            material="cabinet_mat",
+            **attrs,
+        )
+    ET.SubElement(
+        body,
+        "site",
+        name="cabinet_interior",
+        type="box",
+        pos=f"0 0 {t + h / 2}",
+        size=f"{d / 2} {w / 2} {h / 2}",
+        rgba="0 1 0 0",
+        group="3",
+    )
     return body
 
 
@@ -117,8 +135,9 @@ class CounterToCabinet(ManipulationEnv):
         placement_seed: seeds the object's position and yaw at every reset.
     """
 
-    def __init__(self, robots="Panda", object_dir=None, scene: SceneParams | None = None, placement_seed=0,
-                 **kwargs):
+    def __init__(
+        self, robots="Panda", object_dir=None, scene: SceneParams | None = None, placement_seed=0, **kwargs
+    ):
         self.object_dir = object_dir
         self.scene = scene or SceneParams()
         self.placement_seed = placement_seed
@@ -131,17 +150,28 @@ class CounterToCabinet(ManipulationEnv):
         p = self.scene
         robot = self.robots[0].robot_model
         robot.set_base_xpos(robot.base_xpos_offset["table"](p.counter_size[0]))
-        arena = TableArena(table_full_size=p.counter_size, table_offset=(0, 0, p.counter_height),
-                           table_friction=(1.0, 0.005, 0.0001))
+        arena = TableArena(
+            table_full_size=p.counter_size,
+            table_offset=(0, 0, p.counter_height),
+            table_friction=(1.0, 0.005, 0.0001),
+        )
         arena.set_origin([0, 0, 0])
         for name, cam in p.cameras.items():
-            arena.set_camera(name, cam["pos"], quat_wxyz_look_at(cam["pos"], cam["lookat"]),
-                             camera_attribs={"fovy": str(p.camera_fovy_deg)})
+            arena.set_camera(
+                name,
+                cam["pos"],
+                quat_wxyz_look_at(cam["pos"], cam["lookat"]),
+                camera_attribs={"fovy": str(p.camera_fovy_deg)},
+            )
         root = robosuite.models.assets_root
-        arena.asset.append(ET.Element("texture", name="cabinet_tex", type="cube",
-                                      file=os.path.join(root, "textures", "light-wood.png")))
-        arena.asset.append(ET.Element("material", name="cabinet_mat", texture="cabinet_tex", specular="0.1",
-                                      shininess="0.1"))
+        arena.asset.append(
+            ET.Element(
+                "texture", name="cabinet_tex", type="cube", file=os.path.join(root, "textures", "light-wood.png")
+            )
+        )
+        arena.asset.append(
+            ET.Element("material", name="cabinet_mat", texture="cabinet_tex", specular="0.1", shininess="0.1")
+        )
         arena.worldbody.append(_cabinet_element(p))
 
         if self.object_dir is None:
@@ -178,8 +208,7 @@ class CounterToCabinet(ManipulationEnv):
         T_world_canon[:3, 3] = [xy[0], xy[1], p.counter_height + 0.0002]  # resting on the counter
         T_world_body = T_world_canon @ inv_T(self.T_body_canon)
         q_xyzw = Rotation.from_matrix(T_world_body[:3, :3]).as_quat()
-        self.sim.data.set_joint_qpos(self.obj.joints[0],
-                                     np.concatenate([T_world_body[:3, 3], np.roll(q_xyzw, 1)]))
+        self.sim.data.set_joint_qpos(self.obj.joints[0], np.concatenate([T_world_body[:3, 3], np.roll(q_xyzw, 1)]))
         self.initial_object_pose = (xy, yaw)
 
     def reseed_placement(self, seed: int) -> None:
@@ -217,20 +246,33 @@ class CounterToCabinet(ManipulationEnv):
         return bool(np.linalg.norm(self.T_world_eef()[:3, 3] - p_obj) > self.scene.gripper_far_m)
 
     def _check_success(self):
-        return (self.object_in_cabinet() and self.gripper_opening() > self.scene.gripper_open_m
-                and self.gripper_far())
+        return (
+            self.object_in_cabinet() and self.gripper_opening() > self.scene.gripper_open_m and self.gripper_far()
+        )
 
     def reward(self, action=None):
         return float(self._check_success())
 
 
-def make_env(object_dir=None, seed: int = 0, horizon: int = 500, scene: SceneParams | None = None,
-             control_freq: int = 20) -> CounterToCabinet:
+def make_env(
+    object_dir=None, seed: int = 0, horizon: int = 500, scene: SceneParams | None = None, control_freq: int = 20
+) -> CounterToCabinet:
     """A camera-less Counter-to-Cabinet environment with robosuite's default Panda OSC_POSE controller."""
     controller = load_composite_controller_config(controller="BASIC", robot="Panda")
     return robosuite.make(
-        "CounterToCabinet", robots="Panda", object_dir=None if object_dir is None else str(object_dir),
-        scene=scene, placement_seed=seed, controller_configs=controller, has_renderer=False,
-        has_offscreen_renderer=False, use_camera_obs=False, control_freq=control_freq, horizon=horizon,
-        ignore_done=True, hard_reset=False, initialization_noise=None, seed=seed,
+        "CounterToCabinet",
+        robots="Panda",
+        object_dir=None if object_dir is None else str(object_dir),
+        scene=scene,
+        placement_seed=seed,
+        controller_configs=controller,
+        has_renderer=False,
+        has_offscreen_renderer=False,
+        use_camera_obs=False,
+        control_freq=control_freq,
+        horizon=horizon,
+        ignore_done=True,
+        hard_reset=False,
+        initialization_noise=None,
+        seed=seed,
     )

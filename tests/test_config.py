@@ -9,7 +9,10 @@ def test_default_config_is_valid_and_defaults_are_filled():
     assert cfg["render"]["width"] == 128 and cfg["scene"]["fps"] == 20
     filled = validate_config({})
     assert filled["objects"]["procedural"]["per_category"] == 4 and filled["render"]["cameras"] == [
-        "left", "right", "wrist"]
+        "left",
+        "right",
+        "wrist",
+    ]
 
 
 @pytest.mark.parametrize(

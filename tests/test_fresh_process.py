@@ -2,7 +2,6 @@
 renders come out wrong.  The renderer warms numba up first; this runs in a fresh process with a cold numba cache and
 creates the renderer *before* anything has stepped, then steps (a rollout's order)."""
 
-import json
 import os
 import subprocess
 import sys
@@ -31,8 +30,13 @@ def test_first_render_in_a_cold_process_is_right(tmp_path, object_dir):
     out_path = tmp_path / "child.npz"
     env_vars = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "numba_cache"))  # cold cache: numba compiles
     env_vars.pop("NUMBA_DISABLE_JIT", None)
-    proc = subprocess.run([sys.executable, "-c", CHILD, str(object_dir), str(out_path)], env=env_vars,
-                          capture_output=True, text=True, timeout=600)
+    proc = subprocess.run(
+        [sys.executable, "-c", CHILD, str(object_dir), str(out_path)],
+        env=env_vars,
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
     assert proc.returncode == 0, proc.stderr[-3000:]
     child = np.load(out_path)
 

@@ -19,8 +19,14 @@ def test_default_library_has_the_required_breadth(default_specs):
     assert len(default_specs) >= 24
     procedural_categories = {s["category"] for s in specs if s["source"] == "procedural"}
     assert len(procedural_categories) >= 6
-    assert {s["asset"] for s in specs if s["source"] == "robosuite"} == {"bottle", "can", "cereal", "milk", "bread",
-                                                                         "lemon"}
+    assert {s["asset"] for s in specs if s["source"] == "robosuite"} == {
+        "bottle",
+        "can",
+        "cereal",
+        "milk",
+        "bread",
+        "lemon",
+    }
     for category in procedural_categories:
         splits = {s["split"] for s in specs if s["category"] == category and s["source"] == "procedural"}
         assert splits == {"id", "ood"}, category

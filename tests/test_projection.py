@@ -63,7 +63,7 @@ def test_mesh_projection_matches_simulator_mask_and_depth(rendered, object_dir):
         posed = mesh.copy().apply_transform(T_world_obj)
         tmesh = o3d_mesh(posed)
         for cam in CAMERAS:
-            rgb, depth, seg = frames[cam].rgb[k], frames[cam].depth_m[k], frames[cam].seg[k]
+            depth, seg = frames[cam].depth_m[k], frames[cam].seg[k]
             hit, z = raycast(tmesh, K[cam], T_cw[cam][k], SIZE, SIZE)
             # Pixels where something else (fingers, cabinet) is in front of the object are not the object's.
             occluded = hit & (depth < z - 0.003)
@@ -96,7 +96,9 @@ def test_mid_motion_wrist_view_sees_the_grasped_object(rendered, object_dir):
     k = list(picks).index("carry")
     seg = frames["wrist"].seg[k]
     assert (seg == LABEL_OBJECT).sum() > 50
-    mesh = load_object(object_dir).load_mesh().apply_transform(np.asarray(traj["T_world_obj"].iloc[picks["carry"]]))
+    mesh = (
+        load_object(object_dir).load_mesh().apply_transform(np.asarray(traj["T_world_obj"].iloc[picks["carry"]]))
+    )
     hit, _ = raycast(o3d_mesh(mesh), K["wrist"], T_cw["wrist"][k], SIZE, SIZE)
     sim = seg == LABEL_OBJECT
     assert (hit & sim).sum() / sim.sum() > 0.9  # every visible object pixel is explained by the posed mesh

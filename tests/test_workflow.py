@@ -15,7 +15,9 @@ pytestmark = pytest.mark.slow
 
 def job_counts(dry_run_output: str) -> dict[str, int]:
     table = dry_run_output.split("Job stats:")[1]
-    return {m.group(1): int(m.group(2)) for m in re.finditer(r"^(\w+)\s+(\d+)$", table, re.M) if m.group(1) != "total"}
+    return {
+        m.group(1): int(m.group(2)) for m in re.finditer(r"^(\w+)\s+(\d+)$", table, re.M) if m.group(1) != "total"
+    }
 
 
 def test_dry_run_lists_the_expected_jobs(workflow_run):
@@ -48,7 +50,7 @@ def test_episode_folder_follows_the_contract(workflow_run):
         assert (f.seg == LABEL_ROBOT).any() and (f.seg == LABEL_OBJECT).any()
     closed = ep.trajectory["gripper_closed"].to_numpy()
     onset, release = np.flatnonzero(closed)[[0, -1]]
-    assert 0 < onset < release < T - 1 and closed[onset:release + 1].all()  # one grasp interval
+    assert 0 < onset < release < T - 1 and closed[onset : release + 1].all()  # one grasp interval
     T_obj = ep.matrices("T_world_obj")
     assert np.linalg.norm(T_obj[-1, :3, 3] - T_obj[0, :3, 3]) > 0.2  # the object was carried away
     assert np.abs(T_obj[:onset, :3, 3] - T_obj[0, :3, 3]).max() < 0.002  # static before the grasp
@@ -96,10 +98,16 @@ def test_default_config_dry_run_lists_the_default_jobs(tmp_path):
     shutil.copy(REPO / "config.yaml", tmp_path / "config.yaml")
     out = run_snakemake(tmp_path, "-n")
     cfg = yaml.safe_load((REPO / "config.yaml").read_text())
-    n_objects = len(cfg["objects"]["robosuite_assets"]) + len(cfg["objects"]["procedural"]["categories"]) * cfg[
-        "objects"]["procedural"]["per_category"]
-    assert job_counts(out.stdout + out.stderr) == {"objects": n_objects, "object_library": 1,
-                                                   "episode": len(cfg["episodes"]), "all": 1}
+    n_objects = (
+        len(cfg["objects"]["robosuite_assets"])
+        + len(cfg["objects"]["procedural"]["categories"]) * cfg["objects"]["procedural"]["per_category"]
+    )
+    assert job_counts(out.stdout + out.stderr) == {
+        "objects": n_objects,
+        "object_library": 1,
+        "episode": len(cfg["episodes"]),
+        "all": 1,
+    }
 
 
 def test_bad_config_stops_the_workflow_naming_the_key(tmp_path):

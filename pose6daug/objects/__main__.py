@@ -1,7 +1,7 @@
 """Object library stage (rules ``objects`` and ``object_library``).
 
-    python -m pose6daug.objects build --spec '{"id": "can_0", ...}' --out results/objects/can_0
-    python -m pose6daug.objects sheet --out-json results/objects/library.json --out-png sheet.png DIR [DIR ...]
+python -m pose6daug.objects build --spec '{"id": "can_0", ...}' --out results/objects/can_0
+python -m pose6daug.objects sheet --out-json results/objects/library.json --out-png sheet.png DIR [DIR ...]
 """
 
 from __future__ import annotations
@@ -52,15 +52,27 @@ def main(argv=None) -> int:
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s %(levelname)s %(message)s")
     if args.cmd == "build":
         info = build_object(json.loads(args.spec), args.out)
-        log.info("built %s: %s, %s, dims %s m, mass %.3f kg, drop test %s", info["id"], info["category"],
-                 info["split"], np.round(info["dims_m"], 3).tolist(), info["physics"]["mass_kg"], info["drop_test"])
+        log.info(
+            "built %s: %s, %s, dims %s m, mass %.3f kg, drop test %s",
+            info["id"],
+            info["category"],
+            info["split"],
+            np.round(info["dims_m"], 3).tolist(),
+            info["physics"]["mass_kg"],
+            info["drop_test"],
+        )
     else:
         dirs = [Path(d) for d in args.dirs]
         index = {}
         for d in dirs:
             info = load_object(d)
-            index[info.id] = {"dir": str(d), "category": info.category, "split": info.split,
-                              "dims_m": info.dims_m.tolist(), "mass_kg": info.mass_kg}
+            index[info.id] = {
+                "dir": str(d),
+                "category": info.category,
+                "split": info.split,
+                "dims_m": info.dims_m.tolist(),
+                "mass_kg": info.mass_kg,
+            }
         sheet = contact_sheet(dirs)
         tmp = Path(args.out_png).with_name(f".{Path(args.out_png).name}.tmp.png")
         sheet.save(tmp)

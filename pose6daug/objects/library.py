@@ -38,10 +38,13 @@ def library_specs(objects_cfg: dict) -> dict[str, dict]:
     specs: dict[str, dict] = {}
     for name in objects_cfg["robosuite_assets"]:
         if name not in ROBOSUITE_ASSETS:
-            raise ValueError(f"objects.robosuite_assets: unknown asset {name!r}; known: {sorted(ROBOSUITE_ASSETS)}")
+            raise ValueError(
+                f"objects.robosuite_assets: unknown asset {name!r}; known: {sorted(ROBOSUITE_ASSETS)}"
+            )
         a = ROBOSUITE_ASSETS[name]
-        specs[f"rs_{name}"] = dict(id=f"rs_{name}", source="robosuite", asset=name, category=a["category"],
-                                   split=a["split"], **phys)
+        specs[f"rs_{name}"] = dict(
+            id=f"rs_{name}", source="robosuite", asset=name, category=a["category"], split=a["split"], **phys
+        )
     proc = objects_cfg["procedural"]
     n, n_ood = proc["per_category"], proc["ood_per_category"]
     if n_ood > n:
@@ -49,8 +52,14 @@ def library_specs(objects_cfg: dict) -> dict[str, dict]:
     for category in proc["categories"]:
         for k in range(n):
             obj_id = f"{category}_{k}"
-            specs[obj_id] = dict(id=obj_id, source="procedural", category=category,
-                                 split="ood" if k >= n - n_ood else "id", seed=int(proc["seed"]) * 1000 + k, **phys)
+            specs[obj_id] = dict(
+                id=obj_id,
+                source="procedural",
+                category=category,
+                split="ood" if k >= n - n_ood else "id",
+                seed=int(proc["seed"]) * 1000 + k,
+                **phys,
+            )
     return specs
 
 
@@ -103,7 +112,7 @@ def object_xml(obj_id: str, dims: np.ndarray, physics: dict) -> str:
     <body>
       <body name="object">
         <geom name="visual" type="mesh" mesh="mesh" material="mat" contype="0" conaffinity="0" group="1"/>
-        <geom name="collision" type="mesh" mesh="mesh" mass="{physics['mass_kg']:.6g}" friction="{fr}" condim="6"
+        <geom name="collision" type="mesh" mesh="mesh" mass="{physics["mass_kg"]:.6g}" friction="{fr}" condim="6"
               solref="0.01 1" solimp="0.95 0.99 0.001" group="0" rgba="0.5 0.5 0.5 1"/>
       </body>
       <site name="bottom_site" pos="0 0 0" size="0.002" rgba="0 0 0 0"/>
@@ -143,8 +152,11 @@ def build_object(spec: dict, out_dir: str | os.PathLike) -> dict:
         source = {"kind": "robosuite_asset", "asset": spec["asset"], **source}
     elif spec["source"] == "procedural":
         mesh, texture = procedural.generate(spec["category"], spec["split"], spec["seed"])
-        source = {"kind": "procedural", "generator": f"pose6daug.objects.procedural:{spec['category']}",
-                  "seed": spec["seed"]}
+        source = {
+            "kind": "procedural",
+            "generator": f"pose6daug.objects.procedural:{spec['category']}",
+            "seed": spec["seed"],
+        }
     else:
         raise ValueError(f"object {spec['id']}: unknown source {spec['source']!r}")
     mesh, T_canon_mesh = canonicalise(mesh)
@@ -210,5 +222,12 @@ def load_object(obj_dir: str | os.PathLike) -> ObjectInfo:
     T = np.asarray(info["T_body_canon"], float)
     if T.shape != (4, 4):
         raise ValueError(f"{obj_dir / 'info.json'}: field 'T_body_canon' must be 4x4, got shape {T.shape}")
-    return ObjectInfo(obj_dir, info["id"], info["category"], info["split"], np.asarray(info["dims_m"], float), T,
-                      float(info["physics"]["mass_kg"]))
+    return ObjectInfo(
+        obj_dir,
+        info["id"],
+        info["category"],
+        info["split"],
+        np.asarray(info["dims_m"], float),
+        T,
+        float(info["physics"]["mass_kg"]),
+    )

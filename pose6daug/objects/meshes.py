@@ -48,8 +48,9 @@ def _disk(r: float, z: float, n: int, up: bool, uv_centre: tuple[float, float], 
     return TexturedMesh(vertices, faces if up else faces[:, ::-1], uv)
 
 
-def revolve(radius: np.ndarray, z: np.ndarray, segments: int = 48, cap_bottom: bool = True,
-            cap_top: bool = True) -> TexturedMesh:
+def revolve(
+    radius: np.ndarray, z: np.ndarray, segments: int = 48, cap_bottom: bool = True, cap_top: bool = True
+) -> TexturedMesh:
     """Surface of revolution about z of the profile ``(radius[i], z[i])`` (bottom to top), with cylindrical UVs."""
     radius, z = np.asarray(radius, float), np.asarray(z, float)
     theta = np.linspace(0.0, 2 * np.pi, segments + 1)  # duplicated seam column carries u = 1
@@ -93,8 +94,9 @@ def box(size_x: float, size_y: float, size_z: float) -> TexturedMesh:
     return concatenate(parts)
 
 
-def torus_arc(major: float, minor: float, centre: np.ndarray, arc: float = np.pi, n_major: int = 16,
-              n_minor: int = 10) -> TexturedMesh:
+def torus_arc(
+    major: float, minor: float, centre: np.ndarray, arc: float = np.pi, n_major: int = 16, n_minor: int = 10
+) -> TexturedMesh:
     """Part of a torus in the x-z plane (a mug handle), textured with the cap colour."""
     a = np.linspace(-arc / 2, arc / 2, n_major)
     b = np.linspace(0.0, 2 * np.pi, n_minor, endpoint=False)

@@ -18,7 +18,9 @@ CATEGORIES = ("bottle", "can", "box", "jar", "cup", "fruit")
 # Palettes: in-distribution objects are saturated, held-out ones pastel or dark, with other patterns.
 _PALETTE = {
     "id": np.array([[200, 30, 30], [30, 90, 200], [30, 160, 60], [230, 180, 20], [220, 100, 20], [140, 40, 160]]),
-    "ood": np.array([[250, 190, 200], [170, 220, 230], [60, 60, 70], [200, 230, 170], [120, 80, 50], [235, 235, 220]]),
+    "ood": np.array(
+        [[250, 190, 200], [170, 220, 230], [60, 60, 70], [200, 230, 170], [120, 80, 50], [235, 235, 220]]
+    ),
 }
 
 
@@ -36,7 +38,9 @@ def _texture(rng: np.random.Generator, split: str, pattern: str) -> np.ndarray:
         hi = lo + rng.uniform(0.2, 0.35)
         band = (y > lo) & (y < hi)
         img[band] = accent
-        marks = band & (np.sin(x * rng.integers(12, 30) * np.pi) > 0.6) & (np.abs(y - (lo + hi) / 2) < (hi - lo) / 5)
+        marks = (
+            band & (np.sin(x * rng.integers(12, 30) * np.pi) > 0.6) & (np.abs(y - (lo + hi) / 2) < (hi - lo) / 5)
+        )
         img[marks] = 0.4 * accent
     elif pattern == "stripes":
         freq = rng.integers(3, 8)
@@ -96,10 +100,10 @@ def _can(rng, split):
 
 def _box(rng, split):
     if split == "id":
-        w, l, h = rng.uniform(0.05, 0.065), rng.uniform(0.08, 0.11), rng.uniform(0.11, 0.17)
+        w, length, h = rng.uniform(0.05, 0.065), rng.uniform(0.08, 0.11), rng.uniform(0.11, 0.17)
     else:  # squat, near-cubic
-        w, l, h = rng.uniform(0.055, 0.065), rng.uniform(0.06, 0.075), rng.uniform(0.06, 0.08)
-    return box(w, l, h), ("band" if split == "id" else "dots")
+        w, length, h = rng.uniform(0.055, 0.065), rng.uniform(0.06, 0.075), rng.uniform(0.06, 0.08)
+    return box(w, length, h), ("band" if split == "id" else "dots")
 
 
 def _jar(rng, split):

@@ -5,6 +5,7 @@
 #   results/objects/library.json        index of the library
 #   results/report/object_library.png   contact sheet of the library
 #   results/episodes/{ep}/              source episode: frames (rgb, depth, seg), cameras, trajectory, preview
+#   results/poses/{ep}/                 object pose trajectories (simulator, kinematic), grasp interval, errors
 #   results/logs/{rule}/{wildcards}.log       stderr and stdout of each job
 #   results/benchmarks/{rule}/{wildcards}.tsv  wall time and memory of each job
 #
@@ -22,10 +23,12 @@ configfile: "config.yaml"
 include: "rules/common.smk"
 include: "rules/objects.smk"
 include: "rules/episodes.smk"
+include: "rules/poses.smk"
 
 
 rule all:
     input:
         rules.object_library.output.index,
         expand("results/episodes/{ep}", ep=EPISODES),
+        expand("results/poses/{ep}", ep=EPISODES),
     default_target: True

@@ -162,6 +162,7 @@ def record_episode(spec: dict, object_dir: str, out_dir: str) -> dict:
         "T_body_canon": info.T_body_canon.tolist(),
         "object_dims_m": info.dims_m.tolist(),
         "segmentation_labels": {"background": 0, "robot": 1, "object": 2, "fixture": 3},
+        "supports": scene.supports(),
         "software": {
             "pose6daug": pose6daug.__version__,
             "robosuite": __import__("robosuite").__version__,

@@ -68,6 +68,9 @@ class SceneParams:
             setattr(p, k, tuple(v) if isinstance(v, list) else v)
         return p
 
+    def supports(self) -> list[dict]:
+        return _supports(self)
+
     @property
     def interior_lo_hi(self) -> tuple[np.ndarray, np.ndarray]:
         """Axis-aligned cabinet interior (world): lower and upper corners."""
@@ -75,6 +78,21 @@ class SceneParams:
         z0 = self.counter_height + self.cabinet_wall
         lo = np.array([self.cabinet_open_x, self.cabinet_y - w / 2, z0])
         return lo, lo + np.array([d, w, h])
+
+
+def _supports(p: "SceneParams") -> list[dict]:
+    """Horizontal support surfaces (world): the counter top and the cabinet floor."""
+    cx, cy, _ = p.counter_size
+    lo, hi = p.interior_lo_hi
+    return [
+        {"name": "counter", "x": [-cx / 2, cx / 2], "y": [-cy / 2, cy / 2], "z": p.counter_height},
+        {
+            "name": "cabinet_floor",
+            "x": [float(lo[0]), float(hi[0])],
+            "y": [float(lo[1]), float(hi[1])],
+            "z": float(lo[2]),
+        },
+    ]
 
 
 def quat_wxyz_look_at(pos, lookat) -> np.ndarray:

@@ -1,0 +1,203 @@
+"""Object 6D pose trajectories of a source episode (rule ``poses``, DESIGN.md section 4.1).
+
+Two trajectories of ``T_world_obj (T, 4, 4)``:
+
+* ``sim``: the simulator's truth, as recorded;
+* ``kinematic``: rigid coupling, which needs no simulator: the grasp interval comes from the gripper state, the
+  object is static at its initial pose before the grasp, follows ``T_world_eef(t) @ T_eef_obj`` while grasped (with
+  ``T_eef_obj`` taken at grasp onset), and rests after release where it was let go, re-seated on the support below
+  it when the episode records its support surfaces.
+
+The per-frame error of the kinematic trajectory against the truth is reported in millimetres and degrees.
+
+    python -m pose6daug.poses --episode results/episodes/ep000 --out results/poses/ep000
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import sys
+
+import numpy as np
+
+from pose6daug.geometry import inv_T, rotation_angle_deg
+
+log = logging.getLogger("pose6daug.poses")
+
+
+def grasp_interval(gripper_closed: np.ndarray, opening_m: np.ndarray, settle_m: float = 5e-4) -> tuple[int, int]:
+    """``(onset, release)`` frame indices from the gripper state.
+
+    Onset: the first frame after the close command at which the fingers have stopped closing (they hold the
+    object).  Release: the first frame after onset at which the open command is given.  The object is coupled to
+    the hand on frames ``onset <= t < release``.
+    """
+    closed = np.asarray(gripper_closed, bool)
+    if not closed.any():
+        raise ValueError("the gripper never closes: no grasp in this episode")
+    start = int(np.argmax(closed))
+    opening = np.asarray(opening_m, float)
+    onset = start
+    for t in range(start + 1, len(opening)):
+        if not closed[t]:
+            break
+        onset = t
+        if abs(opening[t] - opening[t - 1]) < settle_m:
+            break
+    after = np.flatnonzero(~closed[onset:])
+    release = onset + int(after[0]) if len(after) else len(closed)
+    return onset, release
+
+
+def seat_on_support(
+    T_world_obj: np.ndarray, vertices_obj: np.ndarray, supports: list[dict], level_below_deg: float = 15.0
+) -> np.ndarray:
+    """Where a released object comes to rest: levelled (if it was held within ``level_below_deg`` of upright, it
+    lands on its base, keeping its heading) and moved vertically so that its lowest point rests on the highest
+    support below it.
+
+    ``supports``: axis-aligned rectangles ``{"x": [lo, hi], "y": [lo, hi], "z": height}`` in the world.
+    """
+    T_world_obj = T_world_obj.copy()
+    R = T_world_obj[:3, :3]
+    if np.rad2deg(np.arccos(np.clip(R[2, 2], -1.0, 1.0))) < level_below_deg:
+        base = T_world_obj[:3, 3].copy()  # the canonical origin: the centre of the base
+        heading = np.arctan2(R[1, 0], R[0, 0])
+        c, s = np.cos(heading), np.sin(heading)
+        T_world_obj[:3, :3] = [[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]
+        T_world_obj[:3, 3] = base
+    p = vertices_obj @ T_world_obj[:3, :3].T + T_world_obj[:3, 3]
+    lowest = p[:, 2].min()
+    cx, cy = p[:, 0].mean(), p[:, 1].mean()
+    under = [
+        s["z"]
+        for s in supports
+        if s["x"][0] <= cx <= s["x"][1] and s["y"][0] <= cy <= s["y"][1] and s["z"] <= lowest + 0.02
+    ]
+    if not under:
+        return T_world_obj
+    T = T_world_obj.copy()
+    T[2, 3] += max(under) - lowest
+    return T
+
+
+def kinematic_trajectory(
+    T_world_eef: np.ndarray,
+    T_world_obj0: np.ndarray,
+    onset: int,
+    release: int,
+    vertices_obj: np.ndarray | None = None,
+    supports: list[dict] | None = None,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Rigid-coupling trajectory ``(T, 4, 4)`` and ``T_eef_obj (4, 4)`` from the hand trajectory and initial pose."""
+    T = len(T_world_eef)
+    T_eef_obj = inv_T(T_world_eef[onset]) @ T_world_obj0
+    out = np.empty((T, 4, 4))
+    out[:onset] = T_world_obj0
+    out[onset:release] = T_world_eef[onset:release] @ T_eef_obj
+    if release < T:
+        rest = T_world_eef[release] @ T_eef_obj
+        if vertices_obj is not None and supports:
+            rest = seat_on_support(rest, vertices_obj, supports)
+        out[release:] = rest
+    return out, T_eef_obj
+
+
+def pose_errors(T_est: np.ndarray, T_ref: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Per-frame translation error (mm) and rotation error (degrees) of ``T_est`` against ``T_ref``."""
+    trans_mm = 1000.0 * np.linalg.norm(T_est[:, :3, 3] - T_ref[:, :3, 3], axis=1)
+    return trans_mm, rotation_angle_deg(T_est[:, :3, :3], T_ref[:, :3, :3])
+
+
+def compute_poses(ep) -> dict:
+    """Both trajectories, the grasp interval and the errors of an episode (``pose6daug.episode_io.Episode``)."""
+    import trimesh
+
+    traj = ep.trajectory
+    T_sim = ep.matrices("T_world_obj")
+    T_eef = ep.matrices("T_world_eef")
+    onset, release = grasp_interval(traj["gripper_closed"].to_numpy(), traj["gripper_opening_m"].to_numpy())
+    mesh = trimesh.load(ep.dir / "object_mesh.glb", force="mesh", process=False)
+    T_kin, T_eef_obj = kinematic_trajectory(
+        T_eef, T_sim[0], onset, release, np.asarray(mesh.vertices), ep.meta.get("supports")
+    )
+    err_mm, err_deg = pose_errors(T_kin, T_sim)
+    return {
+        "T_world_obj_sim": T_sim,
+        "T_world_obj_kinematic": T_kin,
+        "T_eef_obj": T_eef_obj,
+        "grasp": np.array([onset, release]),
+        "error_mm": err_mm,
+        "error_deg": err_deg,
+    }
+
+
+def write_poses(out_dir, poses: dict, episode: str) -> dict:
+    from pose6daug.io_utils import atomic_dir, write_json
+
+    onset, release = (int(v) for v in poses["grasp"])
+    grasped = slice(onset, release)
+    summary = {
+        "episode": episode,
+        "grasp_onset": onset,
+        "release": release,
+        "n_frames": len(poses["error_mm"]),
+        "error_mm": {
+            "mean": float(poses["error_mm"].mean()),
+            "max": float(poses["error_mm"].max()),
+            "grasped_max": float(poses["error_mm"][grasped].max()),
+        },
+        "error_deg": {
+            "mean": float(poses["error_deg"].mean()),
+            "max": float(poses["error_deg"].max()),
+            "grasped_max": float(poses["error_deg"][grasped].max()),
+        },
+    }
+    with atomic_dir(out_dir) as tmp:
+        np.savez(tmp / "poses.npz", **poses)
+        write_json(tmp / "poses.json", summary)
+    return summary
+
+
+def load_poses(poses_dir, source: str = "kinematic") -> tuple[np.ndarray, tuple[int, int]]:
+    """``T_world_obj (T, 4, 4)`` of the chosen source (``kinematic`` or ``sim``) and the grasp interval."""
+    from pathlib import Path
+
+    path = Path(poses_dir) / "poses.npz"
+    key = {"kinematic": "T_world_obj_kinematic", "sim": "T_world_obj_sim"}.get(source)
+    if key is None:
+        raise ValueError(f"pose source must be 'kinematic' or 'sim'. Got {source!r}")
+    with np.load(path) as z:
+        T = z[key]
+        if not np.all(np.isfinite(T)):
+            raise ValueError(f"{path}: array {key!r} holds non-finite values")
+        onset, release = (int(v) for v in z["grasp"])
+    return T, (onset, release)
+
+
+def main(argv=None) -> int:
+    from pose6daug.episode_io import load_episode
+
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--episode", required=True, help="source episode folder")
+    ap.add_argument("--out", required=True)
+    args = ap.parse_args(argv)
+    logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s %(levelname)s %(message)s")
+    ep = load_episode(args.episode, frames=False)
+    summary = write_poses(args.out, compute_poses(ep), ep.meta["episode"])
+    log.info(
+        "%s: grasp frames %d-%d, kinematic vs simulator: mean %.1f mm / %.2f deg, max %.1f mm / %.2f deg",
+        args.episode,
+        summary["grasp_onset"],
+        summary["release"],
+        summary["error_mm"]["mean"],
+        summary["error_deg"]["mean"],
+        summary["error_mm"]["max"],
+        summary["error_deg"]["max"],
+    )
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

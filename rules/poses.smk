@@ -1,0 +1,19 @@
+rule poses:
+    """The object's 6D pose trajectory of a source episode: simulator truth and kinematic rigid coupling, the grasp
+    interval, and the error of one against the other (computed once, shared by every target and seed)."""
+    input:
+        ep=rules.episode.output.ep,
+    output:
+        poses=directory("results/poses/{ep}"),
+    log:
+        "results/logs/poses/{ep}.log",
+    benchmark:
+        "results/benchmarks/poses/{ep}.tsv"
+    threads: 1
+    resources:
+        mem_mb=1000,
+        runtime=5,
+    conda:
+        "../envs/sim.yaml"
+    shell:
+        "python -m pose6daug.poses --episode {input.ep} --out {output.poses} > {log} 2>&1"

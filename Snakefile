@@ -6,6 +6,7 @@
 #   results/report/object_library.png   contact sheet of the library
 #   results/episodes/{ep}/              source episode: frames (rgb, depth, seg), cameras, trajectory, preview
 #   results/poses/{ep}/                 object pose trajectories (simulator, kinematic), grasp interval, errors
+#   results/plates/{ep}/                background plates: the object erased and filled, per camera
 #   results/logs/{rule}/{wildcards}.log       stderr and stdout of each job
 #   results/benchmarks/{rule}/{wildcards}.tsv  wall time and memory of each job
 #
@@ -24,6 +25,7 @@ include: "rules/common.smk"
 include: "rules/objects.smk"
 include: "rules/episodes.smk"
 include: "rules/poses.smk"
+include: "rules/plates.smk"
 
 
 rule all:
@@ -31,4 +33,5 @@ rule all:
         rules.object_library.output.index,
         expand("results/episodes/{ep}", ep=EPISODES),
         expand("results/poses/{ep}", ep=EPISODES),
+        expand("results/plates/{ep}", ep=EPISODES),
     default_target: True

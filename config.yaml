@@ -24,6 +24,10 @@ render:
   shadows: true
   reflections: false
 
+plates:
+  dilate_px: 3
+  reprojection_frames: 4
+
 # Source episodes: id -> library object and scene seed.
 episodes:
   ep000: {object: rs_can, seed: 0}

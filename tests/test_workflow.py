@@ -26,6 +26,7 @@ def test_dry_run_lists_the_expected_jobs(workflow_run):
         "object_library": 1,
         "episode": 1,
         "poses": 1,
+        "plates": 1,
         "all": 1,
     }
 
@@ -41,7 +42,7 @@ def test_new_episode_schedules_only_its_job(workflow_run, tmp_path):
     extra = tmp_path / "more.yaml"
     extra.write_text(yaml.safe_dump(cfg))
     out = run_snakemake(workflow_run["dir"], "-n", "--configfile", str(extra))
-    assert job_counts(out.stdout + out.stderr) == {"episode": 1, "poses": 1, "all": 1}
+    assert job_counts(out.stdout + out.stderr) == {"episode": 1, "poses": 1, "plates": 1, "all": 1}
 
 
 def test_episode_folder_follows_the_contract(workflow_run):
@@ -113,6 +114,7 @@ def test_default_config_dry_run_lists_the_default_jobs(tmp_path):
         "object_library": 1,
         "episode": len(cfg["episodes"]),
         "poses": len(cfg["episodes"]),
+        "plates": len(cfg["episodes"]),
         "all": 1,
     }
 

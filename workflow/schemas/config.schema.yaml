@@ -92,6 +92,24 @@ properties:
         default: [left, right, wrist]
       shadows: {type: boolean, default: true, description: Shadow maps (about 2x the cost on a software renderer).}
       reflections: {type: boolean, default: false, description: Mirror reflections of reflective materials.}
+  plates:
+    type: object
+    description: Background plates (rule plates).
+    additionalProperties: false
+    default: {}
+    properties:
+      dilate_px:
+        type: integer
+        minimum: 0
+        maximum: 50
+        default: 3
+        description: Dilation of the object mask before erasing (pixels).
+      reprojection_frames:
+        type: integer
+        minimum: 1
+        maximum: 100
+        default: 4
+        description: Frames per view used as reprojection sources for a frame (besides the same frame of the other views).
   episodes:
     type: object
     description: Source episodes by id; each names a library object and a scene seed.

@@ -1,0 +1,243 @@
+"""Background plates (rule ``plates``, DESIGN.md section 4.4): every camera and frame with the source object erased
+(its mask, dilated) and the hole filled, computed once per episode.
+
+Fill order, each method only where the previous ones left a hole:
+
+1. ``temporal``: the same pixel of the same (fixed) camera in the nearest frame where it shows the scene, neither
+   the object nor the robot; the object moves away, so the counter behind it appears;
+2. ``reprojection``: scene pixels (not object, not robot) of other frames and other views, lifted to 3D with their
+   depth and the camera poses, projected into this view with a z-buffer; this is what fills the moving wrist camera;
+3. ``inpaint``: OpenCV's Telea inpainting of what is left.
+
+Per camera ``{cam}.npz`` holds ``rgb (T,H,W,3)``, ``depth (T,H,W)``, ``hole (T,H,W)`` and ``method (T,H,W)`` (0 kept,
+1 temporal, 2 reprojection, 3 inpaint); ``plates.json`` the share of hole pixels each method filled.
+
+    python -m pose6daug.plates --episode results/episodes/ep000 --out results/plates/ep000
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import sys
+
+import numpy as np
+
+from pose6daug.geometry import inv_T
+from pose6daug.render import LABEL_OBJECT, LABEL_ROBOT
+
+log = logging.getLogger("pose6daug.plates")
+KEPT, TEMPORAL, REPROJECTION, INPAINT = 0, 1, 2, 3
+METHODS = {TEMPORAL: "temporal", REPROJECTION: "reprojection", INPAINT: "inpaint"}
+
+
+def hole_masks(seg: np.ndarray, dilate_px: int) -> np.ndarray:
+    """Dilated object masks (T, H, W), without the robot's pixels (the robot stays in the plate)."""
+    import cv2
+
+    kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * dilate_px + 1, 2 * dilate_px + 1))
+    obj = (seg == LABEL_OBJECT).astype(np.uint8)
+    dil = np.stack([cv2.dilate(m, kernel) for m in obj]).astype(bool)
+    return dil & (seg != LABEL_ROBOT)
+
+
+def nearest_clean_frame(clean: np.ndarray) -> np.ndarray:
+    """For every (t, pixel), the index of the nearest frame in time where the pixel is clean, or -1 (T, H, W)."""
+    T = clean.shape[0]
+    idx = np.arange(T)[:, None, None]
+    prev = np.where(clean, idx, -1)
+    prev = np.maximum.accumulate(prev, axis=0)
+    nxt = np.where(clean, idx, T + T)
+    nxt = np.minimum.accumulate(nxt[::-1], axis=0)[::-1]
+    d_prev = np.where(prev >= 0, idx - prev, np.iinfo(np.int64).max)
+    d_next = np.where(nxt < T, nxt - idx, np.iinfo(np.int64).max)
+    out = np.where(d_prev <= d_next, prev, nxt)
+    return np.where((prev < 0) & (nxt >= T), -1, out)
+
+
+def fill_temporal(rgb, depth, hole, clean):
+    """Fill holes of a fixed camera from the nearest clean frame of the same pixel; returns the filled mask."""
+    src = nearest_clean_frame(clean)
+    t, y, x = np.nonzero(hole & (src >= 0))
+    s = src[t, y, x]
+    rgb[t, y, x] = rgb[s, y, x]
+    depth[t, y, x] = depth[s, y, x]
+    filled = np.zeros_like(hole)
+    filled[t, y, x] = True
+    return filled
+
+
+def densify(cbuf: np.ndarray, zbuf: np.ndarray, iterations: int = 2) -> tuple[np.ndarray, np.ndarray]:
+    """Close the gaps between splatted points: an empty pixel takes the nearest (smallest-depth) of its 8
+    neighbours, ``iterations`` times (points from a farther view are sparser than this view's pixels)."""
+    h, w = zbuf.shape
+    for _ in range(iterations):
+        zp = np.pad(zbuf, 1, constant_values=np.inf)
+        cp = np.pad(cbuf, ((1, 1), (1, 1), (0, 0)))
+        shifts = [(dy, dx) for dy in (0, 1, 2) for dx in (0, 1, 2) if (dy, dx) != (1, 1)]
+        zs = np.stack([zp[dy : dy + h, dx : dx + w] for dy, dx in shifts])
+        k = np.argmin(zs, axis=0)
+        zmin = np.take_along_axis(zs, k[None], 0)[0]
+        empty = ~np.isfinite(zbuf) & np.isfinite(zmin)
+        if not empty.any():
+            break
+        cs = np.stack([cp[dy : dy + h, dx : dx + w] for dy, dx in shifts])
+        cmin = np.take_along_axis(cs, k[None, ..., None], 0)[0]
+        zbuf = np.where(empty, zmin, zbuf)
+        cbuf = np.where(empty[..., None], cmin, cbuf)
+    return cbuf, zbuf
+
+
+def splat(points_world, colours, K, T_cam_world, h, w, densify_iterations: int = 2):
+    """Z-buffered projection of coloured world points into one view: (rgb, depth, hit) images."""
+    p = points_world @ T_cam_world[:3, :3].T + T_cam_world[:3, 3]
+    front = p[:, 2] > 1e-3
+    p, colours = p[front], colours[front]
+    u = np.rint(p[:, 0] / p[:, 2] * K[0, 0] + K[0, 2]).astype(np.int64)
+    v = np.rint(p[:, 1] / p[:, 2] * K[1, 1] + K[1, 2]).astype(np.int64)
+    ok = (u >= 0) & (u < w) & (v >= 0) & (v < h)
+    u, v, z, colours = u[ok], v[ok], p[ok, 2], colours[ok]
+    order = np.argsort(-z)  # far first, so nearer points overwrite
+    flat = v[order] * w + u[order]
+    zbuf = np.full(h * w, np.inf, np.float32)
+    cbuf = np.zeros((h * w, 3), np.uint8)
+    zbuf[flat] = z[order]
+    cbuf[flat] = colours[order]
+    cbuf, zbuf = densify(cbuf.reshape(h, w, 3), zbuf.reshape(h, w), densify_iterations)
+    return cbuf, zbuf, np.isfinite(zbuf)
+
+
+def unproject(depth, K, T_cam_world, mask):
+    """World points (N, 3) of the pixels in ``mask``."""
+    v, u = np.nonzero(mask)
+    z = depth[v, u].astype(np.float64)
+    p_cam = np.stack([(u - K[0, 2]) / K[0, 0] * z, (v - K[1, 2]) / K[1, 1] * z, z], 1)
+    T = inv_T(T_cam_world)
+    return p_cam @ T[:3, :3].T + T[:3, 3]
+
+
+def support_depth_limit(K, T_cam_world, supports: list[dict], h: int, w: int) -> np.ndarray:
+    """Per pixel, the camera-frame depth at which its ray meets the first support surface (inf if none).
+
+    Nothing behind a support can be seen through it: a splat farther than this comes from a surface that the
+    support hides (the floor under the counter), whose occluder merely left no splat of its own here.
+    """
+    v, u = np.mgrid[0:h, 0:w]
+    d_cam = np.stack([(u - K[0, 2]) / K[0, 0], (v - K[1, 2]) / K[1, 1], np.ones((h, w))], -1)
+    T = inv_T(T_cam_world)
+    d = d_cam @ T[:3, :3].T  # world direction per unit camera depth
+    o = T[:3, 3]
+    limit = np.full((h, w), np.inf)
+    for s in supports:
+        with np.errstate(divide="ignore", invalid="ignore"):
+            z = (s["z"] - o[2]) / d[..., 2]
+        p = o + d * z[..., None]
+        inside = (z > 0) & (p[..., 0] >= s["x"][0]) & (p[..., 0] <= s["x"][1])
+        inside &= (p[..., 1] >= s["y"][0]) & (p[..., 1] <= s["y"][1])
+        limit = np.where(inside, np.minimum(limit, z), limit)
+    return limit
+
+
+def reprojection_sources(t: int, T: int, cams: list[str], cam: str, per_view: int) -> list[tuple[str, int]]:
+    """Source (camera, frame) pairs for filling frame ``t`` of ``cam``: the same frame of the other views, and frames
+    far from ``t`` (where the object was elsewhere) of every view."""
+    far = np.unique(np.linspace(0, T - 1, per_view).round().astype(int))
+    far = sorted(far, key=lambda s: -abs(s - t))[:per_view]
+    out = [(c, t) for c in cams if c != cam]
+    out += [(c, int(s)) for c in cams for s in far if s != t]
+    return out
+
+
+def compute_plates(ep, dilate_px: int = 3, reprojection_frames: int = 4, max_depth_m: float = 10.0) -> dict:
+    """Plates of every camera of an episode (``pose6daug.episode_io.Episode`` with frames)."""
+    import cv2
+
+    cams = ep.cameras
+    T = ep.n_frames
+    H, W = ep.meta["image_size"]
+    out, stats = {}, {}
+    clean = {
+        c: (ep.frames[c].seg != LABEL_OBJECT)
+        & (ep.frames[c].seg != LABEL_ROBOT)
+        & (ep.frames[c].depth_m < max_depth_m)
+        for c in cams
+    }
+    for c in cams:
+        f = ep.frames[c]
+        rgb, depth = f.rgb.copy(), f.depth_m.copy()
+        hole = hole_masks(f.seg, dilate_px)
+        clean_c = clean[c] & ~hole
+        method = np.zeros((T, H, W), np.uint8)
+        fixed = np.allclose(ep.T_cam_world[c], ep.T_cam_world[c][0], atol=1e-9)
+        todo = hole.copy()
+        if fixed:
+            filled = fill_temporal(rgb, depth, todo, clean_c)
+            method[filled] = TEMPORAL
+            todo &= ~filled
+        supports = ep.meta.get("supports", [])
+        for t in np.flatnonzero(todo.any(axis=(1, 2))):
+            limit = support_depth_limit(ep.K[c], ep.T_cam_world[c][t], supports, H, W) + 0.01
+            for sc, st in reprojection_sources(int(t), T, cams, c, reprojection_frames):
+                src_mask = clean[sc][st] & ~hole_masks(ep.frames[sc].seg[st : st + 1], dilate_px)[0]
+                pts = unproject(ep.frames[sc].depth_m[st], ep.K[sc], ep.T_cam_world[sc][st], src_mask)
+                col = ep.frames[sc].rgb[st][src_mask]
+                c_img, z_img, hit = splat(pts, col, ep.K[c], ep.T_cam_world[c][t], H, W)
+                take = todo[t] & hit & (z_img <= limit)
+                rgb[t][take] = c_img[take]
+                depth[t][take] = z_img[take]
+                method[t][take] = REPROJECTION
+                todo[t] &= ~take
+                if not todo[t].any():
+                    break
+        for t in np.flatnonzero(todo.any(axis=(1, 2))):
+            m = todo[t].astype(np.uint8)
+            rgb[t] = cv2.inpaint(rgb[t], m, 3, cv2.INPAINT_TELEA)
+            depth[t] = cv2.inpaint(depth[t].astype(np.float32), m, 3, cv2.INPAINT_TELEA)
+            method[t][todo[t]] = INPAINT
+        n = max(int(hole.sum()), 1)
+        stats[c] = {
+            "hole_pixels": int(hole.sum()),
+            **{name: float((method == k).sum() / n) for k, name in METHODS.items()},
+        }
+        out[c] = {"rgb": rgb, "depth": depth, "hole": hole, "method": method}
+    return {"plates": out, "stats": stats}
+
+
+def write_plates(out_dir, result: dict, episode: str, params: dict) -> None:
+    from pose6daug.io_utils import atomic_dir, write_json
+
+    with atomic_dir(out_dir) as tmp:
+        for c, arrays in result["plates"].items():
+            np.savez_compressed(tmp / f"{c}.npz", **arrays)
+        write_json(tmp / "plates.json", {"episode": episode, "params": params, "fill_share": result["stats"]})
+
+
+def main(argv=None) -> int:
+    from pose6daug.episode_io import load_episode
+
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--episode", required=True)
+    ap.add_argument("--out", required=True)
+    ap.add_argument("--dilate-px", type=int, default=3)
+    ap.add_argument("--reprojection-frames", type=int, default=4)
+    args = ap.parse_args(argv)
+    logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s %(levelname)s %(message)s")
+    ep = load_episode(args.episode)
+    params = {"dilate_px": args.dilate_px, "reprojection_frames": args.reprojection_frames}
+    result = compute_plates(ep, **params)
+    write_plates(args.out, result, ep.meta["episode"], params)
+    for c, s in result["stats"].items():
+        log.info(
+            "%s %s: %d hole pixels; temporal %.1f%%, reprojection %.1f%%, inpaint %.1f%%",
+            args.episode,
+            c,
+            s["hole_pixels"],
+            100 * s["temporal"],
+            100 * s["reprojection"],
+            100 * s["inpaint"],
+        )
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

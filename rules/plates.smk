@@ -1,0 +1,23 @@
+rule plates:
+    """Background plates of a source episode: the object erased in every camera and frame, the hole filled from
+    other frames, then by depth reprojection from other frames and views, then by inpainting (computed once)."""
+    input:
+        ep=rules.episode.output.ep,
+    output:
+        plates=directory("results/plates/{ep}"),
+    params:
+        dilate_px=config["plates"]["dilate_px"],
+        reprojection_frames=config["plates"]["reprojection_frames"],
+    log:
+        "results/logs/plates/{ep}.log",
+    benchmark:
+        "results/benchmarks/plates/{ep}.tsv"
+    threads: 1
+    resources:
+        mem_mb=4000,
+        runtime=10,
+    conda:
+        "../envs/sim.yaml"
+    shell:
+        "python -m pose6daug.plates --episode {input.ep} --out {output.plates}"
+        " --dilate-px {params.dilate_px} --reprojection-frames {params.reprojection_frames} > {log} 2>&1"

@@ -1,0 +1,67 @@
+"""Background plates: untouched outside the hole, and inside it close to the scene rendered without the object."""
+
+import numpy as np
+import pytest
+
+from pose6daug.episode_io import load_episode
+from pose6daug.plates import INPAINT, KEPT, REPROJECTION, TEMPORAL, nearest_clean_frame, splat
+from pose6daug.render import LABEL_OBJECT
+
+pytestmark = pytest.mark.slow
+
+
+def test_nearest_clean_frame_picks_the_closest_in_time():
+    clean = np.array([1, 0, 0, 0, 1, 0], bool)[:, None, None]
+    assert nearest_clean_frame(clean)[:, 0, 0].tolist() == [0, 0, 0, 4, 4, 4]
+    assert nearest_clean_frame(np.zeros((3, 1, 1), bool))[:, 0, 0].tolist() == [-1, -1, -1]
+
+
+def test_splat_keeps_the_nearest_point():
+    K = np.array([[10.0, 0, 2], [0, 10.0, 2], [0, 0, 1]])
+    pts = np.array([[0.0, 0, 2.0], [0.0, 0, 1.0]])
+    rgb, z, hit = splat(
+        pts, np.array([[255, 0, 0], [0, 255, 0]], np.uint8), K, np.eye(4), 5, 5, densify_iterations=0
+    )
+    assert hit[2, 2] and z[2, 2] == pytest.approx(1.0) and rgb[2, 2].tolist() == [0, 255, 0]
+    assert hit.sum() == 1
+
+
+def _render_without_object(wd, ep, frames_idx):
+    from pose6daug.record import render_states
+    from pose6daug.scene import CAMERAS, make_env
+
+    env = make_env(wd / "results" / "objects" / ep.meta["object_id"], seed=0)
+    env.reset()
+    env.step(np.zeros(env.action_dim))
+    states = np.stack(ep.trajectory["sim_state"].to_numpy()[frames_idx]).copy()
+    # Move the object out of every view: the qpos of its free joint follows the robot's in the state vector.
+    env.sim.set_state_from_flattened(states[0])
+    adr = env.sim.model.get_joint_qpos_addr(env.obj.joints[0])[0]
+    states[:, 1 + adr : 1 + adr + 3] = [5.0, 5.0, -5.0]
+    frames, _, _ = render_states(env, states, CAMERAS, *ep.meta["image_size"][::-1])
+    return frames
+
+
+def test_plates_match_the_scene_without_the_object(workflow_run):
+    wd = workflow_run["dir"]
+    ep = load_episode(wd / "results" / "episodes" / "t000")
+    plates = {c: np.load(wd / "results" / "plates" / "t000" / f"{c}.npz") for c in ep.cameras}
+    idx = np.linspace(0, ep.n_frames - 1, 6).round().astype(int)
+    truth = _render_without_object(wd, ep, idx)
+    for c in ep.cameras:
+        p = plates[c]
+        hole, method = p["hole"], p["method"]
+        assert (method[~hole] == KEPT).all() and (method[hole] != KEPT).all()
+        np.testing.assert_array_equal(p["rgb"][~hole], ep.frames[c].rgb[~hole])  # untouched outside the hole
+        assert hole[ep.frames[c].seg == LABEL_OBJECT].all()
+        h = hole[idx]
+        gt = truth[c].rgb.astype(float)
+        err_plate = np.abs(p["rgb"][idx].astype(float) - gt)[h].mean()
+        err_orig = np.abs(ep.frames[c].rgb[idx].astype(float) - gt)[h].mean()
+        assert err_plate < 15 and err_plate < 0.35 * err_orig, (c, err_plate, err_orig)
+    fixed = [c for c in ep.cameras if c != "wrist"]
+    for c in fixed:  # the object moves away, so the fixed views fill almost everything from other frames
+        assert (plates[c]["method"] == TEMPORAL).sum() > 0.9 * plates[c]["hole"].sum()
+    wrist = plates["wrist"]["method"]
+    assert (wrist == TEMPORAL).sum() == 0 and (wrist == REPROJECTION).sum() > 0.8 * (wrist != KEPT).sum()
+    assert ((wrist == INPAINT).sum() + (wrist == REPROJECTION).sum()) == (wrist != KEPT).sum()

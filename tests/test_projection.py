@@ -1,40 +1,18 @@
-"""The camera convention, proved against the simulator: the canonical mesh, posed with ``T_world_obj`` and projected
-with ``K`` and ``T_cam_world``, must cover the simulator's object mask, and its depth must match."""
+"""The camera convention, proved against the simulator: the canonical mesh, posed with ``T_world_obj`` and ray-cast
+(pose6daug.mesh_render) with ``K`` and ``T_cam_world``, must cover the simulator's object mask, and its depth must
+match."""
 
 import numpy as np
-import open3d as o3d
 import pytest
 
 from pose6daug import runtime
-from pose6daug.geometry import inv_T
+from pose6daug.mesh_render import MeshRenderer
 from pose6daug.objects import load_object
 from pose6daug.record import render_states
 from pose6daug.render import LABEL_OBJECT
 from pose6daug.scene import CAMERAS
 
 SIZE = 128
-
-
-def o3d_mesh(mesh) -> o3d.t.geometry.TriangleMesh:
-    m = o3d.t.geometry.TriangleMesh()
-    m.vertex.positions = o3d.core.Tensor(np.asarray(mesh.vertices, np.float32))
-    m.triangle.indices = o3d.core.Tensor(np.asarray(mesh.faces, np.int32))
-    return m
-
-
-def raycast(mesh_world: o3d.t.geometry.TriangleMesh, K: np.ndarray, T_cam_world: np.ndarray, h: int, w: int):
-    """Mask and camera-frame depth of a mesh, casting one ray through each pixel centre (OpenCV convention)."""
-    scene = o3d.t.geometry.RaycastingScene()
-    scene.add_triangles(mesh_world)
-    v, u = np.mgrid[0:h, 0:w]
-    d_cam = np.stack([u, v, np.ones_like(u)], -1).reshape(-1, 3) @ np.linalg.inv(K).T
-    T_world_cam = inv_T(T_cam_world)
-    d_world = d_cam @ T_world_cam[:3, :3].T
-    o_world = np.broadcast_to(T_world_cam[:3, 3], d_world.shape)
-    rays = o3d.core.Tensor(np.concatenate([o_world, d_world], 1).astype(np.float32))
-    t = scene.cast_rays(rays)["t_hit"].numpy().reshape(h, w)
-    hit = np.isfinite(t)
-    return hit, np.where(hit, t, np.nan).astype(np.float32)  # d_cam has z = 1, so t is the z-depth
 
 
 @pytest.fixture(scope="module")
@@ -55,16 +33,15 @@ def rendered(expert_rollout, object_dir):
 
 def test_mesh_projection_matches_simulator_mask_and_depth(rendered, object_dir):
     picks, traj, frames, K, T_cw = rendered
-    mesh = load_object(object_dir).load_mesh()
+    renderer = MeshRenderer(load_object(object_dir).load_mesh())
     checked = {c: 0 for c in CAMERAS}
+    colour_err = []
     ious = []
     for k, frame in enumerate(picks.values()):
         T_world_obj = np.asarray(traj["T_world_obj"].iloc[frame])
-        posed = mesh.copy().apply_transform(T_world_obj)
-        tmesh = o3d_mesh(posed)
         for cam in CAMERAS:
-            depth, seg = frames[cam].depth_m[k], frames[cam].seg[k]
-            hit, z = raycast(tmesh, K[cam], T_cw[cam][k], SIZE, SIZE)
+            rgb, depth, seg = frames[cam].rgb[k], frames[cam].depth_m[k], frames[cam].seg[k]
+            rgb_mesh, z, hit = renderer.render(K[cam], T_cw[cam][k], T_world_obj, SIZE, SIZE)
             # Pixels where something else (fingers, cabinet) is in front of the object are not the object's.
             occluded = hit & (depth < z - 0.003)
             visible = hit & ~occluded
@@ -77,9 +54,11 @@ def test_mesh_projection_matches_simulator_mask_and_depth(rendered, object_dir):
             both = visible & sim
             err = np.abs(depth[both] - z[both])
             assert np.median(err) < 0.001 and np.percentile(err, 95) < 0.01, (cam, frame, np.percentile(err, 95))
+            colour_err.append(np.abs(rgb_mesh[both].astype(float) - rgb[both]).mean())
             checked[cam] += 1
     assert all(n >= 1 for n in checked.values()), f"views never checked: {checked}"
     assert np.median(ious) > 0.97
+    assert np.median(colour_err) < 40  # texture and lighting close to the simulator's (no shadows, no specular)
 
 
 def test_wrist_camera_moves_and_fixed_cameras_do_not(rendered):
@@ -96,10 +75,9 @@ def test_mid_motion_wrist_view_sees_the_grasped_object(rendered, object_dir):
     k = list(picks).index("carry")
     seg = frames["wrist"].seg[k]
     assert (seg == LABEL_OBJECT).sum() > 50
-    mesh = (
-        load_object(object_dir).load_mesh().apply_transform(np.asarray(traj["T_world_obj"].iloc[picks["carry"]]))
-    )
-    hit, _ = raycast(o3d_mesh(mesh), K["wrist"], T_cw["wrist"][k], SIZE, SIZE)
+    renderer = MeshRenderer(load_object(object_dir).load_mesh())
+    T_world_obj = np.asarray(traj["T_world_obj"].iloc[picks["carry"]])
+    _, _, hit = renderer.render(K["wrist"], T_cw["wrist"][k], T_world_obj, SIZE, SIZE)
     sim = seg == LABEL_OBJECT
     assert (hit & sim).sum() / sim.sum() > 0.9  # every visible object pixel is explained by the posed mesh
 

@@ -7,6 +7,7 @@
 #   results/episodes/{ep}/              source episode: frames (rgb, depth, seg), cameras, trajectory, preview
 #   results/poses/{ep}/                 object pose trajectories (simulator, kinematic), grasp interval, errors
 #   results/plates/{ep}/                background plates: the object erased and filled, per camera
+#   results/augmented/{ep}/{target}/{seed}/   augmented episode (source layout) + augment.json, qc.json, previews
 #   results/logs/{rule}/{wildcards}.log       stderr and stdout of each job
 #   results/benchmarks/{rule}/{wildcards}.tsv  wall time and memory of each job
 #
@@ -26,6 +27,7 @@ include: "rules/objects.smk"
 include: "rules/episodes.smk"
 include: "rules/poses.smk"
 include: "rules/plates.smk"
+include: "rules/augment.smk"
 
 
 rule all:
@@ -34,4 +36,5 @@ rule all:
         expand("results/episodes/{ep}", ep=EPISODES),
         expand("results/poses/{ep}", ep=EPISODES),
         expand("results/plates/{ep}", ep=EPISODES),
+        augmented_outputs(),
     default_target: True

@@ -28,6 +28,14 @@ plates:
   dilate_px: 3
   reprojection_frames: 4
 
+swap:
+  targets: [jar_3, can_3]
+  seeds: [0]
+  pose_source: kinematic
+  rotation_deg: 180
+  flip_prob: 0.0
+  shift_m: 0.02
+
 # Source episodes: id -> library object and scene seed.
 episodes:
   ep000: {object: rs_can, seed: 0}

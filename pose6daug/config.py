@@ -58,6 +58,11 @@ def _check_references(config: dict, source: str) -> None:
         known = library_specs(config["objects"])
     except ValueError as e:
         raise ConfigError(f"{source}: {e}") from None
+    for t in config["swap"]["targets"]:
+        if t not in known:
+            raise ConfigError(
+                f"{source}: swap.targets: unknown object id {t!r}; known ids: {', '.join(sorted(known))}"
+            )
     for ep, spec in config["episodes"].items():
         if spec["object"] not in known:
             raise ConfigError(

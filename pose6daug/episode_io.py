@@ -54,29 +54,37 @@ class Episode:
         return np.stack(self.trajectory[column].to_numpy())
 
 
-def write_episode(
-    out_dir: str | os.PathLike, ep: Episode, object_mesh: str | os.PathLike, preview_fps: int | None = None
+def write_episode_files(
+    folder: Path, ep: Episode, object_mesh: str | os.PathLike, preview_views: list[np.ndarray] | None = None
 ) -> None:
-    """Write an episode folder atomically (``object_mesh`` is copied in as ``object_mesh.glb``)."""
+    """Write the files of an episode into an existing (temporary) folder; ``object_mesh`` is copied in as
+    ``object_mesh.glb``; the preview shows ``preview_views`` (default: the episode's views)."""
     from pose6daug.video import write_preview
 
+    folder = Path(folder)
+    write_json(folder / "meta.json", ep.meta)
+    cams = {}
+    for c in ep.cameras:
+        cams[f"K_{c}"] = ep.K[c]
+        cams[f"T_cam_world_{c}"] = ep.T_cam_world[c]
+    np.savez(folder / "cameras.npz", **cams)
+    (folder / "frames").mkdir()
+    for c in ep.cameras:
+        f = ep.frames[c]
+        np.savez_compressed(folder / "frames" / f"{c}.npz", rgb=f.rgb, depth=f.depth_m, seg=f.seg)
+    table = ep.trajectory.copy()
+    for col in MATRIX_COLUMNS:
+        table[col] = [np.asarray(m, np.float64).reshape(16).tolist() for m in table[col]]
+    table.to_parquet(folder / "trajectory.parquet", index=False)
+    shutil.copyfile(object_mesh, folder / "object_mesh.glb")
+    views = preview_views if preview_views is not None else [ep.frames[c].rgb for c in ep.cameras]
+    write_preview(folder / "preview.mp4", views, ep.meta["fps"])
+
+
+def write_episode(out_dir: str | os.PathLike, ep: Episode, object_mesh: str | os.PathLike) -> None:
+    """Write an episode folder atomically."""
     with atomic_dir(out_dir) as tmp:
-        write_json(tmp / "meta.json", ep.meta)
-        cams = {}
-        for c in ep.cameras:
-            cams[f"K_{c}"] = ep.K[c]
-            cams[f"T_cam_world_{c}"] = ep.T_cam_world[c]
-        np.savez(tmp / "cameras.npz", **cams)
-        (tmp / "frames").mkdir()
-        for c in ep.cameras:
-            f = ep.frames[c]
-            np.savez_compressed(tmp / "frames" / f"{c}.npz", rgb=f.rgb, depth=f.depth_m, seg=f.seg)
-        table = ep.trajectory.copy()
-        for col in MATRIX_COLUMNS:
-            table[col] = [np.asarray(m, np.float64).reshape(16).tolist() for m in table[col]]
-        table.to_parquet(tmp / "trajectory.parquet", index=False)
-        shutil.copyfile(object_mesh, tmp / "object_mesh.glb")
-        write_preview(tmp / "preview.mp4", [ep.frames[c].rgb for c in ep.cameras], preview_fps or ep.meta["fps"])
+        write_episode_files(tmp, ep, object_mesh)
 
 
 def _fail(path: Path, msg: str):

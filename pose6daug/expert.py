@@ -39,7 +39,7 @@ class ExpertParams:
     insert_depth_m: float = 0.10  # object centre behind the cabinet's opening
 
 
-def _closing_axis_eef(env) -> np.ndarray:
+def closing_axis_eef(env) -> np.ndarray:
     """Finger-closing direction in the eef-site frame (from the finger bodies)."""
     d = env.sim.data
     m = env.sim.model
@@ -62,7 +62,7 @@ def _pick_yaw(base: float, from_yaw: float, q7_from: float) -> float:
 
 def _yaw_aligning(env, direction_angle: float) -> float:
     """Hand yaw (about world z, relative to R_TOP) that puts the finger-closing axis along ``direction_angle``."""
-    a = R_TOP @ _closing_axis_eef(env)
+    a = R_TOP @ closing_axis_eef(env)
     return direction_angle - np.arctan2(a[1], a[0])
 
 

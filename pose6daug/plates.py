@@ -9,7 +9,8 @@ Fill order, each method only where the previous ones left a hole:
    depth and the camera poses, projected into this view with a z-buffer; this is what fills the moving wrist camera;
 3. ``inpaint``: OpenCV's Telea inpainting of what is left.
 
-Per camera ``{cam}.npz`` holds ``rgb (T,H,W,3)``, ``depth (T,H,W)``, ``hole (T,H,W)`` and ``method (T,H,W)`` (0 kept,
+Per camera ``{cam}.npz`` holds ``rgb (T,H,W,3)``, ``depth (T,H,W)``, ``seg (T,H,W)`` (filled pixels carry the label of
+their source; inpainted ones the fixture label), ``hole (T,H,W)`` and ``method (T,H,W)`` (0 kept,
 1 temporal, 2 reprojection, 3 inpaint); ``plates.json`` the share of hole pixels each method filled.
 
     python -m pose6daug.plates --episode results/episodes/ep000 --out results/plates/ep000
@@ -24,7 +25,7 @@ import sys
 import numpy as np
 
 from pose6daug.geometry import inv_T
-from pose6daug.render import LABEL_OBJECT, LABEL_ROBOT
+from pose6daug.render import LABEL_FIXTURE, LABEL_OBJECT, LABEL_ROBOT
 
 log = logging.getLogger("pose6daug.plates")
 KEPT, TEMPORAL, REPROJECTION, INPAINT = 0, 1, 2, 3
@@ -89,7 +90,8 @@ def densify(cbuf: np.ndarray, zbuf: np.ndarray, iterations: int = 2) -> tuple[np
 
 
 def splat(points_world, colours, K, T_cam_world, h, w, densify_iterations: int = 2):
-    """Z-buffered projection of coloured world points into one view: (rgb, depth, hit) images."""
+    """Z-buffered projection of world points with ``C`` uint8 channels each (colour, label) into one view:
+    ``(channels (H, W, C), depth (H, W), hit (H, W))``."""
     p = points_world @ T_cam_world[:3, :3].T + T_cam_world[:3, 3]
     front = p[:, 2] > 1e-3
     p, colours = p[front], colours[front]
@@ -100,10 +102,11 @@ def splat(points_world, colours, K, T_cam_world, h, w, densify_iterations: int =
     order = np.argsort(-z)  # far first, so nearer points overwrite
     flat = v[order] * w + u[order]
     zbuf = np.full(h * w, np.inf, np.float32)
-    cbuf = np.zeros((h * w, 3), np.uint8)
+    C = colours.shape[1]
+    cbuf = np.zeros((h * w, C), np.uint8)
     zbuf[flat] = z[order]
     cbuf[flat] = colours[order]
-    cbuf, zbuf = densify(cbuf.reshape(h, w, 3), zbuf.reshape(h, w), densify_iterations)
+    cbuf, zbuf = densify(cbuf.reshape(h, w, C), zbuf.reshape(h, w), densify_iterations)
     return cbuf, zbuf, np.isfinite(zbuf)
 
 
@@ -164,14 +167,16 @@ def compute_plates(ep, dilate_px: int = 3, reprojection_frames: int = 4, max_dep
     }
     for c in cams:
         f = ep.frames[c]
-        rgb, depth = f.rgb.copy(), f.depth_m.copy()
+        # Colour and label travel together (4 channels), so filled pixels take their source's label.
+        rgbl = np.concatenate([f.rgb, f.seg[..., None].astype(np.uint8)], -1)
+        depth = f.depth_m.copy()
         hole = hole_masks(f.seg, dilate_px)
         clean_c = clean[c] & ~hole
         method = np.zeros((T, H, W), np.uint8)
         fixed = np.allclose(ep.T_cam_world[c], ep.T_cam_world[c][0], atol=1e-9)
         todo = hole.copy()
         if fixed:
-            filled = fill_temporal(rgb, depth, todo, clean_c)
+            filled = fill_temporal(rgbl, depth, todo, clean_c)
             method[filled] = TEMPORAL
             todo &= ~filled
         supports = ep.meta.get("supports", [])
@@ -180,10 +185,10 @@ def compute_plates(ep, dilate_px: int = 3, reprojection_frames: int = 4, max_dep
             for sc, st in reprojection_sources(int(t), T, cams, c, reprojection_frames):
                 src_mask = clean[sc][st] & ~hole_masks(ep.frames[sc].seg[st : st + 1], dilate_px)[0]
                 pts = unproject(ep.frames[sc].depth_m[st], ep.K[sc], ep.T_cam_world[sc][st], src_mask)
-                col = ep.frames[sc].rgb[st][src_mask]
+                col = np.concatenate([ep.frames[sc].rgb[st], ep.frames[sc].seg[st][..., None]], -1)[src_mask]
                 c_img, z_img, hit = splat(pts, col, ep.K[c], ep.T_cam_world[c][t], H, W)
                 take = todo[t] & hit & (z_img <= limit)
-                rgb[t][take] = c_img[take]
+                rgbl[t][take] = c_img[take]
                 depth[t][take] = z_img[take]
                 method[t][take] = REPROJECTION
                 todo[t] &= ~take
@@ -191,7 +196,8 @@ def compute_plates(ep, dilate_px: int = 3, reprojection_frames: int = 4, max_dep
                     break
         for t in np.flatnonzero(todo.any(axis=(1, 2))):
             m = todo[t].astype(np.uint8)
-            rgb[t] = cv2.inpaint(rgb[t], m, 3, cv2.INPAINT_TELEA)
+            rgbl[t, ..., :3] = cv2.inpaint(np.ascontiguousarray(rgbl[t, ..., :3]), m, 3, cv2.INPAINT_TELEA)
+            rgbl[t, ..., 3][todo[t]] = LABEL_FIXTURE  # what is left is mostly counter and cabinet
             depth[t] = cv2.inpaint(depth[t].astype(np.float32), m, 3, cv2.INPAINT_TELEA)
             method[t][todo[t]] = INPAINT
         n = max(int(hole.sum()), 1)
@@ -199,7 +205,13 @@ def compute_plates(ep, dilate_px: int = 3, reprojection_frames: int = 4, max_dep
             "hole_pixels": int(hole.sum()),
             **{name: float((method == k).sum() / n) for k, name in METHODS.items()},
         }
-        out[c] = {"rgb": rgb, "depth": depth, "hole": hole, "method": method}
+        out[c] = {
+            "rgb": rgbl[..., :3].copy(),
+            "depth": depth,
+            "seg": rgbl[..., 3].copy(),
+            "hole": hole,
+            "method": method,
+        }
     return {"plates": out, "stats": stats}
 
 

@@ -15,6 +15,8 @@ except ConfigError as e:
 wildcard_constraints:
     obj="[A-Za-z0-9_-]+",
     ep="[A-Za-z0-9_-]+",
+    target="[A-Za-z0-9_-]+",
+    seed="[0-9]+",
 
 
 OBJECTS = library_specs(config["objects"])
@@ -46,3 +48,16 @@ def get_episode_spec(wildcards):
         "render": config["render"],
     }
     return json.dumps(spec, sort_keys=True)
+
+
+def get_swap_params(wildcards):
+    """JSON of the swap settings (config section swap, without the job list)."""
+    return json.dumps({k: v for k, v in config["swap"].items() if k not in ("targets", "seeds")}, sort_keys=True)
+
+
+def augmented_outputs():
+    """Every (episode, target, seed) the config asks for."""
+    return expand(
+        "results/augmented/{ep}/{target}/{seed}", ep=EPISODES, target=config["swap"]["targets"],
+        seed=config["swap"]["seeds"],
+    )

@@ -25,6 +25,7 @@ TEST_CONFIG = {
     "scene": {"fps": 20, "horizon": 600, "max_attempts": 3},
     "render": {"width": 96, "height": 96, "cameras": ["left", "right", "wrist"]},
     "episodes": {"t000": {"object": "box_0", "seed": 3}},
+    "swap": {"targets": ["rs_can"], "seeds": [0]},
 }
 
 

@@ -27,6 +27,7 @@ def test_dry_run_lists_the_expected_jobs(workflow_run):
         "episode": 1,
         "poses": 1,
         "plates": 1,
+        "augment": 1,
         "all": 1,
     }
 
@@ -42,7 +43,17 @@ def test_new_episode_schedules_only_its_job(workflow_run, tmp_path):
     extra = tmp_path / "more.yaml"
     extra.write_text(yaml.safe_dump(cfg))
     out = run_snakemake(workflow_run["dir"], "-n", "--configfile", str(extra))
-    assert job_counts(out.stdout + out.stderr) == {"episode": 1, "poses": 1, "plates": 1, "all": 1}
+    assert job_counts(out.stdout + out.stderr) == {"episode": 1, "poses": 1, "plates": 1, "augment": 1, "all": 1}
+
+
+def test_new_target_schedules_only_the_new_swap_jobs(workflow_run, tmp_path):
+    cfg = yaml.safe_load(yaml.safe_dump(TEST_CONFIG))
+    cfg["swap"]["targets"].append("box_0")
+    cfg["swap"]["seeds"] = [0, 1]
+    extra = tmp_path / "more.yaml"
+    extra.write_text(yaml.safe_dump(cfg))
+    out = run_snakemake(workflow_run["dir"], "-n", "--configfile", str(extra))
+    assert job_counts(out.stdout + out.stderr) == {"augment": 3, "all": 1}
 
 
 def test_episode_folder_follows_the_contract(workflow_run):
@@ -115,6 +126,7 @@ def test_default_config_dry_run_lists_the_default_jobs(tmp_path):
         "episode": len(cfg["episodes"]),
         "poses": len(cfg["episodes"]),
         "plates": len(cfg["episodes"]),
+        "augment": len(cfg["episodes"]) * len(cfg["swap"]["targets"]) * len(cfg["swap"]["seeds"]),
         "all": 1,
     }
 

@@ -110,6 +110,62 @@ properties:
         maximum: 100
         default: 4
         description: Frames per view used as reprojection sources for a frame (besides the same frame of the other views).
+  swap:
+    type: object
+    description: The 3D object swap (rule augment); one job per episode, target and seed.
+    additionalProperties: false
+    default: {}
+    properties:
+      targets:
+        type: array
+        description: Target object ids (from the library); every episode is swapped to each.
+        items: {type: string, pattern: "^[A-Za-z0-9_-]+$"}
+        uniqueItems: true
+        default: []
+      seeds:
+        type: array
+        description: Perturbation seeds per (episode, target).
+        items: {type: integer, minimum: 0}
+        uniqueItems: true
+        default: [0]
+      pose_source: {type: string, enum: [kinematic, sim], default: kinematic, description: Which trajectory drives the swap.}
+      rotation_deg:
+        type: number
+        minimum: 0
+        maximum: 180
+        default: 180
+        description: "Yaw drawn in [-x, x] degrees."
+      flip_prob: {type: number, minimum: 0, maximum: 1, default: 0.0, description: Probability of turning the target upside down.}
+      shift_m:
+        type: number
+        minimum: 0
+        maximum: 0.1
+        default: 0.02
+        description: "Shift along the horizontal approach axis, drawn in [-x, x] m."
+      rescale: {type: boolean, default: true, description: Rescale the target to the grasp (vertical band, finger gap).}
+      grasp_band_m:
+        type: array
+        description: The target's top must end this far above the fingertips [min, max] (m).
+        items: {type: number, minimum: 0, maximum: 0.2}
+        minItems: 2
+        maxItems: 2
+        default: [0.015, 0.04]
+      vertical_scale_bounds:
+        type: array
+        description: Allowed vertical scale [min, max]; outside it the swap is rejected.
+        items: {type: number, exclusiveMinimum: 0, maximum: 10}
+        minItems: 2
+        maxItems: 2
+        default: [0.5, 2.0]
+      width_tolerance_m: {type: number, minimum: 0, maximum: 0.05, default: 0.004, description: Width mismatch accepted without rescaling (m).}
+      width_scale_bounds:
+        type: array
+        description: Allowed horizontal scale [min, max]; outside it the swap is rejected.
+        items: {type: number, exclusiveMinimum: 0, maximum: 10}
+        minItems: 2
+        maxItems: 2
+        default: [0.7, 1.3]
+      max_penetration_m: {type: number, minimum: 0, maximum: 0.05, default: 0.004, description: Finger-pad penetration beyond the source's that rejects a swap (m).}
   episodes:
     type: object
     description: Source episodes by id; each names a library object and a scene seed.

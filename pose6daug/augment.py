@@ -1,0 +1,408 @@
+"""The swap (rule ``augment``, DESIGN.md section 4): one augmented episode per (source episode, target, seed).
+
+1. Pose: the source object's trajectory ``T_world_obj(t)`` (kinematic by default, or the simulator's) from
+   ``results/poses``.
+2. Perturbation, drawn from the seed in the source's canonical frame: rotation about z, a flip (upside down, with a
+   config probability), a shift along the horizontal part of the gripper's approach axis, and a vertical rescale
+   that brings the target's top into a band above the fingertips; always re-seated on z = 0.  The perturbation and
+   the scale are baked into the target mesh, so ``T_world_tgt(t) = T_world_obj(t)`` holds for that mesh.
+3. Grasp compatibility at grasp onset: the target's width across the finger-closing axis at fingertip height against
+   the source's (the gap the fingers closed to); a horizontal rescale within bounds, or rejection with a reason.
+   Gripper-object penetration over the grasp, with the finger pads posed by the recorded robot state.
+4. Render the target in every camera (``pose6daug.mesh_render``) and composite over the plate: the target shows where
+   it is nearer than the plate (whose robot pixels keep their depth), so the robot stays on top where it is in front.
+
+Rejected swaps are written too, with ``qc.json`` saying ``"pass": false`` and why.
+
+    python -m pose6daug.augment --episode results/episodes/ep000 --poses results/poses/ep000 \
+        --plates results/plates/ep000 --target results/objects/jar_3 --source-object results/objects/rs_can \
+        --seed 0 --params '{...}' --out results/augmented/ep000/jar_3/0
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import sys
+import time
+import zlib
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import numpy as np
+
+from pose6daug.geometry import inv_T, rot_z
+from pose6daug.render import LABEL_OBJECT, LABEL_ROBOT
+
+log = logging.getLogger("pose6daug.augment")
+
+
+@dataclass
+class SwapParams:
+    """Perturbation and grasp-compatibility settings (config section ``swap``)."""
+
+    pose_source: str = "kinematic"
+    rotation_deg: float = 180.0  # yaw drawn uniformly in [-rotation_deg, rotation_deg]
+    flip_prob: float = 0.0
+    shift_m: float = 0.02  # along the horizontal part of the approach axis, uniformly in [-shift_m, shift_m]
+    rescale: bool = True
+    grasp_band_m: tuple[float, float] = (0.015, 0.04)  # target top above the fingertips
+    vertical_scale_bounds: tuple[float, float] = (0.5, 2.0)
+    width_tolerance_m: float = 0.004
+    width_scale_bounds: tuple[float, float] = (0.7, 1.3)
+    max_penetration_m: float = 0.004
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "SwapParams":
+        p = cls()
+        for k, v in d.items():
+            if not hasattr(p, k):
+                raise ValueError(f"swap: unknown key {k!r}")
+            setattr(p, k, tuple(v) if isinstance(v, list) else v)
+        if p.pose_source not in ("kinematic", "sim"):
+            raise ValueError(f"swap.pose_source must be 'kinematic' or 'sim'. Got {p.pose_source!r}")
+        return p
+
+
+def perturbation_rng(seed: int, episode: str, target: str) -> np.random.Generator:
+    return np.random.default_rng([seed, zlib.crc32(episode.encode()), zlib.crc32(target.encode())])
+
+
+def width_at_height(vertices: np.ndarray, faces: np.ndarray, z: float, axis_xy: np.ndarray) -> float:
+    """Extent (m) of the mesh's horizontal cross-section at height ``z`` along the horizontal unit ``axis_xy``."""
+    import trimesh
+
+    section = trimesh.Trimesh(vertices, faces, process=False).section(
+        plane_origin=[0, 0, z], plane_normal=[0, 0, 1]
+    )
+    if section is None:
+        return 0.0
+    proj = section.vertices[:, :2] @ axis_xy
+    return float(proj.max() - proj.min())
+
+
+def reseat(vertices: np.ndarray) -> np.ndarray:
+    """Translate so the mesh rests on z = 0 (the perturbation never lifts or sinks the object)."""
+    out = vertices.copy()
+    out[:, 2] -= out[:, 2].min()
+    return out
+
+
+@dataclass
+class GraspGeometry:
+    """The source grasp at onset, in the source's canonical frame."""
+
+    fingertip_canon: np.ndarray  # (3,) eef site position
+    closing_axis_canon: np.ndarray  # (3,) unit, finger-closing direction
+    approach_xy: np.ndarray  # (2,) unit horizontal part of the approach axis (zeros when vertical)
+    source_width_m: float
+    opening_m: float
+
+
+def grasp_geometry(
+    T_obj_onset, T_eef_onset, closing_axis_eef, src_vertices, src_faces, opening_m
+) -> GraspGeometry:
+    T_canon_eef = inv_T(T_obj_onset) @ T_eef_onset
+    tip = T_canon_eef[:3, 3]
+    closing = T_canon_eef[:3, :3] @ closing_axis_eef
+    approach = T_canon_eef[:3, 2]
+    a_xy = approach[:2]
+    a_xy = a_xy / np.linalg.norm(a_xy) if np.linalg.norm(a_xy) > 0.2 else np.zeros(2)
+    c_xy = closing[:2] / max(np.linalg.norm(closing[:2]), 1e-9)
+    w = width_at_height(
+        src_vertices, src_faces, float(np.clip(tip[2], 1e-4, src_vertices[:, 2].max() - 1e-4)), c_xy
+    )
+    return GraspGeometry(tip, closing, a_xy, w, float(opening_m))
+
+
+def plan_swap(tgt_vertices, tgt_faces, grasp: GraspGeometry, params: SwapParams, rng) -> tuple[np.ndarray, dict]:
+    """Perturb and scale the target (canonical frame); returns its vertices and the record of what was done."""
+    yaw = float(rng.uniform(-1, 1) * np.deg2rad(params.rotation_deg))
+    flip = bool(rng.uniform() < params.flip_prob)
+    shift = float(rng.uniform(-1, 1) * params.shift_m) if np.any(grasp.approach_xy) else 0.0
+    R = rot_z(yaw)
+    if flip:
+        R = R @ np.diag([1.0, -1.0, -1.0])  # upside down: a half turn about the canonical x axis
+    v = reseat(tgt_vertices @ R.T)
+    v[:, :2] -= (v[:, :2].max(0) + v[:, :2].min(0)) / 2  # footprint centred on the canonical origin
+    v[:, :2] += shift * grasp.approach_xy
+    record = {
+        "yaw_rad": yaw,
+        "flip": flip,
+        "shift_m": shift,
+        "approach_xy": grasp.approach_xy.tolist(),
+        "scale_z": 1.0,
+        "scale_xy": 1.0,
+        "reasons": [],
+    }
+    gh = float(grasp.fingertip_canon[2])
+    height = float(v[:, 2].max())
+    lo, hi = params.grasp_band_m
+    if params.rescale and not (gh + lo <= height <= gh + hi):
+        s = (gh + lo) / height if height < gh + lo else (gh + hi) / height
+        if params.vertical_scale_bounds[0] <= s <= params.vertical_scale_bounds[1]:
+            v[:, 2] *= s
+            record["scale_z"] = s
+        else:
+            record["reasons"].append(
+                f"height: a vertical scale of {s:.2f} would be needed, outside the bounds "
+                f"{list(params.vertical_scale_bounds)}"
+            )
+    c_xy = grasp.closing_axis_canon[:2] / max(np.linalg.norm(grasp.closing_axis_canon[:2]), 1e-9)
+    z_tip = float(np.clip(gh, 1e-4, v[:, 2].max() - 1e-4))
+    w = width_at_height(v, tgt_faces, z_tip, c_xy)
+    record["target_width_m"] = w
+    record["source_width_m"] = grasp.source_width_m
+    if w <= 0:
+        record["reasons"].append("width: the target has no cross-section at fingertip height")
+    elif params.rescale and abs(w - grasp.source_width_m) > params.width_tolerance_m:
+        s = grasp.source_width_m / w
+        if params.width_scale_bounds[0] <= s <= params.width_scale_bounds[1]:
+            centre = np.array([0.0, 0.0]) + shift * grasp.approach_xy
+            v[:, :2] = (v[:, :2] - centre) * s + centre
+            record["scale_xy"] = s
+            record["target_width_m"] = w * s
+        else:
+            record["reasons"].append(
+                f"width: {w * 100:.1f} cm across the fingers against the {grasp.source_width_m * 100:.1f}"
+                f" cm they closed to; a scale of {s:.2f} is outside {list(params.width_scale_bounds)}"
+            )
+    elif abs(w - grasp.source_width_m) > params.width_tolerance_m:
+        record["reasons"].append(
+            f"width: {w * 100:.1f} cm across the fingers against {grasp.source_width_m * 100:.1f} cm "
+            "(rescaling disabled)"
+        )
+    return v, record
+
+
+def pad_points(env, state: np.ndarray, n: int = 4) -> np.ndarray:
+    """Points (world) on the two finger pads of the Panda gripper in a recorded simulator state."""
+    env.sim.set_state_from_flattened(state)
+    env.sim.forward()
+    model, data = env.sim.model._model, env.sim.data._data
+    pts = []
+    g = np.linspace(-1, 1, n)
+    grid = np.stack(np.meshgrid(g, g, g, indexing="ij"), -1).reshape(-1, 3)
+    for name in ("gripper0_right_finger1_pad_collision", "gripper0_right_finger2_pad_collision"):
+        gid = model.geom(name).id
+        size = model.geom_size[gid]
+        R = data.geom_xmat[gid].reshape(3, 3)
+        pts.append(data.geom_xpos[gid] + (grid * size) @ R.T)
+    return np.concatenate(pts)
+
+
+def penetration_depths(env, states, T_world_tgt, vertices, faces, frames) -> np.ndarray:
+    """Deepest finger-pad point inside the mesh (m, 0 when none) at each of ``frames``."""
+    import open3d as o3d
+
+    t = o3d.t.geometry.TriangleMesh()
+    t.vertex.positions = o3d.core.Tensor(vertices.astype(np.float32))
+    t.triangle.indices = o3d.core.Tensor(faces.astype(np.int32))
+    scene = o3d.t.geometry.RaycastingScene()
+    scene.add_triangles(t)
+    out = np.zeros(len(frames))
+    for i, f in enumerate(frames):
+        p_world = pad_points(env, states[f])
+        T = inv_T(T_world_tgt[f])
+        p_obj = p_world @ T[:3, :3].T + T[:3, 3]
+        sd = scene.compute_signed_distance(o3d.core.Tensor(p_obj.astype(np.float32))).numpy()
+        out[i] = max(0.0, -float(sd.min()))
+    return out
+
+
+ROBOT_CONTACT_MARGIN_M = 0.002
+
+
+def composite(plate_rgb, plate_depth, plate_seg, tgt_rgb, tgt_depth, tgt_mask):
+    """Back to front: the plate, then the target wherever it is nearer than the plate (robot pixels in the plate keep
+    their depth, so the robot stays on top where it is in front of the target).  Fingers in contact sink slightly
+    into the object in simulation; within ``ROBOT_CONTACT_MARGIN_M`` the robot wins."""
+    margin = np.where(plate_seg == LABEL_ROBOT, ROBOT_CONTACT_MARGIN_M, 0.0)
+    show = tgt_mask & (tgt_depth < plate_depth - margin)
+    rgb = np.where(show[..., None], tgt_rgb, plate_rgb)
+    depth = np.where(show, tgt_depth, plate_depth).astype(np.float32)
+    seg = np.where(show, LABEL_OBJECT, plate_seg).astype(np.uint8)
+    return rgb, depth, seg
+
+
+def contact_sheet(original: dict, augmented: dict, cameras: list[str], n_times: int = 4):
+    """4 time steps x the views, original row above augmented row, per time step."""
+    from PIL import Image
+
+    T = original[cameras[0]].shape[0]
+    idx = np.linspace(0, T - 1, n_times).round().astype(int)
+    rows = []
+    for t in idx:
+        rows.append(np.concatenate([original[c][t] for c in cameras], 1))
+        rows.append(np.concatenate([augmented[c][t] for c in cameras], 1))
+    return Image.fromarray(np.concatenate(rows, 0))
+
+
+def augment_episode(
+    ep_dir, poses_dir, plates_dir, target_dir, source_object_dir, seed: int, params: SwapParams, out_dir
+) -> dict:
+    import trimesh
+
+    from pose6daug.episode_io import CameraFrames, Episode, load_episode, write_episode_files
+    from pose6daug.expert import closing_axis_eef
+    from pose6daug.io_utils import atomic_dir, write_json
+    from pose6daug.mesh_render import MeshRenderer
+    from pose6daug.objects import load_object
+    from pose6daug.poses import load_poses
+    from pose6daug.scene import make_env
+
+    t0 = time.process_time()
+    ep = load_episode(ep_dir)
+    target = load_object(target_dir)
+    T_obj, (onset, release) = load_poses(poses_dir, params.pose_source)
+    if len(T_obj) != ep.n_frames:
+        raise ValueError(f"{poses_dir}/poses.npz: {len(T_obj)} poses for an episode of {ep.n_frames} frames")
+    plates = {}
+    for c in ep.cameras:
+        path = Path(plates_dir) / f"{c}.npz"
+        if not path.exists():
+            raise FileNotFoundError(f"{path}: no plate for camera {c!r}")
+        with np.load(path) as z:
+            plates[c] = {k: z[k] for k in ("rgb", "depth", "seg")}
+        if plates[c]["rgb"].shape[0] != ep.n_frames:
+            raise ValueError(f"{path}: {plates[c]['rgb'].shape[0]} frames, the episode has {ep.n_frames}")
+
+    src_mesh = trimesh.load(Path(ep_dir) / "object_mesh.glb", force="mesh", process=False)
+    tgt_mesh = target.load_mesh()
+    if len(tgt_mesh.faces) == 0:
+        raise ValueError(f"{target.mesh_path}: mesh has no triangles")
+    env = make_env(source_object_dir, seed=0)
+    env.reset()
+    states = np.stack(ep.trajectory["sim_state"].to_numpy())
+    env.sim.set_state_from_flattened(states[onset])
+    env.sim.forward()
+    grasp = grasp_geometry(
+        T_obj[onset],
+        ep.matrices("T_world_eef")[onset],
+        closing_axis_eef(env),
+        np.asarray(src_mesh.vertices),
+        np.asarray(src_mesh.faces),
+        ep.trajectory["gripper_opening_m"].iloc[onset],
+    )
+    rng = perturbation_rng(seed, ep.meta["episode"], target.id)
+    vertices, record = plan_swap(np.asarray(tgt_mesh.vertices), np.asarray(tgt_mesh.faces), grasp, params, rng)
+    faces = np.asarray(tgt_mesh.faces)
+    T_world_tgt = T_obj  # the perturbation is baked into the target's vertices
+
+    grasp_frames = np.arange(onset, release)
+    pen = penetration_depths(env, states, T_world_tgt, vertices, faces, grasp_frames)
+    pen_src = penetration_depths(
+        env,
+        states,
+        T_world_tgt,
+        np.asarray(src_mesh.vertices),
+        np.asarray(src_mesh.faces),
+        grasp_frames[:: max(1, len(grasp_frames) // 10)],
+    )
+    env.close()
+    lowest0 = (vertices @ T_world_tgt[0][:3, :3].T + T_world_tgt[0][:3, 3])[:, 2].min()
+    support0 = min((s["z"] for s in ep.meta.get("supports", [])), key=lambda z: abs(z - lowest0), default=lowest0)
+    reasons = list(record.pop("reasons"))
+    if pen.max() > params.max_penetration_m + pen_src.max():
+        reasons.append(
+            f"penetration: finger pads {pen.max() * 1000:.1f} mm inside the target (source object: "
+            f"{pen_src.max() * 1000:.1f} mm)"
+        )
+
+    tgt_tm = trimesh.Trimesh(vertices, faces, visual=tgt_mesh.visual, process=False)
+    renderer = MeshRenderer(tgt_tm)
+    H, W = ep.meta["image_size"]
+    frames = {}
+    for c in ep.cameras:
+        out_rgb = np.empty_like(ep.frames[c].rgb)
+        out_depth = np.empty_like(ep.frames[c].depth_m)
+        out_seg = np.empty_like(ep.frames[c].seg)
+        for t in range(ep.n_frames):
+            rgb, depth, mask = renderer.render(ep.K[c], ep.T_cam_world[c][t], T_world_tgt[t], H, W)
+            out_rgb[t], out_depth[t], out_seg[t] = composite(
+                plates[c]["rgb"][t], plates[c]["depth"][t], plates[c]["seg"][t], rgb, depth, mask
+            )
+        frames[c] = CameraFrames(out_rgb, out_depth, out_seg)
+
+    traj = ep.trajectory.copy()
+    traj["T_world_obj"] = list(T_world_tgt)
+    meta = dict(ep.meta)
+    meta.update(
+        {
+            "episode": f"{ep.meta['episode']}/{target.id}/{seed}",
+            "object_id": target.id,
+            "object_category": target.category,
+            "object_split": target.split,
+            "object_dims_m": (vertices.max(0) - vertices.min(0)).tolist(),
+            "augmented": True,
+            "source_episode": ep.meta["episode"],
+            "source_object_id": ep.meta["object_id"],
+            "sim_state_describes": "the source episode (with the source object)",
+        }
+    )
+    qc = {
+        "pass": not reasons,
+        "reasons": reasons,
+        "grasp": {
+            "onset": onset,
+            "release": release,
+            "fingertip_height_m": float(grasp.fingertip_canon[2]),
+            "source_width_m": grasp.source_width_m,
+            "target_width_m": record["target_width_m"],
+            "finger_opening_m": grasp.opening_m,
+        },
+        "penetration_m": {
+            "max": float(pen.max()),
+            "mean": float(pen.mean()) if len(pen) else 0.0,
+            "source_max": float(pen_src.max()),
+        },
+        "support_gap_m_at_t0": float(lowest0 - support0),
+    }
+    augment = {
+        "seed": seed,
+        "target": target.id,
+        "pose_source": params.pose_source,
+        "params": asdict(params),
+        "perturbation": record,
+        "T_world_tgt_equals_T_world_obj_with_baked_mesh": True,
+        "cpu_seconds": time.process_time() - t0,
+    }
+    with atomic_dir(out_dir) as tmp:
+        glb = tmp / ".target.glb"
+        tgt_tm.export(glb)
+        views = [ep.frames[c].rgb for c in ep.cameras] + [frames[c].rgb for c in ep.cameras]
+        write_episode_files(tmp, Episode(None, meta, ep.K, ep.T_cam_world, frames, traj), glb, preview_views=views)
+        glb.unlink()
+        contact_sheet(
+            {c: ep.frames[c].rgb for c in ep.cameras}, {c: frames[c].rgb for c in ep.cameras}, ep.cameras
+        ).save(tmp / "contact_sheet.png")
+        write_json(tmp / "augment.json", augment)
+        write_json(tmp / "qc.json", qc)
+    return {"qc": qc, "augment": augment}
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    for name in ("episode", "poses", "plates", "target", "source-object", "out"):
+        ap.add_argument(f"--{name}", required=True)
+    ap.add_argument("--seed", type=int, required=True)
+    ap.add_argument("--params", default="{}", help="swap parameters as JSON (config section swap)")
+    args = ap.parse_args(argv)
+    logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s %(levelname)s %(message)s")
+    params = SwapParams.from_dict(json.loads(args.params))
+    res = augment_episode(
+        args.episode, args.poses, args.plates, args.target, args.source_object, args.seed, params, args.out
+    )
+    log.info(
+        "%s: %s %s; perturbation %s",
+        args.out,
+        "PASS" if res["qc"]["pass"] else "REJECTED",
+        res["qc"]["reasons"],
+        res["augment"]["perturbation"],
+    )
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,27 @@
+rule augment:
+    """One augmented episode: the target follows the source object's pose, perturbed by the seed, rendered in every
+    camera and composited over the plates; qc.json says whether it passed the grasp and penetration checks."""
+    input:
+        ep=rules.episode.output.ep,
+        poses=rules.poses.output.poses,
+        plates=rules.plates.output.plates,
+        target="results/objects/{target}",
+        source=get_episode_object_dir,
+    output:
+        aug=directory("results/augmented/{ep}/{target}/{seed}"),
+    params:
+        swap=get_swap_params,
+    log:
+        "results/logs/augment/{ep}/{target}/{seed}.log",
+    benchmark:
+        "results/benchmarks/augment/{ep}/{target}/{seed}.tsv"
+    threads: 1
+    resources:
+        mem_mb=3000,
+        runtime=10,
+    conda:
+        "../envs/sim.yaml"
+    shell:
+        "python -m pose6daug.augment --episode {input.ep} --poses {input.poses} --plates {input.plates}"
+        " --target {input.target} --source-object {input.source} --seed {wildcards.seed}"
+        " --params {params.swap:q} --out {output.aug} > {log} 2>&1"

@@ -1,0 +1,69 @@
+"""Swap benchmark: composited view-frames per second per core, and where the time goes.
+
+    taskset -c 0 python benchmarks/bench_swap.py [--episode results/episodes/ep000] [--target results/objects/jar_3]
+
+(``taskset`` pins it to one core: open3d's ray casting is multi-threaded.)
+
+Needs a finished default run (episode, poses, plates).  Times on one core: ray casting (open3d), shading (texture
+lookup and lighting), compositing, and the plate cost per episode.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import time
+from pathlib import Path
+
+import numpy as np
+
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+
+
+def main() -> None:
+    import trimesh
+
+    from pose6daug.augment import composite
+    from pose6daug.episode_io import load_episode
+    from pose6daug.mesh_render import MeshRenderer
+    from pose6daug.plates import compute_plates
+    from pose6daug.poses import load_poses
+
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--episode", default="results/episodes/ep000")
+    ap.add_argument("--target", default="results/objects/jar_3")
+    args = ap.parse_args()
+    ep_dir = Path(args.episode)
+    ep = load_episode(ep_dir)
+    name = ep_dir.name
+    T_obj, _ = load_poses(ep_dir.parent.parent / "poses" / name)
+    plates = {c: dict(np.load(ep_dir.parent.parent / "plates" / name / f"{c}.npz")) for c in ep.cameras}
+    mesh = trimesh.load(Path(args.target) / "mesh.glb", force="mesh", process=False)
+    r = MeshRenderer(mesh)
+    H, W = ep.meta["image_size"]
+    n = 0
+    t_cast = t_comp = 0.0
+    t0 = time.perf_counter()
+    for c in ep.cameras:
+        for t in range(ep.n_frames):
+            a = time.perf_counter()
+            rgb, depth, mask = r.render(ep.K[c], ep.T_cam_world[c][t], T_obj[t], H, W)
+            b = time.perf_counter()
+            composite(plates[c]["rgb"][t], plates[c]["depth"][t], plates[c]["seg"][t], rgb, depth, mask)
+            t_comp += time.perf_counter() - b
+            t_cast += b - a
+            n += 1
+    total = time.perf_counter() - t0
+    t1 = time.perf_counter()
+    compute_plates(ep)
+    t_plates = time.perf_counter() - t1
+    print(f"{n} view-frames at {W}x{H}, {len(os.sched_getaffinity(0))} core(s) available")
+    print(f"  render (ray cast + shading): {t_cast / n * 1000:6.2f} ms per view-frame")
+    print(f"  composite:                   {t_comp / n * 1000:6.2f} ms per view-frame")
+    print(f"  swap, plates excluded:       {n / total:7.1f} view-frames/s")
+    print(f"  plates: {t_plates:.1f} s per episode; swap with plates amortised over 1 target: "
+          f"{n / (total + t_plates):7.1f} view-frames/s, over 10 targets: {n / (total + t_plates / 10):7.1f}")
+
+
+if __name__ == "__main__":
+    main()

@@ -249,6 +249,7 @@ def augment_episode(
     from pose6daug.io_utils import atomic_dir, write_json
     from pose6daug.mesh_render import MeshRenderer
     from pose6daug.objects import load_object
+    from pose6daug.objects.library import load_mesh_file
     from pose6daug.poses import load_poses
     from pose6daug.scene import make_env
 
@@ -268,10 +269,8 @@ def augment_episode(
         if plates[c]["rgb"].shape[0] != ep.n_frames:
             raise ValueError(f"{path}: {plates[c]['rgb'].shape[0]} frames, the episode has {ep.n_frames}")
 
-    src_mesh = trimesh.load(Path(ep_dir) / "object_mesh.glb", force="mesh", process=False)
+    src_mesh = load_mesh_file(Path(ep_dir) / "object_mesh.glb")
     tgt_mesh = target.load_mesh()
-    if len(tgt_mesh.faces) == 0:
-        raise ValueError(f"{target.mesh_path}: mesh has no triangles")
     env = make_env(source_object_dir, seed=0)
     env.reset()
     states = np.stack(ep.trajectory["sim_state"].to_numpy())

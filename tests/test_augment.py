@@ -134,3 +134,109 @@ def test_schema_defaults_and_swap_params_agree():
     schema = {k: v for k, v in validate_config({})["swap"].items() if k not in ("targets", "seeds")}
     params = {k: list(v) if isinstance(v, tuple) else v for k, v in asdict(SwapParams()).items()}
     assert schema == params
+
+
+def _library_entry_from_mesh(glb, out_dir, obj_id="target"):
+    """A minimal library entry (MJCF + info) for a mesh already in its canonical frame."""
+    import json
+
+    from PIL import Image
+
+    from pose6daug.objects.library import object_xml, write_obj
+    from pose6daug.objects.meshes import TexturedMesh
+
+    mesh = trimesh.load(glb, force="mesh", process=False)
+    out_dir.mkdir(parents=True)
+    write_obj(
+        out_dir / "mesh.obj", TexturedMesh(np.asarray(mesh.vertices), np.asarray(mesh.faces), mesh.visual.uv)
+    )
+    Image.fromarray(np.asarray(mesh.visual.material.baseColorTexture.convert("RGB"))).save(out_dir / "texture.png")
+    dims = mesh.bounds[1] - mesh.bounds[0]
+    physics = {"mass_kg": 0.1, "friction": [1.0, 0.01, 0.002]}
+    (out_dir / "object.xml").write_text(object_xml(obj_id, dims, physics))
+    mesh.export(out_dir / "mesh.glb")
+    info = {
+        "id": obj_id,
+        "category": "x",
+        "split": "id",
+        "dims_m": dims.tolist(),
+        "T_body_canon": np.eye(4).tolist(),
+        "physics": physics,
+    }
+    (out_dir / "info.json").write_text(json.dumps(info))
+    return out_dir
+
+
+@pytest.mark.slow
+def test_augmented_target_matches_the_simulator_rendering_it_there(workflow_run, tmp_path):
+    """Put the (scaled, perturbed) target into the MuJoCo scene at T_world_tgt(t), the robot at its recorded joints,
+    render: the augmented episode's target mask must match MuJoCo's, occlusions by the robot included."""
+    from scipy.spatial.transform import Rotation
+
+    from pose6daug.record import render_states
+    from pose6daug.scene import CAMERAS, make_env
+
+    wd = workflow_run["dir"] / "results"
+    made = wd / "augmented" / "t000" / "rs_can" / "0"
+    aug = load_episode(made)
+    entry = _library_entry_from_mesh(made / "object_mesh.glb", tmp_path / "target")
+    env = make_env(entry, seed=0)
+    env.reset()
+    env.step(np.zeros(env.action_dim))
+    adr = env.sim.model.get_joint_qpos_addr(env.obj.joints[0])[0]
+    idx = np.linspace(0, aug.n_frames - 1, 8).round().astype(int)
+    states = np.stack(aug.trajectory["sim_state"].to_numpy()[idx]).copy()
+    T_tgt = aug.matrices("T_world_obj")[idx]
+    for k in range(len(idx)):  # the object's free joint: position and quat_wxyz, after the robot's joints
+        q_xyzw = Rotation.from_matrix(T_tgt[k][:3, :3]).as_quat()
+        states[k, 1 + adr : 1 + adr + 7] = np.concatenate([T_tgt[k][:3, 3], np.roll(q_xyzw, 1)])
+    H, W = aug.meta["image_size"]
+    frames, _, _ = render_states(env, states, CAMERAS, W, H)
+    for c in aug.cameras:
+        sim = frames[c].seg == LABEL_OBJECT
+        ours = aug.frames[c].seg[idx] == LABEL_OBJECT
+        inter, union = (sim & ours).sum((1, 2)), (sim | ours).sum((1, 2))
+        keep = union >= 20
+        assert keep.any(), c
+        assert np.median(inter[keep] / union[keep]) >= 0.9, (c, inter[keep] / union[keep])
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(
+    "fault, message",
+    [
+        ("empty_mesh", "no triangles in the mesh"),
+        ("corrupt_mesh", "cannot be read as a mesh"),
+        ("nan_pose", "non-finite"),
+        ("missing_camera", "no plate for camera 'wrist'"),
+        ("frame_count", "frames, the episode has"),
+    ],
+)
+def test_bad_input_fails_naming_the_file_and_writes_nothing(workflow_run, tmp_path, fault, message):
+    import shutil
+
+    wd = workflow_run["dir"] / "results"
+    target, poses, plates = tmp_path / "target", tmp_path / "poses", tmp_path / "plates"
+    shutil.copytree(wd / "objects" / "rs_can", target)
+    shutil.copytree(wd / "poses" / "t000", poses)
+    shutil.copytree(wd / "plates" / "t000", plates)
+    if fault == "empty_mesh":
+        trimesh.Trimesh().export(target / "mesh.glb")
+    elif fault == "corrupt_mesh":
+        (target / "mesh.glb").write_bytes(b"glTF\x02\x00\x00\x00garbage")
+    elif fault == "nan_pose":
+        z = dict(np.load(poses / "poses.npz"))
+        z["T_world_obj_kinematic"][5, 0, 3] = np.nan
+        np.savez(poses / "poses.npz", **z)
+    elif fault == "missing_camera":
+        (plates / "wrist.npz").unlink()
+    elif fault == "frame_count":
+        z = dict(np.load(plates / "left.npz"))
+        np.savez(plates / "left.npz", **{k: v[:-3] for k, v in z.items()})
+    out = tmp_path / "out"
+    with pytest.raises((ValueError, FileNotFoundError)) as e:
+        augment_episode(
+            wd / "episodes" / "t000", poses, plates, target, wd / "objects" / "box_0", 0, SwapParams(), out
+        )
+    assert message in str(e.value) and str(tmp_path) in str(e.value), str(e.value)
+    assert not out.exists()

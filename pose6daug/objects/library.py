@@ -207,10 +207,26 @@ class ObjectInfo:
         return self.dir / "mesh.glb"
 
     def load_mesh(self):
-        """The canonical mesh as a ``trimesh.Trimesh`` (with its texture)."""
-        import trimesh
+        """The canonical mesh as a ``trimesh.Trimesh`` (with its texture); a clear error for unreadable files."""
+        return load_mesh_file(self.mesh_path)
 
-        return trimesh.load(self.mesh_path, force="mesh", process=False)
+
+def load_mesh_file(path: str | os.PathLike):
+    """A triangle mesh from any format trimesh reads, or a ValueError naming the file and the problem."""
+    import trimesh
+
+    path = Path(path)
+    if not path.exists():
+        raise FileNotFoundError(f"{path}: mesh file not found")
+    try:
+        mesh = trimesh.load(path, force="mesh", process=False)
+    except Exception as e:  # trimesh raises many kinds on corrupt files
+        raise ValueError(f"{path}: cannot be read as a mesh ({type(e).__name__}: {e})") from None
+    if not isinstance(mesh, trimesh.Trimesh) or len(mesh.faces) == 0:
+        raise ValueError(f"{path}: no triangles in the mesh")
+    if not np.all(np.isfinite(mesh.vertices)):
+        raise ValueError(f"{path}: vertex coordinates are not all finite")
+    return mesh
 
 
 def load_object(obj_dir: str | os.PathLike) -> ObjectInfo:

@@ -54,13 +54,44 @@ def main() -> None:
             t_cast += b - a
             n += 1
     total = time.perf_counter() - t0
+    # Ray casting alone (the same rays, no shading) to split the render time.
+    import open3d as o3d
+
+    from pose6daug.geometry import inv_T
+
+    v, u = np.mgrid[0:H, 0:W]
+    t_ray = 0.0
+    for t in range(0, ep.n_frames, 4):
+        d_cam = np.stack([u, v, np.ones_like(u)], -1).reshape(-1, 3) @ np.linalg.inv(ep.K["left"]).T
+        T_oc = inv_T(ep.T_cam_world["left"][t] @ T_obj[t])
+        rays = np.concatenate([np.broadcast_to(T_oc[:3, 3], d_cam.shape), d_cam @ T_oc[:3, :3].T], 1)
+        a = time.perf_counter()
+        r.scene.cast_rays(o3d.core.Tensor(rays.astype(np.float32)))
+        t_ray += time.perf_counter() - a
+    t_ray /= len(range(0, ep.n_frames, 4))
+    # Writing: compressed frames of all views and the side-by-side preview.
+    import tempfile
+
+    from pose6daug.video import write_preview
+
+    with tempfile.TemporaryDirectory() as tmp:
+        a = time.perf_counter()
+        for c in ep.cameras:
+            f = ep.frames[c]
+            np.savez_compressed(Path(tmp) / f"{c}.npz", rgb=f.rgb, depth=f.depth_m, seg=f.seg)
+        t_npz = time.perf_counter() - a
+        a = time.perf_counter()
+        write_preview(Path(tmp) / "p.mp4", [ep.frames[c].rgb for c in ep.cameras] * 2, ep.meta["fps"])
+        t_mp4 = time.perf_counter() - a
     t1 = time.perf_counter()
     compute_plates(ep)
     t_plates = time.perf_counter() - t1
     print(f"{n} view-frames at {W}x{H}, {len(os.sched_getaffinity(0))} core(s) available")
-    print(f"  render (ray cast + shading): {t_cast / n * 1000:6.2f} ms per view-frame")
+    print(f"  render (ray cast + shading): {t_cast / n * 1000:6.2f} ms per view-frame, of which the open3d ray cast "
+          f"{t_ray * 1000:.2f} ms")
     print(f"  composite:                   {t_comp / n * 1000:6.2f} ms per view-frame")
     print(f"  swap, plates excluded:       {n / total:7.1f} view-frames/s")
+    print(f"  writing one augmented episode: frames {t_npz:.1f} s (compressed npz), preview {t_mp4:.1f} s")
     print(f"  plates: {t_plates:.1f} s per episode; swap with plates amortised over 1 target: "
           f"{n / (total + t_plates):7.1f} view-frames/s, over 10 targets: {n / (total + t_plates / 10):7.1f}")
 

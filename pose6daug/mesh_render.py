@@ -58,12 +58,20 @@ class MeshRenderer:
         )
         self.face_normals = normals / np.maximum(np.linalg.norm(normals, axis=1, keepdims=True), 1e-12)
 
+    def _pixel_rays(self, K: np.ndarray, height: int, width: int) -> np.ndarray:
+        """Camera-frame ray directions (H*W, 3) with z = 1 through every pixel centre, cached per camera."""
+        key = (K.tobytes(), height, width)
+        cache = self.__dict__.setdefault("_rays", {})
+        if key not in cache:
+            v, u = np.mgrid[0:height, 0:width]
+            cache[key] = np.stack([u, v, np.ones_like(u)], -1).reshape(-1, 3) @ np.linalg.inv(K).T
+        return cache[key]
+
     def render(self, K: np.ndarray, T_cam_world: np.ndarray, T_world_obj: np.ndarray, height: int, width: int):
         """``(rgb uint8 (H, W, 3), depth float32 (H, W) with inf off the mesh, mask bool (H, W))`` of the mesh at
         ``T_world_obj`` seen by the camera ``(K, T_cam_world)``."""
         T_cam_obj = T_cam_world @ T_world_obj
-        v, u = np.mgrid[0:height, 0:width]
-        d_cam = np.stack([u, v, np.ones_like(u)], -1).reshape(-1, 3) @ np.linalg.inv(K).T
+        d_cam = self._pixel_rays(K, height, width)
         T_obj_cam = inv_T(T_cam_obj)
         d_obj = d_cam @ T_obj_cam[:3, :3].T
         o_obj = np.broadcast_to(T_obj_cam[:3, 3], d_obj.shape)

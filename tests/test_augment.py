@@ -207,6 +207,7 @@ def test_augmented_target_matches_the_simulator_rendering_it_there(workflow_run,
     [
         ("empty_mesh", "no triangles in the mesh"),
         ("corrupt_mesh", "cannot be read as a mesh"),
+        ("point_cloud", "no triangles in the mesh"),
         ("nan_pose", "non-finite"),
         ("missing_camera", "no plate for camera 'wrist'"),
         ("frame_count", "frames, the episode has"),
@@ -222,6 +223,9 @@ def test_bad_input_fails_naming_the_file_and_writes_nothing(workflow_run, tmp_pa
     shutil.copytree(wd / "plates" / "t000", plates)
     if fault == "empty_mesh":
         trimesh.Trimesh().export(target / "mesh.glb")
+    elif fault == "point_cloud":
+        (target / "mesh.glb").unlink()
+        trimesh.PointCloud(np.random.default_rng(0).random((50, 3))).export(target / "mesh.glb")
     elif fault == "corrupt_mesh":
         (target / "mesh.glb").write_bytes(b"glTF\x02\x00\x00\x00garbage")
     elif fault == "nan_pose":
@@ -240,3 +244,28 @@ def test_bad_input_fails_naming_the_file_and_writes_nothing(workflow_run, tmp_pa
         )
     assert message in str(e.value) and str(tmp_path) in str(e.value), str(e.value)
     assert not out.exists()
+
+
+@pytest.mark.slow
+def test_keep_going_finishes_the_other_swaps(workflow_run, tmp_path):
+    """One broken target: its job fails naming the file; with --keep-going the other swap finishes and is valid."""
+    import shutil
+
+    import yaml
+
+    from tests.conftest import TEST_CONFIG, run_snakemake
+
+    work = tmp_path / "work"
+    shutil.copytree(workflow_run["dir"], work, symlinks=True)
+    shutil.rmtree(work / "results" / "augmented")
+    (work / "results" / "objects" / "rs_can" / "mesh.glb").write_bytes(b"not a mesh")
+    cfg = yaml.safe_load(yaml.safe_dump(TEST_CONFIG))
+    cfg["swap"]["targets"] = ["rs_can", "box_0"]
+    (work / "config.yaml").write_text(yaml.safe_dump(cfg))
+    out = run_snakemake(work, "--keep-going", check=False)
+    assert out.returncode != 0
+    log = (work / "results" / "logs" / "augment" / "t000" / "rs_can" / "0.log").read_text()
+    assert "rs_can/mesh.glb: cannot be read as a mesh" in log
+    assert not (work / "results" / "augmented" / "t000" / "rs_can" / "0").exists()
+    ok = load_episode(work / "results" / "augmented" / "t000" / "box_0" / "0")
+    assert ok.meta["object_id"] == "box_0" and (ok.frames["left"].seg == LABEL_OBJECT).any()

@@ -8,7 +8,7 @@
    the scale are baked into the target mesh, so ``T_world_tgt(t) = T_world_obj(t)`` holds for that mesh.
 3. Grasp compatibility at grasp onset: the target's width across the finger-closing axis at fingertip height against
    the source's (the gap the fingers closed to); a horizontal rescale within bounds, or rejection with a reason.
-   Gripper-object penetration over the grasp, with the finger pads posed by the recorded robot state.
+   Gripper-object penetration over the whole trajectory, with the finger pads posed by the recorded robot state.
 4. Render the target in every camera (``pose6daug.mesh_render``) and composite over the plate: the target shows where
    it is nearer than the plate (whose robot pixels keep their depth), so the robot stays on top where it is in front.
 
@@ -289,16 +289,11 @@ def augment_episode(
     faces = np.asarray(tgt_mesh.faces)
     T_world_tgt = T_obj  # the perturbation is baked into the target's vertices
 
-    grasp_frames = np.arange(onset, release)
-    pen = penetration_depths(env, states, T_world_tgt, vertices, faces, grasp_frames)
-    pen_src = penetration_depths(
-        env,
-        states,
-        T_world_tgt,
-        np.asarray(src_mesh.vertices),
-        np.asarray(src_mesh.faces),
-        grasp_frames[:: max(1, len(grasp_frames) // 10)],
-    )
+    # Penetration over the whole trajectory: descending around a too-wide target is caught as well as squeezing it.
+    frames_all = np.arange(ep.n_frames)
+    pen = penetration_depths(env, states, T_world_tgt, vertices, faces, frames_all)
+    src_v, src_f = np.asarray(src_mesh.vertices), np.asarray(src_mesh.faces)
+    pen_src = penetration_depths(env, states, T_world_tgt, src_v, src_f, frames_all[:: max(1, ep.n_frames // 30)])
     env.close()
     lowest0 = (vertices @ T_world_tgt[0][:3, :3].T + T_world_tgt[0][:3, 3])[:, 2].min()
     support0 = min((s["z"] for s in ep.meta.get("supports", [])), key=lambda z: abs(z - lowest0), default=lowest0)
@@ -353,8 +348,10 @@ def augment_episode(
         },
         "penetration_m": {
             "max": float(pen.max()),
-            "mean": float(pen.mean()) if len(pen) else 0.0,
+            "mean": float(pen.mean()),
+            "frame_of_max": int(pen.argmax()),
             "source_max": float(pen_src.max()),
+            "per_frame": pen.round(5).tolist(),
         },
         "support_gap_m_at_t0": float(lowest0 - support0),
     }

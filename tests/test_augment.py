@@ -269,3 +269,21 @@ def test_keep_going_finishes_the_other_swaps(workflow_run, tmp_path):
     assert not (work / "results" / "augmented" / "t000" / "rs_can" / "0").exists()
     ok = load_episode(work / "results" / "augmented" / "t000" / "box_0" / "0")
     assert ok.meta["object_id"] == "box_0" and (ok.frames["left"].seg == LABEL_OBJECT).any()
+
+
+def test_penetration_measures_fingers_inside_a_too_wide_target(expert_rollout, object_dir):
+    from pose6daug.augment import penetration_depths
+    from pose6daug.objects import load_object
+    from pose6daug.poses import grasp_interval
+
+    env, traj = expert_rollout
+    onset, release = grasp_interval(traj["gripper_closed"].to_numpy(), traj["gripper_opening_m"].to_numpy())
+    states = np.stack(traj["sim_state"].to_numpy())
+    T_obj = np.stack(traj["T_world_obj"].to_numpy())
+    frames = np.arange(onset + 5, release, 20)
+    src = load_object(object_dir).load_mesh()
+    own = penetration_depths(env, states, T_obj, np.asarray(src.vertices), np.asarray(src.faces), frames)
+    wide_v, wide_f = _box(0.12, 0.12, float(src.bounds[1][2]))
+    wide = penetration_depths(env, states, T_obj, wide_v, wide_f, frames)
+    assert own.max() < 0.006  # soft contacts only
+    assert wide.min() > 0.02  # the closed fingers would be centimetres inside a 12 cm box

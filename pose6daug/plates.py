@@ -73,25 +73,28 @@ def densify(cbuf: np.ndarray, zbuf: np.ndarray, iterations: int = 2) -> tuple[np
     neighbours, ``iterations`` times (points from a farther view are sparser than this view's pixels)."""
     h, w = zbuf.shape
     for _ in range(iterations):
-        zp = np.pad(zbuf, 1, constant_values=np.inf)
-        cp = np.pad(cbuf, ((1, 1), (1, 1), (0, 0)))
-        shifts = [(dy, dx) for dy in (0, 1, 2) for dx in (0, 1, 2) if (dy, dx) != (1, 1)]
-        zs = np.stack([zp[dy : dy + h, dx : dx + w] for dy, dx in shifts])
-        k = np.argmin(zs, axis=0)
-        zmin = np.take_along_axis(zs, k[None], 0)[0]
-        empty = ~np.isfinite(zbuf) & np.isfinite(zmin)
+        empty = ~np.isfinite(zbuf)
         if not empty.any():
             break
-        cs = np.stack([cp[dy : dy + h, dx : dx + w] for dy, dx in shifts])
-        cmin = np.take_along_axis(cs, k[None, ..., None], 0)[0]
-        zbuf = np.where(empty, zmin, zbuf)
-        cbuf = np.where(empty[..., None], cmin, cbuf)
+        zp = np.pad(zbuf, 1, constant_values=np.inf)
+        cp = np.pad(cbuf, ((1, 1), (1, 1), (0, 0)))
+        best_z = zbuf.copy()
+        best_c = cbuf.copy()
+        for dy in (0, 1, 2):
+            for dx in (0, 1, 2):
+                if dy == 1 and dx == 1:
+                    continue
+                cand = zp[dy : dy + h, dx : dx + w]
+                better = empty & (cand < best_z)
+                best_z[better] = cand[better]
+                best_c[better] = cp[dy : dy + h, dx : dx + w][better]
+        zbuf, cbuf = best_z, best_c
     return cbuf, zbuf
 
 
-def splat(points_world, colours, K, T_cam_world, h, w, densify_iterations: int = 2):
+def splat(points_world, colours, K, T_cam_world, h, w, densify_iterations: int = 2, box=None):
     """Z-buffered projection of world points with ``C`` uint8 channels each (colour, label) into one view:
-    ``(channels (H, W, C), depth (H, W), hit (H, W))``."""
+    ``(channels (H, W, C), depth (H, W), hit (H, W))``; gaps are closed inside ``box`` (y0, y1, x0, x1) only."""
     p = points_world @ T_cam_world[:3, :3].T + T_cam_world[:3, 3]
     front = p[:, 2] > 1e-3
     p, colours = p[front], colours[front]
@@ -106,7 +109,9 @@ def splat(points_world, colours, K, T_cam_world, h, w, densify_iterations: int =
     cbuf = np.zeros((h * w, C), np.uint8)
     zbuf[flat] = z[order]
     cbuf[flat] = colours[order]
-    cbuf, zbuf = densify(cbuf.reshape(h, w, C), zbuf.reshape(h, w), densify_iterations)
+    cbuf, zbuf = cbuf.reshape(h, w, C), zbuf.reshape(h, w)
+    y0, y1, x0, x1 = box if box is not None else (0, h, 0, w)  # densify only where the result is wanted
+    cbuf[y0:y1, x0:x1], zbuf[y0:y1, x0:x1] = densify(cbuf[y0:y1, x0:x1], zbuf[y0:y1, x0:x1], densify_iterations)
     return cbuf, zbuf, np.isfinite(zbuf)
 
 
@@ -165,6 +170,7 @@ def compute_plates(ep, dilate_px: int = 3, reprojection_frames: int = 4, max_dep
         & (ep.frames[c].depth_m < max_depth_m)
         for c in cams
     }
+    far_points: dict = {}
     for c in cams:
         f = ep.frames[c]
         # Colour and label travel together (4 channels), so filled pixels take their source's label.
@@ -182,11 +188,18 @@ def compute_plates(ep, dilate_px: int = 3, reprojection_frames: int = 4, max_dep
         supports = ep.meta.get("supports", [])
         for t in np.flatnonzero(todo.any(axis=(1, 2))):
             limit = support_depth_limit(ep.K[c], ep.T_cam_world[c][t], supports, H, W) + 0.01
+            ys, xs = np.nonzero(todo[t])
+            box = (max(ys.min() - 3, 0), min(ys.max() + 4, H), max(xs.min() - 3, 0), min(xs.max() + 4, W))
             for sc, st in reprojection_sources(int(t), T, cams, c, reprojection_frames):
-                src_mask = clean[sc][st] & ~hole_masks(ep.frames[sc].seg[st : st + 1], dilate_px)[0]
-                pts = unproject(ep.frames[sc].depth_m[st], ep.K[sc], ep.T_cam_world[sc][st], src_mask)
-                col = np.concatenate([ep.frames[sc].rgb[st], ep.frames[sc].seg[st][..., None]], -1)[src_mask]
-                c_img, z_img, hit = splat(pts, col, ep.K[c], ep.T_cam_world[c][t], H, W)
+                if (sc, st) in far_points:
+                    pts, col = far_points[(sc, st)]
+                else:
+                    src_mask = clean[sc][st] & ~hole_masks(ep.frames[sc].seg[st : st + 1], dilate_px)[0]
+                    pts = unproject(ep.frames[sc].depth_m[st], ep.K[sc], ep.T_cam_world[sc][st], src_mask)
+                    col = np.concatenate([ep.frames[sc].rgb[st], ep.frames[sc].seg[st][..., None]], -1)[src_mask]
+                    if st != t:  # far-apart frames serve many targets: keep their points
+                        far_points[(sc, st)] = pts, col
+                c_img, z_img, hit = splat(pts, col, ep.K[c], ep.T_cam_world[c][t], H, W, box=box)
                 take = todo[t] & hit & (z_img <= limit)
                 rgbl[t][take] = c_img[take]
                 depth[t][take] = z_img[take]

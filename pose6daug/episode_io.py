@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import os
 import shutil
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -36,7 +36,6 @@ class Episode:
     T_cam_world: dict[str, np.ndarray]  # camera -> (T, 4, 4)
     frames: dict[str, CameraFrames]
     trajectory: pd.DataFrame
-    extra_files: dict[str, Path] = field(default_factory=dict)
 
     @property
     def cameras(self) -> list[str]:

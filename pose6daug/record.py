@@ -60,7 +60,7 @@ def simulate(env, expert, horizon: int, settle_steps: int = 5) -> tuple[pd.DataF
             }
         )
         env.step(action)
-        runtime.mark_jit_warm()
+    runtime.mark_jit_warm()  # the controllers' jitted functions have run: renderers may be made now
     return pd.DataFrame(rows), bool(env._check_success())
 
 

@@ -69,6 +69,28 @@ def perturbation_rng(seed: int, episode: str, target: str) -> np.random.Generato
     return np.random.default_rng([seed, zlib.crc32(episode.encode()), zlib.crc32(target.encode())])
 
 
+def draw_perturbation(rng: np.random.Generator, params, approach_xy: np.ndarray) -> tuple[float, bool, float]:
+    """``(yaw_rad, flip, shift_m)``: the seeded perturbation (also drawn by the MimicGen-style baseline)."""
+    yaw = float(rng.uniform(-1, 1) * np.deg2rad(params.rotation_deg))
+    flip = bool(rng.uniform() < params.flip_prob)
+    shift = float(rng.uniform(-1, 1) * params.shift_m) if np.any(approach_xy) else 0.0
+    return yaw, flip, shift
+
+
+def perturbation_rotation(yaw: float, flip: bool) -> np.ndarray:
+    R = rot_z(yaw)
+    if flip:
+        R = R @ np.diag([1.0, -1.0, -1.0])  # upside down: a half turn about the canonical x axis
+    return R
+
+
+def approach_xy(T_canon_eef: np.ndarray) -> np.ndarray:
+    """Unit horizontal part of the approach axis (eef z) in the object's canonical frame; zeros when vertical."""
+    a_xy = T_canon_eef[:2, 2]
+    n = np.linalg.norm(a_xy)
+    return a_xy / n if n > 0.2 else np.zeros(2)
+
+
 def width_at_height(vertices: np.ndarray, faces: np.ndarray, z: float, axis_xy: np.ndarray) -> float:
     """Extent (m) of the mesh's horizontal cross-section at height ``z`` along the horizontal unit ``axis_xy``."""
     import trimesh
@@ -106,9 +128,7 @@ def grasp_geometry(
     T_canon_eef = inv_T(T_obj_onset) @ T_eef_onset
     tip = T_canon_eef[:3, 3]
     closing = T_canon_eef[:3, :3] @ closing_axis_eef
-    approach = T_canon_eef[:3, 2]
-    a_xy = approach[:2]
-    a_xy = a_xy / np.linalg.norm(a_xy) if np.linalg.norm(a_xy) > 0.2 else np.zeros(2)
+    a_xy = approach_xy(T_canon_eef)
     c_xy = closing[:2] / max(np.linalg.norm(closing[:2]), 1e-9)
     w = width_at_height(
         src_vertices, src_faces, float(np.clip(tip[2], 1e-4, src_vertices[:, 2].max() - 1e-4)), c_xy
@@ -118,13 +138,8 @@ def grasp_geometry(
 
 def plan_swap(tgt_vertices, tgt_faces, grasp: GraspGeometry, params: SwapParams, rng) -> tuple[np.ndarray, dict]:
     """Perturb and scale the target (canonical frame); returns its vertices and the record of what was done."""
-    yaw = float(rng.uniform(-1, 1) * np.deg2rad(params.rotation_deg))
-    flip = bool(rng.uniform() < params.flip_prob)
-    shift = float(rng.uniform(-1, 1) * params.shift_m) if np.any(grasp.approach_xy) else 0.0
-    R = rot_z(yaw)
-    if flip:
-        R = R @ np.diag([1.0, -1.0, -1.0])  # upside down: a half turn about the canonical x axis
-    v = reseat(tgt_vertices @ R.T)
+    yaw, flip, shift = draw_perturbation(rng, params, grasp.approach_xy)
+    v = reseat(tgt_vertices @ perturbation_rotation(yaw, flip).T)
     v[:, :2] -= (v[:, :2].max(0) + v[:, :2].min(0)) / 2  # footprint centred on the canonical origin
     v[:, :2] += shift * grasp.approach_xy
     record = {
@@ -239,40 +254,43 @@ def contact_sheet(original: dict, augmented: dict, cameras: list[str], n_times: 
     return Image.fromarray(np.concatenate(rows, 0))
 
 
-def augment_episode(
-    ep_dir, poses_dir, plates_dir, target_dir, source_object_dir, seed: int, params: SwapParams, out_dir
-) -> dict:
-    import trimesh
+@dataclass
+class SwapPlan:
+    """Everything the swap decides before rendering (shared with the per-view 2D editing baseline)."""
 
-    from pose6daug.episode_io import CameraFrames, Episode, load_episode, write_episode_files
+    ep: object  # pose6daug.episode_io.Episode
+    target: object  # pose6daug.objects.ObjectInfo
+    T_world_tgt: np.ndarray  # (T, 4, 4) pose of the baked target mesh
+    onset: int
+    release: int
+    grasp: GraspGeometry
+    vertices: np.ndarray  # baked target mesh (perturbed and scaled)
+    faces: np.ndarray
+    visual: object  # the target's trimesh visual (texture), valid for ``vertices``
+    record: dict
+    src_mesh: object
+    states: np.ndarray  # (T, n) source simulator states
+
+
+def plan_target(ep_dir, poses_dir, target_dir, source_object_dir, seed: int, params: SwapParams, env=None):
+    """Load a source episode and plan the target for ``seed``; returns the plan and the (source-object) env."""
+    from pose6daug.episode_io import load_episode
     from pose6daug.expert import closing_axis_eef
-    from pose6daug.io_utils import atomic_dir, write_json
-    from pose6daug.mesh_render import MeshRenderer
     from pose6daug.objects import load_object
     from pose6daug.objects.library import load_mesh_file
     from pose6daug.poses import load_poses
     from pose6daug.scene import make_env
 
-    t0 = time.process_time()
     ep = load_episode(ep_dir)
     target = load_object(target_dir)
     T_obj, (onset, release) = load_poses(poses_dir, params.pose_source)
     if len(T_obj) != ep.n_frames:
         raise ValueError(f"{poses_dir}/poses.npz: {len(T_obj)} poses for an episode of {ep.n_frames} frames")
-    plates = {}
-    for c in ep.cameras:
-        path = Path(plates_dir) / f"{c}.npz"
-        if not path.exists():
-            raise FileNotFoundError(f"{path}: no plate for camera {c!r}")
-        with np.load(path) as z:
-            plates[c] = {k: z[k] for k in ("rgb", "depth", "seg")}
-        if plates[c]["rgb"].shape[0] != ep.n_frames:
-            raise ValueError(f"{path}: {plates[c]['rgb'].shape[0]} frames, the episode has {ep.n_frames}")
-
     src_mesh = load_mesh_file(Path(ep_dir) / "object_mesh.glb")
     tgt_mesh = target.load_mesh()
-    env = make_env(source_object_dir, seed=0)
-    env.reset()
+    if env is None:
+        env = make_env(source_object_dir, seed=0)
+        env.reset()
     states = np.stack(ep.trajectory["sim_state"].to_numpy())
     env.sim.set_state_from_flattened(states[onset])
     env.sim.forward()
@@ -286,8 +304,71 @@ def augment_episode(
     )
     rng = perturbation_rng(seed, ep.meta["episode"], target.id)
     vertices, record = plan_swap(np.asarray(tgt_mesh.vertices), np.asarray(tgt_mesh.faces), grasp, params, rng)
-    faces = np.asarray(tgt_mesh.faces)
-    T_world_tgt = T_obj  # the perturbation is baked into the target's vertices
+    plan = SwapPlan(
+        ep,
+        target,
+        T_obj,
+        onset,
+        release,
+        grasp,
+        vertices,
+        np.asarray(tgt_mesh.faces),
+        tgt_mesh.visual,
+        record,
+        src_mesh,
+        states,
+    )
+    return plan, env
+
+
+def load_plates(plates_dir, ep) -> dict:
+    plates = {}
+    for c in ep.cameras:
+        path = Path(plates_dir) / f"{c}.npz"
+        if not path.exists():
+            raise FileNotFoundError(f"{path}: no plate for camera {c!r}")
+        with np.load(path) as z:
+            plates[c] = {k: z[k] for k in ("rgb", "depth", "seg")}
+        if plates[c]["rgb"].shape[0] != ep.n_frames:
+            raise ValueError(f"{path}: {plates[c]['rgb'].shape[0]} frames, the episode has {ep.n_frames}")
+    return plates
+
+
+def augmented_meta(ep, target, vertices, seed: int, method: str) -> dict:
+    meta = dict(ep.meta)
+    meta.update(
+        {
+            "episode": f"{ep.meta['episode']}/{target.id}/{seed}",
+            "object_id": target.id,
+            "object_category": target.category,
+            "object_split": target.split,
+            "object_dims_m": (vertices.max(0) - vertices.min(0)).tolist(),
+            "augmented": True,
+            "method": method,
+            "source_episode": ep.meta["episode"],
+            "source_object_id": ep.meta["object_id"],
+            "sim_state_describes": "the source episode (with the source object)",
+        }
+    )
+    return meta
+
+
+def augment_episode(
+    ep_dir, poses_dir, plates_dir, target_dir, source_object_dir, seed: int, params: SwapParams, out_dir
+) -> dict:
+    import trimesh
+
+    from pose6daug.episode_io import CameraFrames, Episode, write_episode_files
+    from pose6daug.io_utils import atomic_dir, write_json
+    from pose6daug.mesh_render import MeshRenderer
+
+    t0 = time.process_time()
+    plan, env = plan_target(ep_dir, poses_dir, target_dir, source_object_dir, seed, params)
+    ep, target, grasp, states = plan.ep, plan.target, plan.grasp, plan.states
+    onset, release, record = plan.onset, plan.release, plan.record
+    vertices, faces, src_mesh = plan.vertices, plan.faces, plan.src_mesh
+    T_world_tgt = plan.T_world_tgt  # the perturbation is baked into the target's vertices
+    plates = load_plates(plates_dir, ep)
 
     # Penetration over the whole trajectory: descending around a too-wide target is caught as well as squeezing it.
     frames_all = np.arange(ep.n_frames)
@@ -304,7 +385,7 @@ def augment_episode(
             f"{pen_src.max() * 1000:.1f} mm)"
         )
 
-    tgt_tm = trimesh.Trimesh(vertices, faces, visual=tgt_mesh.visual, process=False)
+    tgt_tm = trimesh.Trimesh(vertices, faces, visual=plan.visual, process=False)
     renderer = MeshRenderer(tgt_tm)
     H, W = ep.meta["image_size"]
     frames = {}
@@ -321,20 +402,7 @@ def augment_episode(
 
     traj = ep.trajectory.copy()
     traj["T_world_obj"] = list(T_world_tgt)
-    meta = dict(ep.meta)
-    meta.update(
-        {
-            "episode": f"{ep.meta['episode']}/{target.id}/{seed}",
-            "object_id": target.id,
-            "object_category": target.category,
-            "object_split": target.split,
-            "object_dims_m": (vertices.max(0) - vertices.min(0)).tolist(),
-            "augmented": True,
-            "source_episode": ep.meta["episode"],
-            "source_object_id": ep.meta["object_id"],
-            "sim_state_describes": "the source episode (with the source object)",
-        }
-    )
+    meta = augmented_meta(ep, target, vertices, seed, "pose6daug")
     qc = {
         "pass": not reasons,
         "reasons": reasons,

@@ -35,6 +35,22 @@ def attempt_seed(seed: int, attempt: int) -> int:
     return int(np.random.SeedSequence([seed, attempt]).generate_state(1)[0])
 
 
+def frame_row(env, t: int, phase: str, action: np.ndarray, state: np.ndarray) -> dict:
+    """One row of ``trajectory.parquet``: the state before the frame's action, and the action."""
+    return {
+        "frame": t,
+        "time_s": t / env.control_freq,
+        "phase": phase,
+        "action": np.asarray(action, np.float64),
+        "joint_pos": np.asarray(env.sim.data.qpos[env.robots[0]._ref_joint_pos_indexes], np.float64),
+        "T_world_eef": env.T_world_eef(),
+        "gripper_opening_m": env.gripper_opening(),
+        "gripper_closed": bool(action[-1] > 0),
+        "T_world_obj": env.T_world_obj(),
+        "sim_state": np.asarray(state, np.float64),
+    }
+
+
 def simulate(env, expert, horizon: int, settle_steps: int = 5) -> tuple[pd.DataFrame, bool]:
     """Run the expert from the current reset; one row per frame (state before the frame's action)."""
     rows = []
@@ -45,20 +61,7 @@ def simulate(env, expert, horizon: int, settle_steps: int = 5) -> tuple[pd.DataF
             settle_steps -= 1
         state = env.sim.get_state().flatten()
         action = expert.act(env)
-        rows.append(
-            {
-                "frame": t,
-                "time_s": t / env.control_freq,
-                "phase": expert.phase,
-                "action": action.astype(np.float64),
-                "joint_pos": np.asarray(env.sim.data.qpos[env.robots[0]._ref_joint_pos_indexes], np.float64),
-                "T_world_eef": env.T_world_eef(),
-                "gripper_opening_m": env.gripper_opening(),
-                "gripper_closed": bool(action[-1] > 0),
-                "T_world_obj": env.T_world_obj(),
-                "sim_state": np.asarray(state, np.float64),
-            }
-        )
+        rows.append(frame_row(env, t, expert.phase, action, state))
         env.step(action)
     runtime.mark_jit_warm()  # the controllers' jitted functions have run: renderers may be made now
     return pd.DataFrame(rows), bool(env._check_success())

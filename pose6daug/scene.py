@@ -224,10 +224,16 @@ class CounterToCabinet(ManipulationEnv):
         T_world_canon = np.eye(4)
         T_world_canon[:3, :3] = rot_z(yaw)
         T_world_canon[:3, 3] = [xy[0], xy[1], p.counter_height + 0.0002]  # resting on the counter
+        self.set_object_pose(T_world_canon)
+        self.initial_object_pose = (xy, yaw)
+
+    def set_object_pose(self, T_world_canon: np.ndarray) -> None:
+        """Put the object's canonical frame at ``T_world_canon`` (at rest) and update the derived quantities."""
         T_world_body = T_world_canon @ inv_T(self.T_body_canon)
         q_xyzw = Rotation.from_matrix(T_world_body[:3, :3]).as_quat()
         self.sim.data.set_joint_qpos(self.obj.joints[0], np.concatenate([T_world_body[:3, 3], np.roll(q_xyzw, 1)]))
-        self.initial_object_pose = (xy, yaw)
+        self.sim.data.set_joint_qvel(self.obj.joints[0], np.zeros(6))
+        self.sim.forward()
 
     def reseed_placement(self, seed: int) -> None:
         self._placement_rng = np.random.default_rng(seed)

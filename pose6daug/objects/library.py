@@ -186,6 +186,47 @@ def build_object(spec: dict, out_dir: str | os.PathLike) -> dict:
     return info
 
 
+def entry_from_mesh(mesh, base: "ObjectInfo", obj_id: str, out_dir: str | os.PathLike) -> dict:
+    """A simulator entry (``object.xml``, ``mesh.obj``, texture, ``info.json``) for a mesh derived from the library
+    object ``base`` (e.g. a swap target with its perturbation and scale baked in): body frame = the mesh's frame,
+    mass scaled with the convex hull's volume, friction kept.  No drop test: the mesh may be posed arbitrarily."""
+    import trimesh
+
+    base_info = read_json(base.dir / "info.json")
+    visual = mesh.visual
+    image = getattr(getattr(visual, "material", None), "baseColorTexture", None) or getattr(
+        getattr(visual, "material", None), "image", None
+    )
+    if getattr(visual, "uv", None) is None or image is None:
+        raise ValueError(f"mesh for {obj_id!r}: a textured mesh (per-vertex UVs and an image) is needed")
+    tm = TexturedMesh(np.asarray(mesh.vertices, float), np.asarray(mesh.faces, np.int64), np.asarray(visual.uv))
+    hull = trimesh.Trimesh(tm.vertices, tm.faces, process=True).convex_hull
+    physics = dict(base_info["physics"])
+    physics["mass_kg"] = float(
+        base.mass_kg * hull.volume / max(base_info["physics"].get("hull_volume_m3", hull.volume), 1e-12)
+    )
+    physics["hull_volume_m3"] = float(hull.volume)
+    lo, hi = tm.bounds
+    dims = hi - lo
+    with atomic_dir(out_dir) as tmp:
+        write_obj(tmp / "mesh.obj", tm)
+        image.convert("RGB").save(tmp / "texture.png")
+        write_glb(tmp / "mesh.glb", tm, np.asarray(image.convert("RGB")))
+        (tmp / "object.xml").write_text(object_xml(obj_id, dims, physics))
+        info = {
+            "id": obj_id,
+            "category": base.category,
+            "split": base.split,
+            "dims_m": [float(d) for d in dims],
+            "source": {"kind": "derived", "from": base.id},
+            "T_body_canon": np.eye(4).tolist(),
+            "physics": physics,
+            "files": {"mesh": "mesh.obj", "texture": "texture.png", "glb": "mesh.glb", "mjcf": "object.xml"},
+        }
+        write_json(tmp / "info.json", info)
+    return info
+
+
 @dataclass(frozen=True)
 class ObjectInfo:
     """A loaded library entry."""

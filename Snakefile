@@ -8,6 +8,10 @@
 #   results/poses/{ep}/                 object pose trajectories (simulator, kinematic), grasp interval, errors
 #   results/plates/{ep}/                background plates: the object erased and filled, per camera
 #   results/augmented/{ep}/{target}/{seed}/   augmented episode (source layout) + augment.json, qc.json, previews
+#   results/baselines/mimicgen/{ep}/{target}/{attempt}/   MimicGen-style attempt: attempt.json (+ episode if valid)
+#   results/baselines/edit2d/{ep}/{target}/{seed}/         per-view 2D editing baseline (source layout)
+#   results/quality/{method}/{ep}/{target}/{seed}.json     quality of one augmented episode (any method)
+#   results/report/augmentation_quality.{md,csv}           quality, yield and cost by method
 #   results/logs/{rule}/{wildcards}.log       stderr and stdout of each job
 #   results/benchmarks/{rule}/{wildcards}.tsv  wall time and memory of each job
 #
@@ -28,6 +32,8 @@ include: "rules/episodes.smk"
 include: "rules/poses.smk"
 include: "rules/plates.smk"
 include: "rules/augment.smk"
+include: "rules/baselines.smk"
+include: "rules/quality.smk"
 
 
 rule all:
@@ -37,4 +43,6 @@ rule all:
         expand("results/poses/{ep}", ep=EPISODES),
         expand("results/plates/{ep}", ep=EPISODES),
         augmented_outputs(),
+        baseline_outputs(),
+        rules.quality_report.output,
     default_target: True

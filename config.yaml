@@ -36,6 +36,14 @@ swap:
   flip_prob: 0.0
   shift_m: 0.02
 
+baselines:
+  methods: [mimicgen, edit2d]
+  mimicgen:
+    attempts: 4 # a few-minute CPU run; the paper's budget (and the schema default) is 32
+
+quality:
+  frame_stride: 4
+
 # Source episodes: id -> library object and scene seed.
 episodes:
   ep000: {object: rs_can, seed: 0}

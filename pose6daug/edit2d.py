@@ -114,7 +114,14 @@ class BoxPasteEditor:
 
 
 def edit_episode(
-    ep_dir, poses_dir, plates_dir, target_dir, source_object_dir, seed: int, params, out_dir,
+    ep_dir,
+    poses_dir,
+    plates_dir,
+    target_dir,
+    source_object_dir,
+    seed: int,
+    params,
+    out_dir,
     editor: PerViewEditor | None = None,
 ) -> dict:
     import trimesh

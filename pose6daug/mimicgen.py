@@ -80,7 +80,9 @@ def subtask_bounds(onset: int, n_frames: int) -> list[tuple[int, int, str]]:
     return [(0, onset + 1, "object"), (onset + 1, n_frames, "cabinet")]
 
 
-def transform_poses(T_world_eef: np.ndarray, T_world_ref_src: np.ndarray, T_world_ref_new: np.ndarray) -> np.ndarray:
+def transform_poses(
+    T_world_eef: np.ndarray, T_world_ref_src: np.ndarray, T_world_ref_new: np.ndarray
+) -> np.ndarray:
     """MimicGen's object-centric transform: keep each pose fixed relative to its reference frame."""
     return T_world_ref_new @ inv_T(T_world_ref_src) @ T_world_eef
 
@@ -101,7 +103,9 @@ def interpolation_steps(T_from: np.ndarray, T_to: np.ndarray, params: MimicGenPa
     """MimicGen's interpolation length, stretched so the move respects the source's speed limits."""
     dist = float(np.linalg.norm(T_to[:3, 3] - T_from[:3, 3]))
     rot = float(np.linalg.norm(Rotation.from_matrix(T_to[:3, :3] @ T_from[:3, :3].T).as_rotvec()))
-    return max(params.interpolation_steps, int(np.ceil(dist / params.max_step_m)), int(np.ceil(rot / params.max_rot_rad)))
+    return max(
+        params.interpolation_steps, int(np.ceil(dist / params.max_step_m)), int(np.ceil(rot / params.max_rot_rad))
+    )
 
 
 def delta_action(T_cur: np.ndarray, T_goal: np.ndarray, gripper: float) -> np.ndarray:
@@ -202,8 +206,10 @@ def run_attempt(ep_dir, poses_dir, target_dir, attempt: int, params: MimicGenPar
     env.reset()
     src_states = np.stack(ep.trajectory["sim_state"].to_numpy())
     if src_states.shape[1] != env.sim.get_state().flatten().shape[0]:
-        raise ValueError(f"{ep_dir}/trajectory.parquet: sim_state has {src_states.shape[1]} values, the scene "
-                         f"with {target.id} has {env.sim.get_state().flatten().shape[0]}")
+        raise ValueError(
+            f"{ep_dir}/trajectory.parquet: sim_state has {src_states.shape[1]} values, the scene "
+            f"with {target.id} has {env.sim.get_state().flatten().shape[0]}"
+        )
     env.sim.set_state_from_flattened(src_states[0])  # the source's initial robot state
     env.set_object_pose(T_new)
     segments = generate_plan(ep.trajectory, T_obj_src, onset, T_new)
@@ -261,8 +267,13 @@ def main(argv=None) -> int:
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s %(levelname)s %(message)s")
     params = MimicGenParams.from_dict(json.loads(args.params))
     rec = run_attempt(args.episode, args.poses, args.target, args.attempt, params, Path(args.out))
-    log.info("%s: %s after %d steps, %.1f s CPU", args.out, "VALID" if rec["valid"] else "failed",
-             rec["n_frames"], rec["cpu_seconds"]["total"])
+    log.info(
+        "%s: %s after %d steps, %.1f s CPU",
+        args.out,
+        "VALID" if rec["valid"] else "failed",
+        rec["n_frames"],
+        rec["cpu_seconds"]["total"],
+    )
     return 0
 
 

@@ -21,6 +21,7 @@ from __future__ import annotations
 import argparse
 import logging
 import sys
+import time
 
 import numpy as np
 
@@ -228,13 +229,16 @@ def compute_plates(ep, dilate_px: int = 3, reprojection_frames: int = 4, max_dep
     return {"plates": out, "stats": stats}
 
 
-def write_plates(out_dir, result: dict, episode: str, params: dict) -> None:
+def write_plates(out_dir, result: dict, episode: str, params: dict, cpu_seconds: float | None = None) -> None:
     from pose6daug.io_utils import atomic_dir, write_json
 
     with atomic_dir(out_dir) as tmp:
         for c, arrays in result["plates"].items():
             np.savez_compressed(tmp / f"{c}.npz", **arrays)
-        write_json(tmp / "plates.json", {"episode": episode, "params": params, "fill_share": result["stats"]})
+        write_json(
+            tmp / "plates.json",
+            {"episode": episode, "params": params, "fill_share": result["stats"], "cpu_seconds": cpu_seconds},
+        )
 
 
 def main(argv=None) -> int:
@@ -247,10 +251,11 @@ def main(argv=None) -> int:
     ap.add_argument("--reprojection-frames", type=int, default=4)
     args = ap.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s %(levelname)s %(message)s")
+    t0 = time.process_time()
     ep = load_episode(args.episode)
     params = {"dilate_px": args.dilate_px, "reprojection_frames": args.reprojection_frames}
     result = compute_plates(ep, **params)
-    write_plates(args.out, result, ep.meta["episode"], params)
+    write_plates(args.out, result, ep.meta["episode"], params, time.process_time() - t0)
     for c, s in result["stats"].items():
         log.info(
             "%s %s: %d hole pixels; temporal %.1f%%, reprojection %.1f%%, inpaint %.1f%%",

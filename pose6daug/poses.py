@@ -18,6 +18,7 @@ from __future__ import annotations
 import argparse
 import logging
 import sys
+import time
 
 import numpy as np
 
@@ -133,7 +134,7 @@ def compute_poses(ep) -> dict:
     }
 
 
-def write_poses(out_dir, poses: dict, episode: str) -> dict:
+def write_poses(out_dir, poses: dict, episode: str, cpu_seconds: float | None = None) -> dict:
     from pose6daug.io_utils import atomic_dir, write_json
 
     onset, release = (int(v) for v in poses["grasp"])
@@ -153,6 +154,7 @@ def write_poses(out_dir, poses: dict, episode: str) -> dict:
             "max": float(poses["error_deg"].max()),
             "grasped_max": float(poses["error_deg"][grasped].max()),
         },
+        "cpu_seconds": cpu_seconds,
     }
     with atomic_dir(out_dir) as tmp:
         np.savez(tmp / "poses.npz", **poses)
@@ -184,8 +186,9 @@ def main(argv=None) -> int:
     ap.add_argument("--out", required=True)
     args = ap.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s %(levelname)s %(message)s")
+    t0 = time.process_time()
     ep = load_episode(args.episode, frames=False)
-    summary = write_poses(args.out, compute_poses(ep), ep.meta["episode"])
+    summary = write_poses(args.out, compute_poses(ep), ep.meta["episode"], time.process_time() - t0)
     log.info(
         "%s: grasp frames %d-%d, kinematic vs simulator: mean %.1f mm / %.2f deg, max %.1f mm / %.2f deg",
         args.episode,

@@ -17,6 +17,8 @@ wildcard_constraints:
     ep="[A-Za-z0-9_-]+",
     target="[A-Za-z0-9_-]+",
     seed="[0-9]+",
+    attempt="[0-9]+",
+    method="pose6daug|mimicgen|edit2d",
 
 
 OBJECTS = library_specs(config["objects"])
@@ -61,3 +63,49 @@ def augmented_outputs():
         "results/augmented/{ep}/{target}/{seed}", ep=EPISODES, target=config["swap"]["targets"],
         seed=config["swap"]["seeds"],
     )
+
+
+def get_mimicgen_params(wildcards):
+    """JSON of the MimicGen-style settings, with the swap's perturbation ranges."""
+    p = {k: v for k, v in config["baselines"]["mimicgen"].items() if k != "attempts"}
+    p.update({k: config["swap"][k] for k in ("rotation_deg", "flip_prob", "shift_m")})
+    return json.dumps(p, sort_keys=True)
+
+
+METHOD_DIRS = {
+    "pose6daug": "results/augmented/{ep}/{target}/{seed}",
+    "mimicgen": "results/baselines/mimicgen/{ep}/{target}/{seed}",
+    "edit2d": "results/baselines/edit2d/{ep}/{target}/{seed}",
+}
+
+
+def get_method_output(wildcards):
+    """The folder a method wrote for (episode, target, seed or attempt)."""
+    return METHOD_DIRS[wildcards.method].format(**wildcards)
+
+
+def get_quality_shared(wildcards):
+    """The per-episode stages a method depends on (their CPU time counts toward its cost)."""
+    stages = ["results/poses/{ep}"] + ([] if wildcards.method == "mimicgen" else ["results/plates/{ep}"])
+    return [s.format(ep=wildcards.ep) for s in stages]
+
+
+def method_jobs():
+    """(method, episode, target, seed-or-attempt) of every augmented episode the config asks for."""
+    targets = config["swap"]["targets"]
+    jobs = [("pose6daug", e, t, s) for e in EPISODES for t in targets for s in config["swap"]["seeds"]]
+    methods = config["baselines"]["methods"]
+    if "mimicgen" in methods:
+        attempts = range(config["baselines"]["mimicgen"]["attempts"])
+        jobs += [("mimicgen", e, t, a) for e in EPISODES for t in targets for a in attempts]
+    if "edit2d" in methods:
+        jobs += [("edit2d", e, t, s) for e in EPISODES for t in targets for s in config["swap"]["seeds"]]
+    return jobs
+
+
+def baseline_outputs():
+    return [METHOD_DIRS[m].format(ep=e, target=t, seed=s) for m, e, t, s in method_jobs() if m != "pose6daug"]
+
+
+def quality_outputs():
+    return [f"results/quality/{m}/{e}/{t}/{s}.json" for m, e, t, s in method_jobs()]

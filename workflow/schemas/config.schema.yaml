@@ -166,6 +166,66 @@ properties:
         maxItems: 2
         default: [0.7, 1.3]
       max_penetration_m: {type: number, minimum: 0, maximum: 0.05, default: 0.004, description: Finger-pad penetration beyond the source's that rejects a swap (m).}
+  baselines:
+    type: object
+    description: >-
+      Baselines run on the same (episode, target) pairs as the swap and write the same episode layout
+      (results/baselines/{method}/...).
+    additionalProperties: false
+    default: {}
+    properties:
+      methods:
+        type: array
+        description: Which baselines to run.
+        items: {type: string, enum: [mimicgen, edit2d]}
+        uniqueItems: true
+        default: [mimicgen, edit2d]
+      mimicgen:
+        type: object
+        description: >-
+          MimicGen-style generation (rule mimicgen, one job per episode, target and attempt); perturbation ranges
+          come from section swap.
+        additionalProperties: false
+        default: {}
+        properties:
+          attempts:
+            type: integer
+            minimum: 1
+            maximum: 10000
+            default: 32
+            description: Attempts (fresh seeds) per (episode, target); the paper uses 32.
+          interpolation_steps:
+            type: integer
+            minimum: 0
+            maximum: 200
+            default: 5
+            description: Fewest interpolation steps between subtask segments (more when the move is long).
+          action_noise:
+            type: number
+            minimum: 0
+            maximum: 1
+            default: 0.05
+            description: Gaussian noise added to the normalised pose actions (MimicGen's default 0.05).
+          settle_steps: {type: integer, minimum: 0, maximum: 1000, default: 10, description: Steps after the last segment before success is checked.}
+  quality:
+    type: object
+    description: Quality metrics of every augmented episode (rules quality, quality_report).
+    additionalProperties: false
+    default: {}
+    properties:
+      frame_stride:
+        type: integer
+        minimum: 1
+        maximum: 1000
+        default: 4
+        description: Evaluate every n-th frame (1 = all; the simulator re-render is the cost).
+      min_mask_px:
+        type: integer
+        minimum: 1
+        maximum: 100000
+        default: 10
+        description: Fewest mask pixels for a centroid in the cross-view measure.
+      physics_replay: {type: boolean, default: true, description: Replay the source actions with the target in physics.}
   episodes:
     type: object
     description: Source episodes by id; each names a library object and a scene seed.

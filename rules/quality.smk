@@ -1,0 +1,48 @@
+rule quality:
+    """Quality of one augmented episode of any method: fidelity against the simulator's re-render, cross-view and
+    temporal consistency, penetration, physics replay, cost.  {seed} is the attempt number for mimicgen."""
+    input:
+        aug=get_method_output,
+        ep=rules.episode.output.ep,
+        poses=rules.poses.output.poses,
+        shared=get_quality_shared,
+        target="results/objects/{target}",
+    output:
+        json="results/quality/{method}/{ep}/{target}/{seed}.json",
+    params:
+        quality=lambda wc: json.dumps(config["quality"], sort_keys=True),
+        shared=lambda wc, input: " ".join(f"{d}/{n}.json" for d, n in zip(input.shared, ("poses", "plates"))),
+    log:
+        "results/logs/quality/{method}/{ep}/{target}/{seed}.log",
+    benchmark:
+        "results/benchmarks/quality/{method}/{ep}/{target}/{seed}.tsv"
+    threads: 1
+    resources:
+        mem_mb=4000,
+        runtime=15,
+    conda:
+        "../envs/sim.yaml"
+    shell:
+        "python -m pose6daug.quality episode --episode {input.aug} --method {wildcards.method}"
+        " --source {input.ep} --target {input.target} --shared {params.shared}"
+        " --params {params.quality:q} --out {output.json} > {log} 2>&1"
+
+
+rule quality_report:
+    """Aggregate table of augmentation quality by method."""
+    input:
+        quality_outputs(),
+    output:
+        md="results/report/augmentation_quality.md",
+        csv="results/report/augmentation_quality.csv",
+    log:
+        "results/logs/quality_report.log",
+    threads: 1
+    resources:
+        mem_mb=1000,
+        runtime=5,
+    conda:
+        "../envs/sim.yaml"
+    shell:
+        "python -m pose6daug.quality report --inputs {input} --out-prefix results/report/augmentation_quality"
+        " > {log} 2>&1"

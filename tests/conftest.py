@@ -26,6 +26,8 @@ TEST_CONFIG = {
     "render": {"width": 96, "height": 96, "cameras": ["left", "right", "wrist"]},
     "episodes": {"t000": {"object": "box_0", "seed": 3}},
     "swap": {"targets": ["rs_can"], "seeds": [0]},
+    "baselines": {"methods": ["mimicgen", "edit2d"], "mimicgen": {"attempts": 2}},
+    "quality": {"frame_stride": 6},
 }
 
 
@@ -83,6 +85,28 @@ def expert_rollout(object_dir):
     traj, success = simulate(env, expert, horizon=600)
     assert success, "the scripted expert failed on the test object"
     return env, traj
+
+
+@pytest.fixture(scope="session")
+def identity_swap(workflow_run, tmp_path_factory):
+    """The test episode swapped with its own object, unperturbed: (result, augmented, source, results dir)."""
+    from pose6daug.augment import SwapParams, augment_episode
+    from pose6daug.episode_io import load_episode
+
+    wd = workflow_run["dir"] / "results"
+    out = tmp_path_factory.mktemp("identity") / "aug"
+    params = SwapParams(pose_source="sim", rotation_deg=0.0, shift_m=0.0, flip_prob=0.0, rescale=False)
+    res = augment_episode(
+        wd / "episodes" / "t000",
+        wd / "poses" / "t000",
+        wd / "plates" / "t000",
+        wd / "objects" / "box_0",
+        wd / "objects" / "box_0",
+        0,
+        params,
+        out,
+    )
+    return res, load_episode(out), load_episode(wd / "episodes" / "t000"), wd
 
 
 def copy_tree(src: Path, dst: Path) -> None:

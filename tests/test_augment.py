@@ -58,24 +58,6 @@ def test_a_target_wider_than_the_grasp_is_rescaled_or_rejected():
     assert any(r.startswith("width") for r in rec["reasons"])
 
 
-@pytest.fixture(scope="module")
-def identity_swap(workflow_run, tmp_path_factory):
-    wd = workflow_run["dir"] / "results"
-    out = tmp_path_factory.mktemp("identity") / "aug"
-    params = SwapParams(pose_source="sim", rotation_deg=0.0, shift_m=0.0, flip_prob=0.0, rescale=False)
-    res = augment_episode(
-        wd / "episodes" / "t000",
-        wd / "poses" / "t000",
-        wd / "plates" / "t000",
-        wd / "objects" / "box_0",
-        wd / "objects" / "box_0",
-        0,
-        params,
-        out,
-    )
-    return res, load_episode(out), load_episode(wd / "episodes" / "t000"), wd
-
-
 @pytest.mark.slow
 def test_identity_swap_reproduces_the_recorded_frames(identity_swap):
     res, aug, src, wd = identity_swap
@@ -136,37 +118,6 @@ def test_schema_defaults_and_swap_params_agree():
     assert schema == params
 
 
-def _library_entry_from_mesh(glb, out_dir, obj_id="target"):
-    """A minimal library entry (MJCF + info) for a mesh already in its canonical frame."""
-    import json
-
-    from PIL import Image
-
-    from pose6daug.objects.library import object_xml, write_obj
-    from pose6daug.objects.meshes import TexturedMesh
-
-    mesh = trimesh.load(glb, force="mesh", process=False)
-    out_dir.mkdir(parents=True)
-    write_obj(
-        out_dir / "mesh.obj", TexturedMesh(np.asarray(mesh.vertices), np.asarray(mesh.faces), mesh.visual.uv)
-    )
-    Image.fromarray(np.asarray(mesh.visual.material.baseColorTexture.convert("RGB"))).save(out_dir / "texture.png")
-    dims = mesh.bounds[1] - mesh.bounds[0]
-    physics = {"mass_kg": 0.1, "friction": [1.0, 0.01, 0.002]}
-    (out_dir / "object.xml").write_text(object_xml(obj_id, dims, physics))
-    mesh.export(out_dir / "mesh.glb")
-    info = {
-        "id": obj_id,
-        "category": "x",
-        "split": "id",
-        "dims_m": dims.tolist(),
-        "T_body_canon": np.eye(4).tolist(),
-        "physics": physics,
-    }
-    (out_dir / "info.json").write_text(json.dumps(info))
-    return out_dir
-
-
 @pytest.mark.slow
 def test_augmented_target_matches_the_simulator_rendering_it_there(workflow_run, tmp_path):
     """Put the (scaled, perturbed) target into the MuJoCo scene at T_world_tgt(t), the robot at its recorded joints,
@@ -179,7 +130,13 @@ def test_augmented_target_matches_the_simulator_rendering_it_there(workflow_run,
     wd = workflow_run["dir"] / "results"
     made = wd / "augmented" / "t000" / "rs_can" / "0"
     aug = load_episode(made)
-    entry = _library_entry_from_mesh(made / "object_mesh.glb", tmp_path / "target")
+    from pose6daug.objects import load_object
+    from pose6daug.objects.library import entry_from_mesh, load_mesh_file
+
+    entry = tmp_path / "target"
+    entry_from_mesh(
+        load_mesh_file(made / "object_mesh.glb"), load_object(wd / "objects" / "rs_can"), "target", entry
+    )
     env = make_env(entry, seed=0)
     env.reset()
     env.step(np.zeros(env.action_dim))
@@ -262,7 +219,8 @@ def test_keep_going_finishes_the_other_swaps(workflow_run, tmp_path):
     cfg = yaml.safe_load(yaml.safe_dump(TEST_CONFIG))
     cfg["swap"]["targets"] = ["rs_can", "box_0"]
     (work / "config.yaml").write_text(yaml.safe_dump(cfg))
-    out = run_snakemake(work, "--keep-going", check=False)
+    targets = [f"results/augmented/t000/{t}/0" for t in cfg["swap"]["targets"]]
+    out = run_snakemake(work, "--keep-going", *targets, check=False)
     assert out.returncode != 0
     log = (work / "results" / "logs" / "augment" / "t000" / "rs_can" / "0.log").read_text()
     assert "rs_can/mesh.glb: cannot be read as a mesh" in log

@@ -28,6 +28,10 @@ def test_dry_run_lists_the_expected_jobs(workflow_run):
         "poses": 1,
         "plates": 1,
         "augment": 1,
+        "mimicgen": 2,
+        "edit2d": 1,
+        "quality": 4,
+        "quality_report": 1,
         "all": 1,
     }
 
@@ -43,7 +47,17 @@ def test_new_episode_schedules_only_its_job(workflow_run, tmp_path):
     extra = tmp_path / "more.yaml"
     extra.write_text(yaml.safe_dump(cfg))
     out = run_snakemake(workflow_run["dir"], "-n", "--configfile", str(extra))
-    assert job_counts(out.stdout + out.stderr) == {"episode": 1, "poses": 1, "plates": 1, "augment": 1, "all": 1}
+    assert job_counts(out.stdout + out.stderr) == {
+        "episode": 1,
+        "poses": 1,
+        "plates": 1,
+        "augment": 1,
+        "mimicgen": 2,
+        "edit2d": 1,
+        "quality": 4,
+        "quality_report": 1,
+        "all": 1,
+    }
 
 
 def test_new_target_schedules_only_the_new_swap_jobs(workflow_run, tmp_path):
@@ -53,7 +67,14 @@ def test_new_target_schedules_only_the_new_swap_jobs(workflow_run, tmp_path):
     extra = tmp_path / "more.yaml"
     extra.write_text(yaml.safe_dump(cfg))
     out = run_snakemake(workflow_run["dir"], "-n", "--configfile", str(extra))
-    assert job_counts(out.stdout + out.stderr) == {"augment": 3, "all": 1}
+    assert job_counts(out.stdout + out.stderr) == {
+        "augment": 3,
+        "edit2d": 3,
+        "mimicgen": 2,
+        "quality": 8,
+        "quality_report": 1,
+        "all": 1,
+    }
 
 
 def test_episode_folder_follows_the_contract(workflow_run):
@@ -120,13 +141,19 @@ def test_default_config_dry_run_lists_the_default_jobs(tmp_path):
         len(cfg["objects"]["robosuite_assets"])
         + len(cfg["objects"]["procedural"]["categories"]) * cfg["objects"]["procedural"]["per_category"]
     )
+    n_swaps = len(cfg["episodes"]) * len(cfg["swap"]["targets"]) * len(cfg["swap"]["seeds"])
+    n_attempts = len(cfg["episodes"]) * len(cfg["swap"]["targets"]) * cfg["baselines"]["mimicgen"]["attempts"]
     assert job_counts(out.stdout + out.stderr) == {
         "objects": n_objects,
         "object_library": 1,
         "episode": len(cfg["episodes"]),
         "poses": len(cfg["episodes"]),
         "plates": len(cfg["episodes"]),
-        "augment": len(cfg["episodes"]) * len(cfg["swap"]["targets"]) * len(cfg["swap"]["seeds"]),
+        "augment": n_swaps,
+        "mimicgen": n_attempts,
+        "edit2d": n_swaps,
+        "quality": 2 * n_swaps + n_attempts,
+        "quality_report": 1,
         "all": 1,
     }
 

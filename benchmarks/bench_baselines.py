@@ -1,0 +1,110 @@
+"""Cost, yield and quality of the swap against the baselines on the same (episode, target) pairs.
+
+Runs (or reuses) the workflow up to ``results/report/augmentation_quality.md`` and prints, per method: attempts,
+valid episodes, yield, CPU seconds per valid episode (measured two ways: the CPU time each job records for its own
+work, and the whole process's CPU time from Snakemake's benchmark files, imports and start-up included), the
+swap's advantage over the MimicGen-style baseline (target: at least 5x cheaper), and the quality table.
+
+    python benchmarks/bench_baselines.py                    # the default config (config.yaml)
+    python benchmarks/bench_baselines.py --configfile my.yaml --cores 8
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pandas as pd
+
+REPO = Path(__file__).resolve().parent.parent
+RULE_OF = {"pose6daug": "augment", "mimicgen": "mimicgen", "edit2d": "edit2d"}
+
+
+def process_cpu(results: Path, method: str, ep: str, target: str, seed: str) -> float | None:
+    tsv = results / "benchmarks" / RULE_OF[method] / ep / target / f"{seed}.tsv"
+    if not tsv.exists():
+        return None
+    return float(pd.read_csv(tsv, sep="\t")["cpu_time"].iloc[-1])
+
+
+def shared_process_cpu(results: Path, method: str, ep: str) -> float:
+    rules = ["poses"] + ([] if method == "mimicgen" else ["plates"])
+    total = 0.0
+    for r in rules:
+        tsv = results / "benchmarks" / r / f"{ep}.tsv"
+        if tsv.exists():
+            total += float(pd.read_csv(tsv, sep="\t")["cpu_time"].iloc[-1])
+    return total
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--configfile", default=None)
+    ap.add_argument("--cores", default="2")
+    ap.add_argument("--no-run", action="store_true", help="only read the existing results/")
+    args = ap.parse_args(argv)
+    if not args.no_run:
+        cmd = [sys.executable, "-m", "snakemake", "--cores", args.cores, "results/report/augmentation_quality.md"]
+        if args.configfile:
+            cmd += ["--configfile", args.configfile]
+        subprocess.run(cmd, cwd=REPO, check=True)
+    results = REPO / "results"
+    rows = []
+    for path in sorted((results / "quality").glob("*/*/*/*.json")):
+        q = json.loads(path.read_text())
+        method, ep, target, seed = path.relative_to(results / "quality").with_suffix("").parts
+        rows.append(
+            {
+                "method": method,
+                "episode": ep,
+                "target": target,
+                "seed": seed,
+                "valid": q["valid"],
+                "job_cpu_s": q["method_cpu_seconds"],
+                "process_cpu_s": process_cpu(results, method, ep, target, seed),
+                "shared_process_cpu_s": shared_process_cpu(results, method, ep),
+                "shared_job_cpu_s": q.get("shared_cpu_seconds") or 0.0,
+            }
+        )
+    df = pd.DataFrame(rows)
+    pairs = {m: set(map(tuple, g[["episode", "target"]].values)) for m, g in df.groupby("method")}
+    common = set.intersection(*pairs.values())
+    df = df[[(e, t) in common for e, t in df[["episode", "target"]].values]]
+    print(f"{len(common)} (episode, target) pairs common to {sorted(pairs)}")
+    summary = {}
+    for m, g in df.groupby("method"):
+        n_valid = int(g["valid"].sum())
+        shared_job = g.groupby("episode")["shared_job_cpu_s"].first().sum()
+        shared_proc = g.groupby("episode")["shared_process_cpu_s"].first().sum()
+        s = {
+            "attempted": len(g),
+            "valid": n_valid,
+            "yield": n_valid / len(g),
+            "job_cpu_s_per_valid": g["job_cpu_s"].sum() / n_valid if n_valid else float("inf"),
+            "job_cpu_s_per_valid_incl_shared": (g["job_cpu_s"].sum() + shared_job) / n_valid
+            if n_valid
+            else float("inf"),
+            "process_cpu_s_per_valid": g["process_cpu_s"].sum() / n_valid if n_valid else float("inf"),
+            "process_cpu_s_per_valid_incl_shared": (g["process_cpu_s"].sum() + shared_proc) / n_valid
+            if n_valid
+            else float("inf"),
+        }
+        summary[m] = s
+    table = pd.DataFrame(summary).T
+    with pd.option_context("display.width", 200, "display.max_columns", 20, "display.precision", 2):
+        print(table)
+    if "pose6daug" in summary and "mimicgen" in summary:
+        for k in ("job_cpu_s_per_valid_incl_shared", "process_cpu_s_per_valid_incl_shared"):
+            ratio = summary["mimicgen"][k] / summary["pose6daug"][k]
+            verdict = "meets" if ratio >= 5 else "misses"
+            print(f"MimicGen-style / swap, {k}: {ratio:.1f}x ({verdict} the 5x target)")
+    print()
+    print((results / "report" / "augmentation_quality.md").read_text())
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

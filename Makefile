@@ -10,6 +10,9 @@ PYTHON312 ?= $(shell for p in python3.12 $$HOME/.pyenv/versions/3.12*/bin/python
 	command -v $$p >/dev/null 2>&1 && $$p -c 'import sys; assert sys.version_info[:2] == (3, 12)' 2>/dev/null && { command -v $$p; break; }; done)
 export PATH := $(CURDIR)/$(VENV)/bin:$(PATH)
 export UV_PYTHON_DOWNLOADS := never
+# Byte-compile the installed packages once: with PYTHONDONTWRITEBYTECODE set (as on CI) every job would otherwise
+# recompile its imports (about 4 s per job).
+export UV_COMPILE_BYTECODE := 1
 
 .PHONY: setup run test lint dry-run benchmark clean
 

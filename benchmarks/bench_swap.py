@@ -87,13 +87,17 @@ def main() -> None:
     compute_plates(ep)
     t_plates = time.perf_counter() - t1
     print(f"{n} view-frames at {W}x{H}, {len(os.sched_getaffinity(0))} core(s) available")
-    print(f"  render (ray cast + shading): {t_cast / n * 1000:6.2f} ms per view-frame, of which the open3d ray cast "
-          f"{t_ray * 1000:.2f} ms")
+    print(
+        f"  render (ray cast + shading): {t_cast / n * 1000:6.2f} ms per view-frame, of which the open3d ray cast "
+        f"{t_ray * 1000:.2f} ms"
+    )
     print(f"  composite:                   {t_comp / n * 1000:6.2f} ms per view-frame")
     print(f"  swap, plates excluded:       {n / total:7.1f} view-frames/s")
     print(f"  writing one augmented episode: frames {t_npz:.1f} s (compressed npz), preview {t_mp4:.1f} s")
-    print(f"  plates: {t_plates:.1f} s per episode; swap with plates amortised over 1 target: "
-          f"{n / (total + t_plates):7.1f} view-frames/s, over 10 targets: {n / (total + t_plates / 10):7.1f}")
+    print(
+        f"  plates: {t_plates:.1f} s per episode; swap with plates amortised over 1 target: "
+        f"{n / (total + t_plates):7.1f} view-frames/s, over 10 targets: {n / (total + t_plates / 10):7.1f}"
+    )
 
 
 if __name__ == "__main__":

@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from pose6daug.io_utils import atomic_dir, read_json, write_json
+from pose6daug.io_utils import atomic_dir, read_json, save_npz, write_json
 
 MATRIX_COLUMNS = ("T_world_eef", "T_world_obj")
 VECTOR_COLUMNS = ("action", "joint_pos", "sim_state")
@@ -70,7 +70,7 @@ def write_episode_files(
     (folder / "frames").mkdir()
     for c in ep.cameras:
         f = ep.frames[c]
-        np.savez_compressed(folder / "frames" / f"{c}.npz", rgb=f.rgb, depth=f.depth_m, seg=f.seg)
+        save_npz(folder / "frames" / f"{c}.npz", rgb=f.rgb, depth=f.depth_m, seg=f.seg)
     table = ep.trajectory.copy()
     for col in MATRIX_COLUMNS:
         table[col] = [np.asarray(m, np.float64).reshape(16).tolist() for m in table[col]]

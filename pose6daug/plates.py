@@ -230,11 +230,11 @@ def compute_plates(ep, dilate_px: int = 3, reprojection_frames: int = 4, max_dep
 
 
 def write_plates(out_dir, result: dict, episode: str, params: dict, cpu_seconds: float | None = None) -> None:
-    from pose6daug.io_utils import atomic_dir, write_json
+    from pose6daug.io_utils import atomic_dir, save_npz, write_json
 
     with atomic_dir(out_dir) as tmp:
         for c, arrays in result["plates"].items():
-            np.savez_compressed(tmp / f"{c}.npz", **arrays)
+            save_npz(tmp / f"{c}.npz", **arrays)
         write_json(
             tmp / "plates.json",
             {"episode": episode, "params": params, "fill_share": result["stats"], "cpu_seconds": cpu_seconds},

@@ -405,9 +405,13 @@ def write_report(rows: list[dict], out_prefix: Path) -> list[dict]:
         cells = []
         for k, _ in cols:
             v = r[k]
-            if r["by_construction"] and k in ("mask_iou", "ssim_region", "ssim_frame", "replay_success"):
+            if (
+                r["by_construction"]
+                and r["valid"]
+                and k in ("mask_iou", "ssim_region", "ssim_frame", "replay_success")
+            ):
                 cells.append(f"{_fmt(v)} (by construction)")
-            elif r["by_construction"] and k in ("psnr_region_db", "psnr_frame_db"):
+            elif r["by_construction"] and r["valid"] and k in ("psnr_region_db", "psnr_frame_db"):
                 cells.append("inf (by construction)")
             else:
                 cells.append(_fmt(v))

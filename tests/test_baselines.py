@@ -74,19 +74,27 @@ def _run(wd, ep, T_obj, onset, T_new, params):
 
 
 @pytest.mark.slow
-def test_identity_mimicgen_reproduces_the_successful_source_episode(source):
-    """Target = source object, no perturbation, no noise: the transform is the identity and the replay succeeds
-    along the source's path."""
+def test_identity_mimicgen_reproduces_the_successful_source_episode(source, tmp_path):
+    """Target = source object, no perturbation, no noise: the transform is the identity; the attempt succeeds along
+    the source's path and is written as a full simulator-rendered episode."""
+    from pose6daug.mimicgen import run_attempt
+
     wd, ep, T_obj, onset = source
-    params = MimicGenParams(action_noise=0.0)
-    traj, success = _run(wd, ep, T_obj, onset, T_obj[0], params)
-    assert success
-    final = np.asarray(traj["T_world_obj"].iloc[-1])
-    assert np.linalg.norm(final[:3, 3] - T_obj[-1][:3, 3]) < 0.01
+    params = MimicGenParams(action_noise=0.0, rotation_deg=0.0, shift_m=0.0, flip_prob=0.0)
+    out = tmp_path / "attempt"
+    rec = run_attempt(wd / "episodes" / "t000", wd / "poses" / "t000", wd / "objects" / "box_0", 0, params, out)
+    assert rec["valid"] and rec["perturbation"]["yaw_rad"] == 0.0
+    got = load_episode(out)
+    assert got.meta["method"] == "mimicgen" and got.meta["object_id"] == "box_0"
+    np.testing.assert_allclose(got.matrices("T_world_obj")[0], T_obj[0], atol=1e-6)
+    assert np.linalg.norm(got.matrices("T_world_obj")[-1][:3, 3] - T_obj[-1][:3, 3]) < 0.01
     src = ep.matrices("T_world_eef")[:, :3, 3]
-    got = np.stack(traj["T_world_eef"].to_numpy())[:, :3, 3]
-    dist = np.linalg.norm(src[:, None] - got[None], axis=2).min(1)  # each source point to the replayed path
+    path = got.matrices("T_world_eef")[:, :3, 3]
+    dist = np.linalg.norm(src[:, None] - path[None], axis=2).min(1)  # each source point to the replayed path
     assert np.median(dist) < 0.002 and dist.max() < 0.02, (np.median(dist), dist.max())
+    # Rendered by the simulator with the object where the trajectory says.
+    for c in got.cameras:
+        assert (got.frames[c].seg[0] == LABEL_OBJECT).any() or c == "wrist"
 
 
 @pytest.mark.slow

@@ -1,8 +1,9 @@
 """Cost, yield and quality of the swap against the baselines on the same (episode, target) pairs.
 
 Runs (or reuses) the workflow up to ``results/report/augmentation_quality.md`` and prints, per method: attempts,
-valid episodes, yield, CPU seconds per valid episode (measured two ways: the CPU time each job records for its own
-work, and the whole process's CPU time from Snakemake's benchmark files, imports and start-up included), the
+valid episodes, yield, seconds per valid episode (measured two ways: the CPU time each job records for its own
+work, all threads; and each job's wall time from Snakemake's benchmark files, process start and imports included;
+Snakemake's sampled ``cpu_time`` misses the end of short jobs, so it is not used), the
 swap's advantage over the MimicGen-style baseline (target: at least 5x cheaper), and the quality table.
 
     python benchmarks/bench_baselines.py                    # the default config (config.yaml)
@@ -23,20 +24,20 @@ REPO = Path(__file__).resolve().parent.parent
 RULE_OF = {"pose6daug": "augment", "mimicgen": "mimicgen", "edit2d": "edit2d"}
 
 
-def process_cpu(results: Path, method: str, ep: str, target: str, seed: str) -> float | None:
+def job_wall(results: Path, method: str, ep: str, target: str, seed: str) -> float | None:
     tsv = results / "benchmarks" / RULE_OF[method] / ep / target / f"{seed}.tsv"
     if not tsv.exists():
         return None
-    return float(pd.read_csv(tsv, sep="\t")["cpu_time"].iloc[-1])
+    return float(pd.read_csv(tsv, sep="\t")["s"].iloc[-1])
 
 
-def shared_process_cpu(results: Path, method: str, ep: str) -> float:
+def shared_wall(results: Path, method: str, ep: str) -> float:
     rules = ["poses"] + ([] if method == "mimicgen" else ["plates"])
     total = 0.0
     for r in rules:
         tsv = results / "benchmarks" / r / f"{ep}.tsv"
         if tsv.exists():
-            total += float(pd.read_csv(tsv, sep="\t")["cpu_time"].iloc[-1])
+            total += float(pd.read_csv(tsv, sep="\t")["s"].iloc[-1])
     return total
 
 
@@ -45,13 +46,15 @@ def main(argv=None) -> int:
     ap.add_argument("--configfile", default=None)
     ap.add_argument("--cores", default="2")
     ap.add_argument("--no-run", action="store_true", help="only read the existing results/")
+    ap.add_argument("--workdir", default=str(REPO), help="the workflow's working directory (holds results/)")
     args = ap.parse_args(argv)
     if not args.no_run:
-        cmd = [sys.executable, "-m", "snakemake", "--cores", args.cores, "results/report/augmentation_quality.md"]
+        cmd = [sys.executable, "-m", "snakemake", "--snakefile", str(REPO / "Snakefile"), "--cores", args.cores]
+        cmd += ["results/report/augmentation_quality.md"]
         if args.configfile:
             cmd += ["--configfile", args.configfile]
-        subprocess.run(cmd, cwd=REPO, check=True)
-    results = REPO / "results"
+        subprocess.run(cmd, cwd=args.workdir, check=True)
+    results = Path(args.workdir) / "results"
     rows = []
     for path in sorted((results / "quality").glob("*/*/*/*.json")):
         q = json.loads(path.read_text())
@@ -64,8 +67,8 @@ def main(argv=None) -> int:
                 "seed": seed,
                 "valid": q["valid"],
                 "job_cpu_s": q["method_cpu_seconds"],
-                "process_cpu_s": process_cpu(results, method, ep, target, seed),
-                "shared_process_cpu_s": shared_process_cpu(results, method, ep),
+                "wall_s": job_wall(results, method, ep, target, seed),
+                "shared_wall_s": shared_wall(results, method, ep),
                 "shared_job_cpu_s": q.get("shared_cpu_seconds") or 0.0,
             }
         )
@@ -78,7 +81,7 @@ def main(argv=None) -> int:
     for m, g in df.groupby("method"):
         n_valid = int(g["valid"].sum())
         shared_job = g.groupby("episode")["shared_job_cpu_s"].first().sum()
-        shared_proc = g.groupby("episode")["shared_process_cpu_s"].first().sum()
+        shared_wall_s = g.groupby("episode")["shared_wall_s"].first().sum()
         s = {
             "attempted": len(g),
             "valid": n_valid,
@@ -87,8 +90,8 @@ def main(argv=None) -> int:
             "job_cpu_s_per_valid_incl_shared": (g["job_cpu_s"].sum() + shared_job) / n_valid
             if n_valid
             else float("inf"),
-            "process_cpu_s_per_valid": g["process_cpu_s"].sum() / n_valid if n_valid else float("inf"),
-            "process_cpu_s_per_valid_incl_shared": (g["process_cpu_s"].sum() + shared_proc) / n_valid
+            "wall_s_per_valid": g["wall_s"].sum() / n_valid if n_valid else float("inf"),
+            "wall_s_per_valid_incl_shared": (g["wall_s"].sum() + shared_wall_s) / n_valid
             if n_valid
             else float("inf"),
         }
@@ -97,10 +100,21 @@ def main(argv=None) -> int:
     with pd.option_context("display.width", 200, "display.max_columns", 20, "display.precision", 2):
         print(table)
     if "pose6daug" in summary and "mimicgen" in summary:
-        for k in ("job_cpu_s_per_valid_incl_shared", "process_cpu_s_per_valid_incl_shared"):
+        for k in (
+            "job_cpu_s_per_valid",
+            "job_cpu_s_per_valid_incl_shared",
+            "wall_s_per_valid",
+            "wall_s_per_valid_incl_shared",
+        ):
             ratio = summary["mimicgen"][k] / summary["pose6daug"][k]
             verdict = "meets" if ratio >= 5 else "misses"
             print(f"MimicGen-style / swap, {k}: {ratio:.1f}x ({verdict} the 5x target)")
+        per_target = summary["pose6daug"]["job_cpu_s_per_valid"]
+        shared = summary["pose6daug"]["job_cpu_s_per_valid_incl_shared"] - per_target
+        n_pairs = df[df.method == "pose6daug"].groupby("episode").size().mean()
+        for n in (2, 4, 8, 16, 32):  # plates and poses amortised over n (target, seed) pairs per source episode
+            ratio = summary["mimicgen"]["job_cpu_s_per_valid"] / (per_target + shared * n_pairs / n)
+            print(f"  with {n:2d} (target, seed) pairs per source episode: {ratio:.1f}x (job CPU, incl. shared)")
     print()
     print((results / "report" / "augmentation_quality.md").read_text())
     return 0

@@ -15,8 +15,8 @@
 Rejected swaps are written too, with ``qc.json`` saying ``"pass": false`` and why.
 
     python -m pose6daug.augment --episode results/episodes/ep000 --poses results/poses/ep000 \
-        --plates results/plates/ep000 --target results/objects/jar_3 --source-object results/objects/rs_can \
-        --seed 0 --params '{...}' --out results/augmented/ep000/jar_3/0
+        --plates results/plates/ep000 --target results/objects/jar_3 --seed 0 --params '{...}' \
+        --out results/augmented/ep000/jar_3/0
 """
 
 from __future__ import annotations
@@ -191,24 +191,29 @@ def plan_swap(tgt_vertices, tgt_faces, grasp: GraspGeometry, params: SwapParams,
     return v, record
 
 
-def pad_points(env, state: np.ndarray, n: int = 4) -> np.ndarray:
-    """Points (world) on the two finger pads of the Panda gripper in a recorded simulator state."""
-    env.sim.set_state_from_flattened(state)
-    env.sim.forward()
+PAD_GEOMS = ("gripper0_right_finger1_pad_collision", "gripper0_right_finger2_pad_collision")
+
+
+def pad_points(env, states: np.ndarray, n: int = 4) -> np.ndarray:
+    """Points (world) on the two finger pads of the Panda gripper, ``(T, 2 * n**3, 3)``, in recorded simulator
+    states ``(T, n_state)``."""
     model, data = env.sim.model._model, env.sim.data._data
-    pts = []
     g = np.linspace(-1, 1, n)
     grid = np.stack(np.meshgrid(g, g, g, indexing="ij"), -1).reshape(-1, 3)
-    for name in ("gripper0_right_finger1_pad_collision", "gripper0_right_finger2_pad_collision"):
-        gid = model.geom(name).id
-        size = model.geom_size[gid]
-        R = data.geom_xmat[gid].reshape(3, 3)
-        pts.append(data.geom_xpos[gid] + (grid * size) @ R.T)
-    return np.concatenate(pts)
+    gids = [model.geom(name).id for name in PAD_GEOMS]
+    out = np.empty((len(states), 2 * len(grid), 3))
+    for t, state in enumerate(states):
+        env.sim.set_state_from_flattened(state)
+        env.sim.forward()
+        out[t] = np.concatenate(
+            [data.geom_xpos[i] + (grid * model.geom_size[i]) @ data.geom_xmat[i].reshape(3, 3).T for i in gids]
+        )
+    return out
 
 
-def penetration_depths(env, states, T_world_tgt, vertices, faces, frames) -> np.ndarray:
-    """Deepest finger-pad point inside the mesh (m, 0 when none) at each of ``frames``."""
+def penetration_depths(pads_world: np.ndarray, T_world_tgt, vertices, faces, frames) -> np.ndarray:
+    """Deepest finger-pad point (``pads_world (T, P, 3)``, from :func:`pad_points`) inside the mesh at
+    ``T_world_tgt`` (m, 0 when none) at each of ``frames``."""
     import open3d as o3d
 
     t = o3d.t.geometry.TriangleMesh()
@@ -216,14 +221,11 @@ def penetration_depths(env, states, T_world_tgt, vertices, faces, frames) -> np.
     t.triangle.indices = o3d.core.Tensor(faces.astype(np.int32))
     scene = o3d.t.geometry.RaycastingScene()
     scene.add_triangles(t)
-    out = np.zeros(len(frames))
-    for i, f in enumerate(frames):
-        p_world = pad_points(env, states[f])
-        T = inv_T(T_world_tgt[f])
-        p_obj = p_world @ T[:3, :3].T + T[:3, 3]
-        sd = scene.compute_signed_distance(o3d.core.Tensor(p_obj.astype(np.float32))).numpy()
-        out[i] = max(0.0, -float(sd.min()))
-    return out
+    frames = np.asarray(frames)
+    T = np.stack([inv_T(T_world_tgt[f]) for f in frames])
+    p_obj = np.einsum("tij,tpj->tpi", T[:, :3, :3], pads_world[frames]) + T[:, None, :3, 3]
+    sd = scene.compute_signed_distance(o3d.core.Tensor(p_obj.reshape(-1, 3).astype(np.float32))).numpy()
+    return np.maximum(0.0, -sd.reshape(len(frames), -1).min(1)).astype(np.float64)
 
 
 ROBOT_CONTACT_MARGIN_M = 0.002
@@ -270,34 +272,30 @@ class SwapPlan:
     record: dict
     src_mesh: object
     states: np.ndarray  # (T, n) source simulator states
+    pads_world: np.ndarray  # (T, P, 3) points on the finger pads
 
 
-def plan_target(ep_dir, poses_dir, target_dir, source_object_dir, seed: int, params: SwapParams, env=None):
-    """Load a source episode and plan the target for ``seed``; returns the plan and the (source-object) env."""
+def plan_target(ep_dir, poses_dir, target_dir, seed: int, params: SwapParams):
+    """Load a source episode and plan the target for ``seed`` (no simulator: the gripper geometry comes from
+    ``results/poses``)."""
     from pose6daug.episode_io import load_episode
-    from pose6daug.expert import closing_axis_eef
     from pose6daug.objects import load_object
     from pose6daug.objects.library import load_mesh_file
-    from pose6daug.poses import load_poses
-    from pose6daug.scene import make_env
+    from pose6daug.poses import load_gripper, load_poses
 
     ep = load_episode(ep_dir)
     target = load_object(target_dir)
     T_obj, (onset, release) = load_poses(poses_dir, params.pose_source)
     if len(T_obj) != ep.n_frames:
         raise ValueError(f"{poses_dir}/poses.npz: {len(T_obj)} poses for an episode of {ep.n_frames} frames")
+    pads, closing_axis = load_gripper(poses_dir, ep.n_frames)
     src_mesh = load_mesh_file(Path(ep_dir) / "object_mesh.glb")
     tgt_mesh = target.load_mesh()
-    if env is None:
-        env = make_env(source_object_dir, seed=0)
-        env.reset()
     states = np.stack(ep.trajectory["sim_state"].to_numpy())
-    env.sim.set_state_from_flattened(states[onset])
-    env.sim.forward()
     grasp = grasp_geometry(
         T_obj[onset],
         ep.matrices("T_world_eef")[onset],
-        closing_axis_eef(env),
+        closing_axis,
         np.asarray(src_mesh.vertices),
         np.asarray(src_mesh.faces),
         ep.trajectory["gripper_opening_m"].iloc[onset],
@@ -317,8 +315,9 @@ def plan_target(ep_dir, poses_dir, target_dir, source_object_dir, seed: int, par
         record,
         src_mesh,
         states,
+        pads,
     )
-    return plan, env
+    return plan
 
 
 def load_plates(plates_dir, ep) -> dict:
@@ -353,9 +352,7 @@ def augmented_meta(ep, target, vertices, seed: int, method: str) -> dict:
     return meta
 
 
-def augment_episode(
-    ep_dir, poses_dir, plates_dir, target_dir, source_object_dir, seed: int, params: SwapParams, out_dir
-) -> dict:
+def augment_episode(ep_dir, poses_dir, plates_dir, target_dir, seed: int, params: SwapParams, out_dir) -> dict:
     import trimesh
 
     from pose6daug.episode_io import CameraFrames, Episode, write_episode_files
@@ -363,8 +360,8 @@ def augment_episode(
     from pose6daug.mesh_render import MeshRenderer
 
     t0 = time.process_time()
-    plan, env = plan_target(ep_dir, poses_dir, target_dir, source_object_dir, seed, params)
-    ep, target, grasp, states = plan.ep, plan.target, plan.grasp, plan.states
+    plan = plan_target(ep_dir, poses_dir, target_dir, seed, params)
+    ep, target, grasp = plan.ep, plan.target, plan.grasp
     onset, release, record = plan.onset, plan.release, plan.record
     vertices, faces, src_mesh = plan.vertices, plan.faces, plan.src_mesh
     T_world_tgt = plan.T_world_tgt  # the perturbation is baked into the target's vertices
@@ -372,10 +369,11 @@ def augment_episode(
 
     # Penetration over the whole trajectory: descending around a too-wide target is caught as well as squeezing it.
     frames_all = np.arange(ep.n_frames)
-    pen = penetration_depths(env, states, T_world_tgt, vertices, faces, frames_all)
+    pen = penetration_depths(plan.pads_world, T_world_tgt, vertices, faces, frames_all)
     src_v, src_f = np.asarray(src_mesh.vertices), np.asarray(src_mesh.faces)
-    pen_src = penetration_depths(env, states, T_world_tgt, src_v, src_f, frames_all[:: max(1, ep.n_frames // 30)])
-    env.close()
+    pen_src = penetration_depths(
+        plan.pads_world, T_world_tgt, src_v, src_f, frames_all[:: max(1, ep.n_frames // 30)]
+    )
     lowest0 = (vertices @ T_world_tgt[0][:3, :3].T + T_world_tgt[0][:3, 3])[:, 2].min()
     support0 = min((s["z"] for s in ep.meta.get("supports", [])), key=lambda z: abs(z - lowest0), default=lowest0)
     reasons = list(record.pop("reasons"))
@@ -448,16 +446,14 @@ def augment_episode(
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    for name in ("episode", "poses", "plates", "target", "source-object", "out"):
+    for name in ("episode", "poses", "plates", "target", "out"):
         ap.add_argument(f"--{name}", required=True)
     ap.add_argument("--seed", type=int, required=True)
     ap.add_argument("--params", default="{}", help="swap parameters as JSON (config section swap)")
     args = ap.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s %(levelname)s %(message)s")
     params = SwapParams.from_dict(json.loads(args.params))
-    res = augment_episode(
-        args.episode, args.poses, args.plates, args.target, args.source_object, args.seed, params, args.out
-    )
+    res = augment_episode(args.episode, args.poses, args.plates, args.target, args.seed, params, args.out)
     log.info(
         "%s: %s %s; perturbation %s",
         args.out,

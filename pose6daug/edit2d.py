@@ -15,8 +15,8 @@ output is the plate's.
 A real model plugs in as another :class:`PerViewEditor`.
 
     python -m pose6daug.edit2d --episode results/episodes/ep000 --poses results/poses/ep000 \
-        --plates results/plates/ep000 --target results/objects/jar_3 --source-object results/objects/rs_can \
-        --seed 0 --params '{...}' --out results/baselines/edit2d/ep000/jar_3/0
+        --plates results/plates/ep000 --target results/objects/jar_3 --seed 0 --params '{...}' \
+        --out results/baselines/edit2d/ep000/jar_3/0
 """
 
 from __future__ import annotations
@@ -118,7 +118,6 @@ def edit_episode(
     poses_dir,
     plates_dir,
     target_dir,
-    source_object_dir,
     seed: int,
     params,
     out_dir,
@@ -133,8 +132,7 @@ def edit_episode(
 
     editor = editor or BoxPasteEditor()
     t0 = time.process_time()
-    plan, env = plan_target(ep_dir, poses_dir, target_dir, source_object_dir, seed, params)
-    env.close()
+    plan = plan_target(ep_dir, poses_dir, target_dir, seed, params)
     ep = plan.ep
     plates = load_plates(plates_dir, ep)
     tgt_tm = trimesh.Trimesh(plan.vertices, plan.faces, visual=plan.visual, process=False)
@@ -181,16 +179,14 @@ def main(argv=None) -> int:
     from pose6daug.augment import SwapParams
 
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    for name in ("episode", "poses", "plates", "target", "source-object", "out"):
+    for name in ("episode", "poses", "plates", "target", "out"):
         ap.add_argument(f"--{name}", required=True)
     ap.add_argument("--seed", type=int, required=True)
     ap.add_argument("--params", default="{}", help="swap parameters as JSON (the target is planned as the swap's)")
     args = ap.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s %(levelname)s %(message)s")
     params = SwapParams.from_dict(json.loads(args.params))
-    rec = edit_episode(
-        args.episode, args.poses, args.plates, args.target, args.source_object, args.seed, params, args.out
-    )
+    rec = edit_episode(args.episode, args.poses, args.plates, args.target, args.seed, params, args.out)
     log.info("%s: edited in %.1f s CPU", args.out, rec["cpu_seconds"])
     return 0
 

@@ -10,7 +10,11 @@ Two trajectories of ``T_world_obj (T, 4, 4)``:
 
 The per-frame error of the kinematic trajectory against the truth is reported in millimetres and degrees.
 
-    python -m pose6daug.poses --episode results/episodes/ep000 --out results/poses/ep000
+The poses stage also replays the recorded states once to store the gripper's finger-pad points per frame and the
+finger-closing axis, so that the swap needs no simulator.
+
+    python -m pose6daug.poses --episode results/episodes/ep000 --object-dir results/objects/rs_can \
+        --out results/poses/ep000
 """
 
 from __future__ import annotations
@@ -134,6 +138,44 @@ def compute_poses(ep) -> dict:
     }
 
 
+def gripper_geometry(ep, object_dir) -> dict:
+    """Finger-pad points per frame (world) and the finger-closing axis (eef frame), from the recorded simulator
+    states replayed in the scene with the episode's object."""
+    from pose6daug.augment import pad_points
+    from pose6daug.expert import closing_axis_eef
+    from pose6daug.scene import make_env
+
+    env = make_env(object_dir, seed=0)
+    env.reset()
+    states = ep.vectors("sim_state")
+    if states.shape[1] != env.sim.get_state().flatten().shape[0]:
+        raise ValueError(
+            f"{ep.dir}/trajectory.parquet: sim_state has {states.shape[1]} values, the scene with {object_dir} "
+            f"has {env.sim.get_state().flatten().shape[0]}"
+        )
+    pads = pad_points(env, states)
+    env.sim.set_state_from_flattened(states[0])
+    env.sim.forward()
+    axis = closing_axis_eef(env)
+    env.close()
+    return {"pads_world": pads.astype(np.float32), "closing_axis_eef": axis}
+
+
+def load_gripper(poses_dir, n_frames: int) -> tuple[np.ndarray, np.ndarray]:
+    """``(pads_world (T, P, 3), closing_axis_eef (3,))`` written by the poses stage."""
+    from pathlib import Path
+
+    path = Path(poses_dir) / "poses.npz"
+    with np.load(path) as z:
+        for key in ("pads_world", "closing_axis_eef"):
+            if key not in z:
+                raise ValueError(f"{path}: missing array {key!r} (written by the poses rule; re-run it)")
+        pads, axis = z["pads_world"].astype(np.float64), z["closing_axis_eef"]
+    if pads.shape[0] != n_frames or not np.all(np.isfinite(pads)):
+        raise ValueError(f"{path}: 'pads_world' must hold finite points for {n_frames} frames, got {pads.shape}")
+    return pads, axis
+
+
 def write_poses(out_dir, poses: dict, episode: str, cpu_seconds: float | None = None) -> dict:
     from pose6daug.io_utils import atomic_dir, write_json
 
@@ -183,12 +225,14 @@ def main(argv=None) -> int:
 
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--episode", required=True, help="source episode folder")
+    ap.add_argument("--object-dir", required=True, help="library entry of the episode's object")
     ap.add_argument("--out", required=True)
     args = ap.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s %(levelname)s %(message)s")
     t0 = time.process_time()
     ep = load_episode(args.episode, frames=False)
-    summary = write_poses(args.out, compute_poses(ep), ep.meta["episode"], time.process_time() - t0)
+    poses = compute_poses(ep) | gripper_geometry(ep, args.object_dir)
+    summary = write_poses(args.out, poses, ep.meta["episode"], time.process_time() - t0)
     log.info(
         "%s: grasp frames %d-%d, kinematic vs simulator: mean %.1f mm / %.2f deg, max %.1f mm / %.2f deg",
         args.episode,

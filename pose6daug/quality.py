@@ -202,7 +202,7 @@ def _method_cost(aug_dir: Path, method: str) -> tuple[bool, float]:
 
 
 def evaluate(aug_dir, source_dir, target_dir, method: str, params: QualityParams) -> dict:
-    from pose6daug.augment import penetration_depths
+    from pose6daug.augment import pad_points, penetration_depths
     from pose6daug.episode_io import load_episode
 
     if method not in METHODS:
@@ -226,8 +226,7 @@ def evaluate(aug_dir, source_dir, target_dir, method: str, params: QualityParams
             pen = None  # no 3D object
         else:
             pen = penetration_depths(
-                env,
-                ep.vectors("sim_state"),
+                pad_points(env, ep.vectors("sim_state")),
                 ep.matrices("T_world_obj"),
                 np.asarray(mesh.vertices),
                 np.asarray(mesh.faces),

@@ -6,7 +6,6 @@ rule augment:
         poses=rules.poses.output.poses,
         plates=rules.plates.output.plates,
         target="results/objects/{target}",
-        source=get_episode_object_dir,
     output:
         aug=directory("results/augmented/{ep}/{target}/{seed}"),
     params:
@@ -23,5 +22,5 @@ rule augment:
         "../envs/sim.yaml"
     shell:
         "python -m pose6daug.augment --episode {input.ep} --poses {input.poses} --plates {input.plates}"
-        " --target {input.target} --source-object {input.source} --seed {wildcards.seed}"
+        " --target {input.target} --seed {wildcards.seed}"
         " --params {params.swap:q} --out {output.aug} > {log} 2>&1"

@@ -33,7 +33,6 @@ rule edit2d:
         poses=rules.poses.output.poses,
         plates=rules.plates.output.plates,
         target="results/objects/{target}",
-        source=get_episode_object_dir,
     output:
         out=directory("results/baselines/edit2d/{ep}/{target}/{seed}"),
     params:
@@ -50,5 +49,5 @@ rule edit2d:
         "../envs/sim.yaml"
     shell:
         "python -m pose6daug.edit2d --episode {input.ep} --poses {input.poses} --plates {input.plates}"
-        " --target {input.target} --source-object {input.source} --seed {wildcards.seed}"
+        " --target {input.target} --seed {wildcards.seed}"
         " --params {params.swap:q} --out {output.out} > {log} 2>&1"

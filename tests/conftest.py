@@ -101,7 +101,6 @@ def identity_swap(workflow_run, tmp_path_factory):
         wd / "poses" / "t000",
         wd / "plates" / "t000",
         wd / "objects" / "box_0",
-        wd / "objects" / "box_0",
         0,
         params,
         out,

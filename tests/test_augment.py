@@ -97,7 +97,6 @@ def test_swap_follows_the_gripper_rigidly_and_is_deterministic(workflow_run, tmp
         wd / "poses" / "t000",
         wd / "plates" / "t000",
         wd / "objects" / "rs_can",
-        wd / "objects" / "box_0",
         0,
         SwapParams(),
         again,
@@ -168,6 +167,7 @@ def test_augmented_target_matches_the_simulator_rendering_it_there(workflow_run,
         ("nan_pose", "non-finite"),
         ("missing_camera", "no plate for camera 'wrist'"),
         ("frame_count", "frames, the episode has"),
+        ("no_pads", "missing array 'pads_world'"),
     ],
 )
 def test_bad_input_fails_naming_the_file_and_writes_nothing(workflow_run, tmp_path, fault, message):
@@ -189,6 +189,10 @@ def test_bad_input_fails_naming_the_file_and_writes_nothing(workflow_run, tmp_pa
         z = dict(np.load(poses / "poses.npz"))
         z["T_world_obj_kinematic"][5, 0, 3] = np.nan
         np.savez(poses / "poses.npz", **z)
+    elif fault == "no_pads":
+        z = dict(np.load(poses / "poses.npz"))
+        del z["pads_world"]
+        np.savez(poses / "poses.npz", **z)
     elif fault == "missing_camera":
         (plates / "wrist.npz").unlink()
     elif fault == "frame_count":
@@ -196,9 +200,7 @@ def test_bad_input_fails_naming_the_file_and_writes_nothing(workflow_run, tmp_pa
         np.savez(plates / "left.npz", **{k: v[:-3] for k, v in z.items()})
     out = tmp_path / "out"
     with pytest.raises((ValueError, FileNotFoundError)) as e:
-        augment_episode(
-            wd / "episodes" / "t000", poses, plates, target, wd / "objects" / "box_0", 0, SwapParams(), out
-        )
+        augment_episode(wd / "episodes" / "t000", poses, plates, target, 0, SwapParams(), out)
     assert message in str(e.value) and str(tmp_path) in str(e.value), str(e.value)
     assert not out.exists()
 
@@ -230,7 +232,7 @@ def test_keep_going_finishes_the_other_swaps(workflow_run, tmp_path):
 
 
 def test_penetration_measures_fingers_inside_a_too_wide_target(expert_rollout, object_dir):
-    from pose6daug.augment import penetration_depths
+    from pose6daug.augment import pad_points, penetration_depths
     from pose6daug.objects import load_object
     from pose6daug.poses import grasp_interval
 
@@ -240,8 +242,9 @@ def test_penetration_measures_fingers_inside_a_too_wide_target(expert_rollout, o
     T_obj = np.stack(traj["T_world_obj"].to_numpy())
     frames = np.arange(onset + 5, release, 20)
     src = load_object(object_dir).load_mesh()
-    own = penetration_depths(env, states, T_obj, np.asarray(src.vertices), np.asarray(src.faces), frames)
+    pads = pad_points(env, states)
+    own = penetration_depths(pads, T_obj, np.asarray(src.vertices), np.asarray(src.faces), frames)
     wide_v, wide_f = _box(0.12, 0.12, float(src.bounds[1][2]))
-    wide = penetration_depths(env, states, T_obj, wide_v, wide_f, frames)
+    wide = penetration_depths(pads, T_obj, wide_v, wide_f, frames)
     assert own.max() < 0.006  # soft contacts only
     assert wide.min() > 0.02  # the closed fingers would be centimetres inside a 12 cm box

@@ -12,6 +12,7 @@
 #   results/baselines/edit2d/{ep}/{target}/{seed}/         per-view 2D editing baseline (source layout)
 #   results/quality/{method}/{ep}/{target}/{seed}.json     quality of one augmented episode (any method)
 #   results/report/augmentation_quality.{md,csv}           quality, yield and cost by method
+#   results/datasets/{name}/                LeRobot v3.0 dataset (lerobot's API) + sources.json
 #   results/logs/{rule}/{wildcards}.log       stderr and stdout of each job
 #   results/benchmarks/{rule}/{wildcards}.tsv  wall time and memory of each job
 #
@@ -34,6 +35,7 @@ include: "rules/plates.smk"
 include: "rules/augment.smk"
 include: "rules/baselines.smk"
 include: "rules/quality.smk"
+include: "rules/datasets.smk"
 
 
 rule all:
@@ -45,4 +47,5 @@ rule all:
         augmented_outputs(),
         baseline_outputs(),
         rules.quality_report.output,
+        expand("results/datasets/{name}", name=config["datasets"]),
     default_target: True

@@ -19,6 +19,7 @@ wildcard_constraints:
     seed="[0-9]+",
     attempt="[0-9]+",
     method="pose6daug|mimicgen|edit2d",
+    name="[A-Za-z0-9_-]+",
 
 
 OBJECTS = library_specs(config["objects"])
@@ -109,3 +110,18 @@ def baseline_outputs():
 
 def quality_outputs():
     return [f"results/quality/{m}/{e}/{t}/{s}.json" for m, e, t, s in method_jobs()]
+
+
+def dataset_sources(name):
+    """Episode folders of a named dataset, in order, and the method of each augmented one."""
+    folders, methods = [], {}
+    for src in config["datasets"][name]:
+        if src == "original":
+            folders += [f"results/episodes/{e}" for e in EPISODES]
+            continue
+        for m, e, t, s in method_jobs():
+            if m == src:
+                d = METHOD_DIRS[m].format(ep=e, target=t, seed=s)
+                folders.append(d)
+                methods[d] = m
+    return folders, methods

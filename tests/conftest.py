@@ -28,6 +28,7 @@ TEST_CONFIG = {
     "swap": {"targets": ["rs_can"], "seeds": [0]},
     "baselines": {"methods": ["mimicgen", "edit2d"], "mimicgen": {"attempts": 2}},
     "quality": {"frame_stride": 6},
+    "datasets": {"original": ["original"], "swap": ["original", "pose6daug"]},
 }
 
 

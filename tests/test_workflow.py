@@ -32,6 +32,7 @@ def test_dry_run_lists_the_expected_jobs(workflow_run):
         "edit2d": 1,
         "quality": 4,
         "quality_report": 1,
+        "dataset": 2,
         "all": 1,
     }
 
@@ -56,6 +57,7 @@ def test_new_episode_schedules_only_its_job(workflow_run, tmp_path):
         "edit2d": 1,
         "quality": 4,
         "quality_report": 1,
+        "dataset": 2,
         "all": 1,
     }
 
@@ -73,6 +75,7 @@ def test_new_target_schedules_only_the_new_swap_jobs(workflow_run, tmp_path):
         "mimicgen": 2,
         "quality": 8,
         "quality_report": 1,
+        "dataset": 1,
         "all": 1,
     }
 
@@ -134,6 +137,8 @@ def test_default_config_dry_run_lists_the_default_jobs(tmp_path):
 
     from tests.conftest import REPO
 
+    from pose6daug.config import validate_config
+
     shutil.copy(REPO / "config.yaml", tmp_path / "config.yaml")
     out = run_snakemake(tmp_path, "-n")
     cfg = yaml.safe_load((REPO / "config.yaml").read_text())
@@ -154,6 +159,7 @@ def test_default_config_dry_run_lists_the_default_jobs(tmp_path):
         "edit2d": n_swaps,
         "quality": 2 * n_swaps + n_attempts,
         "quality_report": 1,
+        "dataset": len(validate_config(cfg)["datasets"]),
         "all": 1,
     }
 

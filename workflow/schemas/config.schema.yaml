@@ -226,6 +226,23 @@ properties:
         default: 10
         description: Fewest mask pixels for a centroid in the cross-view measure.
       physics_replay: {type: boolean, default: true, description: Replay the source actions with the target in physics.}
+  datasets:
+    type: object
+    description: >-
+      LeRobot datasets (rule dataset) by name; each lists its sources: original (the source episodes) and the
+      augmented episodes of a method (pose6daug, mimicgen, edit2d). Only valid episodes go in.
+    propertyNames: {pattern: "^[A-Za-z0-9_-]+$"}
+    default:
+      original: [original]
+      swap: [original, pose6daug]
+      mimicgen: [original, mimicgen]
+      edit2d: [original, edit2d]
+      swap_only: [pose6daug]
+    additionalProperties:
+      type: array
+      items: {type: string, enum: [original, pose6daug, mimicgen, edit2d]}
+      minItems: 1
+      uniqueItems: true
   episodes:
     type: object
     description: Source episodes by id; each names a library object and a scene seed.

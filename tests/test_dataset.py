@@ -1,0 +1,80 @@
+"""LeRobot datasets: written with lerobot's API, read back offline, trainable with lerobot-train."""
+
+import json
+import os
+import shutil
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from pose6daug.dataset import build_dataset, episode_state
+from pose6daug.episode_io import load_episode
+
+pytestmark = pytest.mark.slow
+
+
+def _load(root, repo_id):
+    from lerobot.datasets.lerobot_dataset import LeRobotDataset
+
+    return LeRobotDataset(repo_id, root=root, video_backend="pyav")
+
+
+def test_dataset_round_trip_reads_back_what_was_written(workflow_run):
+    wd = workflow_run["dir"] / "results"
+    root = wd / "datasets" / "swap"
+    sources = json.loads((root / "sources.json").read_text())
+    ds = _load(root, "pose6daug/swap")
+    included = [r for r in sources["episodes"] if r["included"]]
+    assert ds.num_episodes == len(included) == sources["n_episodes"] >= 2
+    assert [r["method"] for r in included] == ["original", "pose6daug"]
+    start = 0
+    for r in included:
+        ep = load_episode(r["folder"] if os.path.isabs(r["folder"]) else workflow_run["dir"] / r["folder"])
+        state, action = episode_state(ep), ep.vectors("action").astype(np.float32)
+        for t in (0, ep.n_frames // 2, ep.n_frames - 1):
+            item = ds[start + t]
+            assert int(item["episode_index"]) == r["index"] and int(item["frame_index"]) == t
+            np.testing.assert_array_equal(item["action"].numpy(), action[t])
+            np.testing.assert_array_equal(item["observation.state"].numpy(), state[t])
+            assert item["task"] == ep.meta["task"]
+            for c in ep.cameras:
+                img = (item[f"observation.images.{c}"].permute(1, 2, 0).numpy() * 255).astype(np.float64)
+                err = np.abs(img - ep.frames[c].rgb[t]).mean()
+                assert err < 8, (c, t, err)  # lossy video codec, within a few grey levels
+        start += ep.n_frames
+
+
+def test_rejected_episodes_are_left_out_and_recorded(workflow_run, tmp_path):
+    wd = workflow_run["dir"] / "results"
+    bad = tmp_path / "rejected"
+    shutil.copytree(wd / "augmented" / "t000" / "rs_can" / "0", bad)
+    qc = json.loads((bad / "qc.json").read_text())
+    qc.update({"pass": False, "reasons": ["width: test"]})
+    (bad / "qc.json").write_text(json.dumps(qc))
+    out = tmp_path / "ds"
+    src = build_dataset([str(wd / "episodes" / "t000"), str(bad)], "pose6daug/t", out, "t")
+    assert src["n_episodes"] == 1 and src["episodes"][1]["included"] is False
+    assert "width: test" in src["episodes"][1]["reason"]
+    assert _load(out, "pose6daug/t").num_episodes == 1
+    with pytest.raises(FileExistsError, match=str(out)):
+        build_dataset([str(wd / "episodes" / "t000")], "pose6daug/t", out, "t")
+
+
+def test_lerobot_train_runs_offline_on_the_dataset(workflow_run, tmp_path):
+    root = workflow_run["dir"] / "results" / "datasets" / "original"
+    cmd = [
+        sys.executable, "-m", "lerobot.scripts.lerobot_train",
+        "--dataset.repo_id=pose6daug/original", f"--dataset.root={root}", "--dataset.video_backend=pyav",
+        "--policy.type=act", "--policy.pretrained_backbone_weights=null", "--policy.device=cpu",
+        "--policy.push_to_hub=false", "--policy.dim_model=32", "--policy.dim_feedforward=64",
+        "--policy.n_encoder_layers=1", "--policy.n_decoder_layers=1", "--policy.chunk_size=5",
+        "--policy.n_action_steps=5", "--steps=2", "--batch_size=2", "--num_workers=0", "--log_freq=1",
+        "--save_checkpoint=false", "--wandb.enable=false", f"--output_dir={tmp_path / 'train'}",
+    ]  # fmt: skip
+    env = dict(os.environ, HF_HUB_OFFLINE="1", WANDB_MODE="disabled")
+    proc = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=600)
+    log = proc.stdout + proc.stderr
+    assert proc.returncode == 0, log[-3000:]
+    assert "step:2" in log and "loss:" in log and "End of training" in log

@@ -13,6 +13,7 @@
 #   results/quality/{method}/{ep}/{target}/{seed}.json     quality of one augmented episode (any method)
 #   results/report/augmentation_quality.{md,csv}           quality, yield and cost by method
 #   results/datasets/{name}/                LeRobot v3.0 dataset (lerobot's API) + sources.json
+#   results/policies/{policy}/{seed}/       trained policy: checkpoint.pt (weights_only), train.json
 #   results/logs/{rule}/{wildcards}.log       stderr and stdout of each job
 #   results/benchmarks/{rule}/{wildcards}.tsv  wall time and memory of each job
 #
@@ -36,6 +37,7 @@ include: "rules/augment.smk"
 include: "rules/baselines.smk"
 include: "rules/quality.smk"
 include: "rules/datasets.smk"
+include: "rules/train.smk"
 
 
 rule all:
@@ -48,4 +50,7 @@ rule all:
         baseline_outputs(),
         rules.quality_report.output,
         expand("results/datasets/{name}", name=config["datasets"]),
+        expand(
+            "results/policies/{policy}/{tseed}", policy=config["training"]["policies"], tseed=config["training"]["seeds"]
+        ),
     default_target: True

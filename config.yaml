@@ -44,6 +44,15 @@ baselines:
 quality:
   frame_stride: 4
 
+training:
+  policy: groot_style
+  params: {image_size: 64, d_model: 64, n_layers: 2, chunk: 16, steps: 300, batch_size: 16, lr: 0.001}
+  seeds: [0]
+  policies:
+    base: {dataset: original}
+    swap: {dataset: swap}
+    swap_ft: {dataset: swap_only, init: base}
+
 # Source episodes: id -> library object and scene seed.
 episodes:
   ep000: {object: rs_can, seed: 0}

@@ -63,6 +63,21 @@ def _check_references(config: dict, source: str) -> None:
             raise ConfigError(
                 f"{source}: swap.targets: unknown object id {t!r}; known ids: {', '.join(sorted(known))}"
             )
+    pols = config["training"]["policies"]
+    for name, spec in pols.items():
+        if spec["dataset"] not in config["datasets"]:
+            raise ConfigError(
+                f"{source}: training.policies.{name}.dataset: unknown dataset {spec['dataset']!r}; "
+                f"known: {', '.join(sorted(config['datasets']))}"
+            )
+        seen, p = {name}, spec
+        while "init" in p:
+            if p["init"] not in pols:
+                raise ConfigError(f"{source}: training.policies.{name}.init: unknown policy {p['init']!r}")
+            if p["init"] in seen:
+                raise ConfigError(f"{source}: training.policies.{name}.init: a cycle through {p['init']!r}")
+            seen.add(p["init"])
+            p = pols[p["init"]]
     for ep, spec in config["episodes"].items():
         if spec["object"] not in known:
             raise ConfigError(

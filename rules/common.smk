@@ -20,6 +20,8 @@ wildcard_constraints:
     attempt="[0-9]+",
     method="pose6daug|mimicgen|edit2d",
     name="[A-Za-z0-9_-]+",
+    policy="[A-Za-z0-9_-]+",
+    tseed="[0-9]+",
 
 
 OBJECTS = library_specs(config["objects"])

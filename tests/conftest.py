@@ -29,6 +29,10 @@ TEST_CONFIG = {
     "baselines": {"methods": ["mimicgen", "edit2d"], "mimicgen": {"attempts": 2}},
     "quality": {"frame_stride": 6},
     "datasets": {"original": ["original"], "swap": ["original", "pose6daug"]},
+    "training": {
+        "params": {"image_size": 32, "d_model": 32, "n_layers": 1, "chunk": 8, "steps": 20, "batch_size": 8},
+        "policies": {"base": {"dataset": "original"}, "ft": {"dataset": "swap", "init": "base"}},
+    },
 }
 
 

@@ -33,6 +33,7 @@ def test_dry_run_lists_the_expected_jobs(workflow_run):
         "quality": 4,
         "quality_report": 1,
         "dataset": 2,
+        "train": 2,
         "all": 1,
     }
 
@@ -58,6 +59,7 @@ def test_new_episode_schedules_only_its_job(workflow_run, tmp_path):
         "quality": 4,
         "quality_report": 1,
         "dataset": 2,
+        "train": 2,
         "all": 1,
     }
 
@@ -76,6 +78,7 @@ def test_new_target_schedules_only_the_new_swap_jobs(workflow_run, tmp_path):
         "quality": 8,
         "quality_report": 1,
         "dataset": 1,
+        "train": 1,
         "all": 1,
     }
 
@@ -160,6 +163,7 @@ def test_default_config_dry_run_lists_the_default_jobs(tmp_path):
         "quality": 2 * n_swaps + n_attempts,
         "quality_report": 1,
         "dataset": len(validate_config(cfg)["datasets"]),
+        "train": len(cfg["training"]["policies"]) * len(cfg["training"]["seeds"]),
         "all": 1,
     }
 

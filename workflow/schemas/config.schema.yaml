@@ -243,6 +243,44 @@ properties:
       items: {type: string, enum: [original, pose6daug, mimicgen, edit2d]}
       minItems: 1
       uniqueItems: true
+  training:
+    type: object
+    description: Policies trained on the datasets (rule train), one job per named policy and seed.
+    additionalProperties: false
+    default: {}
+    properties:
+      policy:
+        type: string
+        pattern: "^(groot_style|lerobot:[a-z0-9_]+)$"
+        default: groot_style
+        description: >-
+          groot_style (pose6daug.policy, CPU) or lerobot:<type> (lerobot's own policy through lerobot-train;
+          lerobot:groot is GR00T N1.5, which needs a GPU and its weights).
+      params:
+        type: object
+        default: {}
+        description: >-
+          For groot_style: fields of pose6daug.policy.PolicyConfig (image_size, d_model, n_layers, chunk, steps,
+          batch_size, lr, ...). For lerobot:<type>: lerobot-train options without the leading dashes.
+      seeds:
+        type: array
+        items: {type: integer, minimum: 0}
+        uniqueItems: true
+        minItems: 1
+        default: [0]
+        description: Training seeds (the paper reports mean and spread over 3).
+      policies:
+        type: object
+        default: {}
+        description: Named policies; each trains on a dataset, from scratch or from another policy (init).
+        propertyNames: {pattern: "^[A-Za-z0-9_-]+$"}
+        additionalProperties:
+          type: object
+          additionalProperties: false
+          required: [dataset]
+          properties:
+            dataset: {type: string, pattern: "^[A-Za-z0-9_-]+$", description: A dataset name from section datasets.}
+            init: {type: string, pattern: "^[A-Za-z0-9_-]+$", description: Continue from this policy (same seed).}
   episodes:
     type: object
     description: Source episodes by id; each names a library object and a scene seed.

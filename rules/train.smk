@@ -1,0 +1,32 @@
+def get_init(wildcards):
+    init = config["training"]["policies"][wildcards.policy].get("init")
+    return [f"results/policies/{init}/{wildcards.tseed}"] if init else []
+
+
+rule train:
+    """A policy trained on one dataset (config section training): from scratch, or continued from its init
+    policy (the paper's fine-tuning regime)."""
+    input:
+        dataset=lambda wc: f"results/datasets/{config['training']['policies'][wc.policy]['dataset']}",
+        init=get_init,
+    output:
+        policy=directory("results/policies/{policy}/{tseed}"),
+    params:
+        repo_id=lambda wc: f"pose6daug/{config['training']['policies'][wc.policy]['dataset']}",
+        kind=config["training"]["policy"],
+        params=lambda wc: json.dumps(config["training"]["params"], sort_keys=True),
+        init=lambda wc, input: f"--init {input.init[0]}" if input.init else "",
+    log:
+        "results/logs/train/{policy}/{tseed}.log",
+    benchmark:
+        "results/benchmarks/train/{policy}/{tseed}.tsv"
+    threads: 2
+    resources:
+        mem_mb=8000,
+        runtime=120,
+        gpu=0,
+    conda:
+        "../envs/sim.yaml"
+    shell:
+        "python -m pose6daug.train --dataset {input.dataset} --repo-id {params.repo_id} --policy {params.kind}"
+        " --params {params.params:q} --seed {wildcards.tseed} {params.init} --out {output.policy} > {log} 2>&1"

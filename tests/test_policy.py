@@ -1,0 +1,74 @@
+"""The GR00T-style policy: it can overfit one episode, training is deterministic, checkpoints are safe to load."""
+
+import json
+
+import numpy as np
+import pytest
+import torch
+
+from pose6daug.policy import PolicyConfig, action_chunks, load_arrays, load_checkpoint, train
+
+pytestmark = pytest.mark.slow
+
+
+@pytest.fixture(scope="module")
+def arrays(workflow_run):
+    root = workflow_run["dir"] / "results" / "datasets" / "original"
+    return load_arrays(root, "pose6daug/original", ["left", "right", "wrist"], 32)
+
+
+def test_action_chunks_stay_inside_their_episode():
+    action = np.arange(10, dtype=np.float32)[:, None]
+    episode = np.array([0] * 4 + [1] * 6)
+    chunks, pad = action_chunks(action, episode, 3)
+    np.testing.assert_array_equal(chunks[2, :, 0], [2, 3, 3])  # padded with the episode's last action
+    np.testing.assert_array_equal(pad[2], [False, False, True])
+    np.testing.assert_array_equal(chunks[4, :, 0], [4, 5, 6])
+
+
+def test_policy_overfits_one_episode(arrays):
+    assert arrays["n_episodes"] == 1
+    cfg = PolicyConfig(image_size=32, d_model=64, n_layers=2, chunk=8, steps=1200, batch_size=16, lr=1e-3,
+                       warmup_steps=20)  # fmt: skip
+    model, stats, losses = train(arrays, cfg, progress=False)
+    assert np.mean(losses[-20:]) < np.mean(losses[:10]) / 10, (np.mean(losses[:10]), np.mean(losses[-20:]))
+    chunks, _ = action_chunks(arrays["action"], arrays["episode"], cfg.chunk)
+    idx = np.arange(0, len(chunks), 10)
+    pred = model.predict(
+        torch.from_numpy(arrays["images"][idx]),
+        torch.from_numpy(arrays["state"][idx]),
+        torch.zeros(len(idx), dtype=torch.long),
+        torch.Generator().manual_seed(0),
+    ).numpy()
+    err = np.abs(pred - chunks[idx]).mean()
+    baseline = np.abs(chunks[idx] - arrays["action"].mean(0)).mean()  # predicting the mean action
+    assert err < 0.3 * baseline, (err, baseline)
+
+
+def test_training_is_deterministic(arrays):
+    cfg = PolicyConfig(image_size=32, d_model=32, n_layers=1, chunk=4, steps=5, batch_size=4)
+    a, _, la = train(arrays, cfg, progress=False)
+    b, _, lb = train(arrays, cfg, progress=False)
+    assert la == lb
+    for (k, x), (_, y) in zip(a.state_dict().items(), b.state_dict().items()):
+        assert torch.equal(x, y), k
+
+
+def test_workflow_checkpoints_record_config_dataset_and_init(workflow_run, tmp_path):
+    from pose6daug.train import train_groot_style
+
+    pol = workflow_run["dir"] / "results" / "policies"
+    model, ckpt = load_checkpoint(pol / "base" / "0" / "checkpoint.pt")  # weights_only=True inside
+    assert ckpt["config"]["d_model"] == 32 and ckpt["code_version"]
+    assert ckpt["dataset"]["repo_id"] == "pose6daug/original" and ckpt["dataset"]["n_episodes"] == 1
+    ft = json.loads((pol / "ft" / "0" / "train.json").read_text())
+    assert ft["regime"] == "finetune" and ft["init"].endswith("policies/base/0")
+    assert ft["dataset"]["repo_id"] == "pose6daug/swap"
+    with pytest.raises(ValueError, match="another architecture"):
+        train_groot_style(
+            workflow_run["dir"] / "results" / "datasets" / "swap", "pose6daug/swap",
+            {"image_size": 32, "d_model": 64, "steps": 1}, 0, pol / "base" / "0", tmp_path / "x",
+        )  # fmt: skip
+    (tmp_path / "bad.pt").write_bytes(b"not a checkpoint")
+    with pytest.raises(ValueError, match="bad.pt: not a loadable checkpoint"):
+        load_checkpoint(tmp_path / "bad.pt")

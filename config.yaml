@@ -39,7 +39,7 @@ swap:
 baselines:
   methods: [mimicgen, edit2d]
   mimicgen:
-    attempts: 4 # a few-minute CPU run; the paper's budget (and the schema default) is 32
+    attempts: 2 # keeps the default run in minutes on 2 CPU cores; the paper's budget (and the schema default) is 32
 
 quality:
   frame_stride: 4

@@ -14,6 +14,8 @@
 #   results/report/augmentation_quality.{md,csv}           quality, yield and cost by method
 #   results/datasets/{name}/                LeRobot v3.0 dataset (lerobot's API) + sources.json
 #   results/policies/{policy}/{seed}/       trained policy: checkpoint.pt (weights_only), train.json
+#   results/rollouts/{policy}/{seed}/{obj}/{rseed}.parquet   per-rollout outcomes (+ a few rollout videos)
+#   results/report/policies.{md}, policies_{success,recovery}.csv   success, turnover, class recovery
 #   results/logs/{rule}/{wildcards}.log       stderr and stdout of each job
 #   results/benchmarks/{rule}/{wildcards}.tsv  wall time and memory of each job
 #
@@ -38,6 +40,7 @@ include: "rules/baselines.smk"
 include: "rules/quality.smk"
 include: "rules/datasets.smk"
 include: "rules/train.smk"
+include: "rules/evaluate.smk"
 
 
 rule all:
@@ -53,4 +56,5 @@ rule all:
         expand(
             "results/policies/{policy}/{tseed}", policy=config["training"]["policies"], tseed=config["training"]["seeds"]
         ),
+        rules.report.output if config["training"]["policies"] else [],
     default_target: True

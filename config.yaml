@@ -53,6 +53,11 @@ training:
     swap: {dataset: swap}
     swap_ft: {dataset: swap_only, init: base}
 
+evaluation:
+  base_policy: base
+  seeds: [0]
+  params: {n: 2, horizon: 400, replan: 8}
+
 # Source episodes: id -> library object and scene seed.
 episodes:
   ep000: {object: rs_can, seed: 0}

@@ -78,6 +78,12 @@ def _check_references(config: dict, source: str) -> None:
                 raise ConfigError(f"{source}: training.policies.{name}.init: a cycle through {p['init']!r}")
             seen.add(p["init"])
             p = pols[p["init"]]
+    ev = config["evaluation"]
+    if ev["base_policy"] and ev["base_policy"] not in pols:
+        raise ConfigError(f"{source}: evaluation.base_policy: unknown policy {ev['base_policy']!r}")
+    for o in ev["objects"]:
+        if o not in known:
+            raise ConfigError(f"{source}: evaluation.objects: unknown object id {o!r}")
     for ep, spec in config["episodes"].items():
         if spec["object"] not in known:
             raise ConfigError(

@@ -103,7 +103,8 @@ class MultiCameraRenderer:
         d = -0.5 * (-(2.0 * f * n) / (f - n))
         return (d / (zbuf.astype(np.float64) + c)).astype(np.float32)
 
-    def render(self, data: mujoco.MjData, segmentation: bool = True) -> dict[str, tuple]:
+    def render(self, data: mujoco.MjData, segmentation: bool = True, depth: bool = True) -> dict[str, tuple]:
+        """Per camera ``(rgb, depth_m or None, seg or None)``; a policy in the loop needs only RGB."""
         self._gl.make_current()
         h, w = self.height, self.width
         out = {}
@@ -113,7 +114,7 @@ class MultiCameraRenderer:
                 self.model, data, self._opt, None, self._cam, mujoco.mjtCatBit.mjCAT_ALL, self._scene
             )
             rgb = np.empty((h, w, 3), np.uint8)
-            zbuf = np.empty((h, w), np.float32)
+            zbuf = np.empty((h, w), np.float32) if depth else None
             mujoco.mjr_render(self._rect, self._scene, self._con)
             mujoco.mjr_readPixels(rgb, zbuf, self._rect, self._con)
             seg = None
@@ -126,7 +127,7 @@ class MultiCameraRenderer:
                 self._scene.flags[mujoco.mjtRndFlag.mjRND_SEGMENT] = False
                 self._scene.flags[mujoco.mjtRndFlag.mjRND_IDCOLOR] = False
                 seg = np.flipud(self._decode_labels(ids))
-            out[name] = (np.flipud(rgb), np.flipud(self._linear_depth(zbuf)), seg)
+            out[name] = (np.flipud(rgb), np.flipud(self._linear_depth(zbuf)) if depth else None, seg)
         return out
 
     def _decode_labels(self, ids: np.ndarray) -> np.ndarray:

@@ -22,6 +22,7 @@ wildcard_constraints:
     name="[A-Za-z0-9_-]+",
     policy="[A-Za-z0-9_-]+",
     tseed="[0-9]+",
+    rseed="[0-9]+",
 
 
 OBJECTS = library_specs(config["objects"])

@@ -33,6 +33,7 @@ TEST_CONFIG = {
         "params": {"image_size": 32, "d_model": 32, "n_layers": 1, "chunk": 8, "steps": 20, "batch_size": 8},
         "policies": {"base": {"dataset": "original"}, "ft": {"dataset": "swap", "init": "base"}},
     },
+    "evaluation": {"base_policy": "base", "objects": ["box_0"], "params": {"n": 1, "horizon": 40}},
 }
 
 

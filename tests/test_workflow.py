@@ -34,6 +34,8 @@ def test_dry_run_lists_the_expected_jobs(workflow_run):
         "quality_report": 1,
         "dataset": 2,
         "train": 2,
+        "rollout": 2,
+        "report": 1,
         "all": 1,
     }
 
@@ -60,6 +62,8 @@ def test_new_episode_schedules_only_its_job(workflow_run, tmp_path):
         "quality_report": 1,
         "dataset": 2,
         "train": 2,
+        "rollout": 2,
+        "report": 1,
         "all": 1,
     }
 
@@ -79,6 +83,8 @@ def test_new_target_schedules_only_the_new_swap_jobs(workflow_run, tmp_path):
         "quality_report": 1,
         "dataset": 1,
         "train": 1,
+        "rollout": 1,
+        "report": 1,
         "all": 1,
     }
 
@@ -151,6 +157,8 @@ def test_default_config_dry_run_lists_the_default_jobs(tmp_path):
     )
     n_swaps = len(cfg["episodes"]) * len(cfg["swap"]["targets"]) * len(cfg["swap"]["seeds"])
     n_attempts = len(cfg["episodes"]) * len(cfg["swap"]["targets"]) * cfg["baselines"]["mimicgen"]["attempts"]
+    n_policies = len(cfg["training"]["policies"]) * len(cfg["training"]["seeds"])
+    n_eval_objects = len({e["object"] for e in cfg["episodes"].values()} | set(cfg["swap"]["targets"]))
     assert job_counts(out.stdout + out.stderr) == {
         "objects": n_objects,
         "object_library": 1,
@@ -163,7 +171,9 @@ def test_default_config_dry_run_lists_the_default_jobs(tmp_path):
         "quality": 2 * n_swaps + n_attempts,
         "quality_report": 1,
         "dataset": len(validate_config(cfg)["datasets"]),
-        "train": len(cfg["training"]["policies"]) * len(cfg["training"]["seeds"]),
+        "train": n_policies,
+        "rollout": n_policies * n_eval_objects * len(cfg["evaluation"]["seeds"]),
+        "report": 1,
         "all": 1,
     }
 

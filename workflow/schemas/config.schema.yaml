@@ -281,6 +281,30 @@ properties:
           properties:
             dataset: {type: string, pattern: "^[A-Za-z0-9_-]+$", description: A dataset name from section datasets.}
             init: {type: string, pattern: "^[A-Za-z0-9_-]+$", description: Continue from this policy (same seed).}
+  evaluation:
+    type: object
+    description: Rollouts of every trained policy (rule rollout) and the success table (rule report).
+    additionalProperties: false
+    default: {}
+    properties:
+      base_policy: {type: string, pattern: "^[A-Za-z0-9_-]*$", default: "", description: The policy turnover and recovery are measured against (empty = none).}
+      objects:
+        type: array
+        description: Object ids rolled out (empty = the episodes' objects and the swap targets).
+        items: {type: string, pattern: "^[A-Za-z0-9_-]+$"}
+        uniqueItems: true
+        default: []
+      seeds:
+        type: array
+        description: Rollout job seeds per (policy, object); each job runs params.n rollouts.
+        items: {type: integer, minimum: 0}
+        uniqueItems: true
+        default: [0]
+      hard_threshold: {type: number, minimum: 0, maximum: 1, default: 0.3, description: An object is hard when the base policy succeeds at most this often.}
+      params:
+        type: object
+        default: {}
+        description: "Fields of pose6daug.rollout.RolloutParams: n, horizon, replan, width, height, videos, shadows."
   episodes:
     type: object
     description: Source episodes by id; each names a library object and a scene seed.

@@ -1,0 +1,153 @@
+"""Rollouts of a trained policy in the Counter-to-Cabinet scene (rule ``rollout``, per policy, object and seed).
+
+The policy is in the loop: every ``replan`` steps it sees the three RGB views (rendered at the dataset's size and
+resized as in training) and the robot state, and predicts an action chunk whose first ``replan`` actions are
+executed.  Success is the scene's RoboCasa rule (the object's bounding box inside the cabinet interior, the
+gripper open and away), checked every step; a rollout stops at success or at the horizon.  Only RGB is rendered
+(no depth read-back, no segmentation pass), with one renderer for all rollouts of the job.
+
+    python -m pose6daug.rollout --policy results/policies/swap/0 --object results/objects/jar_3 --seed 0 \\
+        --params '{"n": 2, "horizon": 400}' --out results/rollouts/swap/0/jar_3/0.parquet
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+log = logging.getLogger("pose6daug.rollout")
+
+
+@dataclass
+class RolloutParams:
+    n: int = 2  # rollouts per job
+    horizon: int = 400
+    replan: int = 8  # actions executed per predicted chunk
+    width: int = 128
+    height: int = 128
+    videos: int = 1  # rollouts of the job kept as video
+    shadows: bool = True
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "RolloutParams":
+        unknown = set(d) - set(cls.__dataclass_fields__)
+        if unknown:
+            raise ValueError(f"rollout: unknown keys {sorted(unknown)}")
+        return cls(**d)
+
+
+def rollout_seed(seed: int, k: int) -> int:
+    return int(np.random.SeedSequence([seed, k, 11]).generate_state(1)[0])
+
+
+def observe(env, renderer, cameras, image_size):
+    import cv2
+    import torch
+
+    out = renderer.render(env.sim.data._data, segmentation=False, depth=False)
+    imgs = np.stack(
+        [
+            cv2.resize(out[c][0], (image_size, image_size), interpolation=cv2.INTER_AREA).transpose(2, 0, 1)
+            for c in cameras
+        ]
+    )
+    state = np.concatenate(
+        [env.sim.data.qpos[env.robots[0]._ref_joint_pos_indexes], [env.gripper_opening()]]
+    ).astype(np.float32)
+    return torch.from_numpy(imgs)[None], torch.from_numpy(state)[None], {c: out[c][0] for c in cameras}
+
+
+def run_rollouts(policy_dir, object_dir, seed: int, params: RolloutParams, out_path):
+    import pandas as pd
+    import torch
+
+    from pose6daug.objects import load_object
+    from pose6daug.policy import load_checkpoint
+    from pose6daug.render import MultiCameraRenderer
+    from pose6daug.scene import CAMERAS, make_env
+    from pose6daug.video import write_preview
+
+    model, ckpt = load_checkpoint(Path(policy_dir) / "checkpoint.pt")
+    cfg = model.cfg
+    info = load_object(object_dir)
+    env = make_env(object_dir, seed=seed, horizon=params.horizon + 10)
+    env.reset()
+    env.step(np.zeros(env.action_dim))  # warms the controllers' jitted code before a GL context exists
+    rows, videos = [], []
+    cams = {c: CAMERAS[c] for c in cfg.cameras}
+    gen = torch.Generator().manual_seed(seed)
+    with MultiCameraRenderer(env.sim.model._model, cams, params.width, params.height, shadows=params.shadows) as r:
+        for k in range(params.n):
+            t0 = time.process_time()
+            env.reseed_placement(rollout_seed(seed, k))
+            env.reset()
+            frames, success, t, chunk = [], False, 0, []
+            while t < params.horizon:
+                if not chunk:
+                    imgs, state, views = observe(env, r, cfg.cameras, cfg.image_size)
+                    pred = model.predict(imgs, state, torch.zeros(1, dtype=torch.long), gen)[0].numpy()
+                    chunk = list(np.clip(pred[: params.replan], -1, 1))
+                    if k < params.videos:
+                        frames.append(views)
+                env.step(chunk.pop(0))
+                t += 1
+                if env._check_success():
+                    success = True
+                    break
+            if k < params.videos and frames:
+                videos.append([np.stack([f[c] for f in frames]) for c in cfg.cameras])
+            T = env.T_world_obj()
+            rows.append(
+                {
+                    "rollout": k,
+                    "seed": seed,
+                    "placement_seed": rollout_seed(seed, k),
+                    "object_id": info.id,
+                    "object_category": info.category,
+                    "object_split": info.split,
+                    "success": success,
+                    "steps": t,
+                    "object_in_cabinet": bool(env.object_in_cabinet()),
+                    "final_object_xyz": T[:3, 3].tolist(),
+                    "cpu_seconds": time.process_time() - t0,
+                }
+            )
+            log.info("rollout %d: %s after %d steps", k, "success" if success else "failure", t)
+    env.close()
+    df = pd.DataFrame(rows)
+    df["policy"] = str(policy_dir)
+    out_path = Path(out_path)
+    out_path.parent.mkdir(parents=True, exist_ok=True)
+    for k, views in enumerate(videos):
+        write_preview(out_path.with_name(f"{out_path.stem}_rollout{k}.mp4"), views, max(1, 20 // params.replan))
+    tmp = out_path.with_name(f".{out_path.name}.tmp")
+    df.to_parquet(tmp, index=False)
+    tmp.replace(out_path)
+    return df
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--policy", required=True)
+    ap.add_argument("--object", required=True)
+    ap.add_argument("--seed", type=int, required=True)
+    ap.add_argument("--params", default="{}")
+    ap.add_argument("--out", required=True)
+    args = ap.parse_args(argv)
+    logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s %(levelname)s %(message)s")
+    df = run_rollouts(
+        args.policy, args.object, args.seed, RolloutParams.from_dict(json.loads(args.params)), args.out
+    )
+    log.info("%s: %d/%d successes", args.out, int(df["success"].sum()), len(df))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

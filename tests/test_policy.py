@@ -72,3 +72,21 @@ def test_workflow_checkpoints_record_config_dataset_and_init(workflow_run, tmp_p
     (tmp_path / "bad.pt").write_bytes(b"not a checkpoint")
     with pytest.raises(ValueError, match="bad.pt: not a loadable checkpoint"):
         load_checkpoint(tmp_path / "bad.pt")
+
+
+def test_lerobot_policy_route_trains_through_lerobot_train(workflow_run, tmp_path):
+    """``policy: lerobot:<type>``: one of lerobot's own policies trained through its entry point, offline."""
+    from pose6daug.train import main
+
+    root = workflow_run["dir"] / "results" / "datasets" / "original"
+    params = {
+        "policy.pretrained_backbone_weights": "null", "policy.dim_model": 32, "policy.dim_feedforward": 64,
+        "policy.n_encoder_layers": 1, "policy.n_decoder_layers": 1, "policy.chunk_size": 5,
+        "policy.n_action_steps": 5, "steps": 2, "batch_size": 2, "num_workers": 0, "save_freq": 2,
+    }  # fmt: skip
+    out = tmp_path / "act"
+    args = ["--dataset", str(root), "--repo-id", "pose6daug/original", "--policy", "lerobot:act"]
+    assert main(args + ["--params", json.dumps(params), "--out", str(out)]) == 0
+    rec = json.loads((out / "train.json").read_text())
+    assert rec["policy"] == "lerobot:act" and rec["dataset"]["repo_id"] == "pose6daug/original"
+    assert list((out / "lerobot").rglob("model.safetensors")), "lerobot-train saved no checkpoint"

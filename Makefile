@@ -25,8 +25,9 @@ $(STAMP): pyproject.toml uv.lock scripts/setup_system.sh
 	uv sync --frozen --extra test --python "$(PYTHON312)"
 	touch $(STAMP)
 
+# PRESET=test|paper runs workflow/presets/<preset>.yaml instead of config.yaml.
 run: $(STAMP)
-	snakemake --cores $(CORES)
+	snakemake --cores $(CORES) $(if $(PRESET),--config preset=$(PRESET))
 
 dry-run: $(STAMP)
 	snakemake -n

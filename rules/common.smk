@@ -1,9 +1,23 @@
 # Helpers shared by every rule: config validation, the object library and episode specs, input functions.
 
 import json
+import re
+from pathlib import Path
+
+import yaml
 
 from pose6daug.config import ConfigError, validate_config
 from pose6daug.objects.library import library_specs
+
+# --config preset=test|paper replaces config.yaml by workflow/presets/<preset>.yaml (the default is config.yaml).
+PRESET = config.pop("preset", None)
+if PRESET is not None:
+    _preset = Path(workflow.basedir) / "workflow" / "presets" / f"{PRESET}.yaml"
+    if not re.fullmatch(r"[A-Za-z0-9_-]+", str(PRESET)) or not _preset.exists():
+        known = sorted(p.stem for p in (Path(workflow.basedir) / "workflow" / "presets").glob("*.yaml"))
+        raise WorkflowError(f"config: preset: unknown preset {PRESET!r}; known: {', '.join(known)}")
+    config.clear()
+    config.update(yaml.safe_load(_preset.read_text()))
 
 try:
     validate_config(config, source="config")

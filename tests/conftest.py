@@ -16,25 +16,8 @@ import pose6daug  # noqa: F401  (chooses MUJOCO_GL before anything imports mujoc
 REPO = Path(__file__).resolve().parent.parent
 SNAKEMAKE = [sys.executable, "-m", "snakemake"]
 
-# A library of two objects and one episode: the whole workflow in about a minute.
-TEST_CONFIG = {
-    "objects": {
-        "robosuite_assets": ["can"],
-        "procedural": {"seed": 0, "categories": ["box"], "per_category": 1, "ood_per_category": 0},
-    },
-    "scene": {"fps": 20, "horizon": 600, "max_attempts": 3},
-    "render": {"width": 96, "height": 96, "cameras": ["left", "right", "wrist"]},
-    "episodes": {"t000": {"object": "box_0", "seed": 3}},
-    "swap": {"targets": ["rs_can"], "seeds": [0]},
-    "baselines": {"methods": ["mimicgen", "edit2d"], "mimicgen": {"attempts": 2}},
-    "quality": {"frame_stride": 6},
-    "datasets": {"original": ["original"], "swap": ["original", "pose6daug"]},
-    "training": {
-        "params": {"image_size": 32, "d_model": 32, "n_layers": 1, "chunk": 8, "steps": 20, "batch_size": 8},
-        "policies": {"base": {"dataset": "original"}, "ft": {"dataset": "swap", "init": "base"}},
-    },
-    "evaluation": {"base_policy": "base", "objects": ["box_0"], "params": {"n": 1, "horizon": 40}},
-}
+# The 'test' preset: two objects and one episode through the whole loop, in a few minutes.
+TEST_CONFIG = yaml.safe_load((REPO / "workflow" / "presets" / "test.yaml").read_text())
 
 
 def run_snakemake(workdir: Path, *args: str, check: bool = True) -> subprocess.CompletedProcess:

@@ -1,0 +1,49 @@
+# Preset 'paper': the paper's protocol, for a cluster (snakemake --config preset=paper --workflow-profile
+# workflow/profiles/slurm).  16 augmented episodes per (episode, target) pair, 32 MimicGen-style attempts per pair,
+# quality on every frame, 3 training seeds, 200 rollouts per (policy, object set) and 20 per hard object.
+# Days of CPU time on one machine; sized for many parallel jobs.
+objects:
+  robosuite_assets: [bottle, can, cereal, lemon, milk, bread]
+  procedural: {seed: 0, categories: [bottle, can, box, jar, cup, fruit], per_category: 4, ood_per_category: 1}
+scene: {fps: 20, horizon: 600, max_attempts: 5}
+render: {width: 128, height: 128, cameras: [left, right, wrist]}
+swap:
+  targets: [bottle_3, can_3, box_3, jar_3, cup_3, fruit_3]
+  seeds: [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15]
+baselines:
+  methods: [mimicgen, edit2d]
+  mimicgen: {attempts: 32}
+quality: {frame_stride: 1}
+datasets:
+  original: [original]
+  swap: [original, pose6daug]
+  mimicgen: [original, mimicgen]
+  edit2d: [original, edit2d]
+  swap_only: [pose6daug]
+  mimicgen_only: [mimicgen]
+  edit2d_only: [edit2d]
+training:
+  policy: groot_style
+  params: {image_size: 96, d_model: 256, n_layers: 4, chunk: 16, steps: 30000, batch_size: 64, lr: 0.0003}
+  seeds: [0, 1, 2]
+  policies:
+    base: {dataset: original}
+    swap: {dataset: swap}
+    mimicgen: {dataset: mimicgen}
+    edit2d: {dataset: edit2d}
+    swap_ft: {dataset: swap_only, init: base}
+    mimicgen_ft: {dataset: mimicgen_only, init: base}
+    edit2d_ft: {dataset: edit2d_only, init: base}
+evaluation:
+  base_policy: base
+  seeds: [0, 1, 2, 3, 4, 5, 6, 7, 8, 9]  # 10 jobs x n = 20 rollouts per (policy, object)
+  params: {n: 2, horizon: 600, replan: 8}
+episodes:
+  ep000: {object: rs_can, seed: 0}
+  ep001: {object: bottle_0, seed: 1}
+  ep002: {object: box_1, seed: 2}
+  ep003: {object: cup_0, seed: 3}
+  ep004: {object: jar_0, seed: 4}
+  ep005: {object: can_1, seed: 5}
+  ep006: {object: fruit_0, seed: 6}
+  ep007: {object: bottle_2, seed: 7}

@@ -22,12 +22,21 @@
 # Usage: snakemake -n (dry run) | snakemake --cores 2 | snakemake results/episodes/ep000 | snakemake --lint
 
 
+import os
+
 from snakemake.utils import min_version
 
 min_version("9.0")
 
 
-configfile: "config.yaml"
+# config.yaml of the working directory, unless a preset is asked for (--config preset=test|paper).
+if "preset" not in config:
+    if os.path.exists("config.yaml"):
+
+        configfile: "config.yaml"
+
+    elif not config:
+        raise WorkflowError("no config.yaml in the working directory: add one, or pass --configfile or --config preset=...")
 
 
 include: "rules/common.smk"

@@ -142,3 +142,27 @@ def dataset_sources(name):
                 folders.append(d)
                 methods[d] = m
     return folders, methods
+
+
+def get_init(wildcards):
+    """The policy a fine-tuning job continues from (same training seed), if any."""
+    init = config["training"]["policies"][wildcards.policy].get("init")
+    return [f"results/policies/{init}/{wildcards.tseed}"] if init else []
+
+
+def eval_objects():
+    """Objects rolled out: evaluation.objects, else the episodes' objects and the swap targets."""
+    objs = config["evaluation"]["objects"]
+    if objs:
+        return list(objs)
+    return list(dict.fromkeys([e["object"] for e in EPISODES.values()] + list(config["swap"]["targets"])))
+
+
+def rollout_outputs():
+    return expand(
+        "results/rollouts/{policy}/{tseed}/{obj}/{rseed}.parquet",
+        policy=config["training"]["policies"],
+        tseed=config["training"]["seeds"],
+        obj=eval_objects(),
+        rseed=config["evaluation"]["seeds"],
+    )

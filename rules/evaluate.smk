@@ -1,20 +1,3 @@
-def eval_objects():
-    objs = config["evaluation"]["objects"]
-    if objs:
-        return list(objs)
-    return list(dict.fromkeys([e["object"] for e in EPISODES.values()] + list(config["swap"]["targets"])))
-
-
-def rollout_outputs():
-    return expand(
-        "results/rollouts/{policy}/{tseed}/{obj}/{rseed}.parquet",
-        policy=config["training"]["policies"],
-        tseed=config["training"]["seeds"],
-        obj=eval_objects(),
-        rseed=config["evaluation"]["seeds"],
-    )
-
-
 rule rollout:
     """Rollouts of one trained policy on one object (policy in the loop, RGB views only, RoboCasa's success rule)."""
     input:

@@ -1,8 +1,3 @@
-def get_init(wildcards):
-    init = config["training"]["policies"][wildcards.policy].get("init")
-    return [f"results/policies/{init}/{wildcards.tseed}"] if init else []
-
-
 rule train:
     """A policy trained on one dataset (config section training): from scratch, or continued from its init
     policy (the paper's fine-tuning regime)."""

@@ -183,3 +183,14 @@ def test_bad_config_stops_the_workflow_naming_the_key(tmp_path):
     write_config_text("render:\n  width: huge\nepisodes: {}\n")
     out = run_snakemake(tmp_path, "-n", check=False)
     assert out.returncode != 0 and "render.width: 'huge' is not of type 'integer'" in out.stdout + out.stderr
+
+
+def test_preset_replaces_config_yaml_and_a_missing_config_is_named(workflow_run, tmp_path):
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    out = run_snakemake(empty, "-n", "--config", "preset=test")
+    assert job_counts(out.stdout + out.stderr) == job_counts(workflow_run["dry_run"])
+    out = run_snakemake(empty, "-n", check=False)
+    assert out.returncode != 0 and "no config.yaml in the working directory" in out.stdout + out.stderr
+    out = run_snakemake(empty, "-n", "--config", "preset=nope", check=False)
+    assert out.returncode != 0 and "unknown preset 'nope'; known: paper, test" in out.stdout + out.stderr

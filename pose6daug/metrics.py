@@ -99,6 +99,29 @@ def load_rollouts(root: Path) -> pd.DataFrame:
     return pd.concat(frames, ignore_index=True)
 
 
+def plot_success(summary: pd.DataFrame, path: Path) -> None:
+    """Bar chart of success (ID, OOD, average) by policy, with the spread over seeds as error bars."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    x = np.arange(len(summary))
+    fig, ax = plt.subplots(figsize=(max(4, 1.2 * len(summary) + 2), 3), dpi=120)
+    for k, (col, label) in enumerate((("id", "ID"), ("ood", "OOD"), ("average", "average"))):
+        err = summary[f"{col}_std"].fillna(0).to_numpy()
+        ax.bar(x + (k - 1) * 0.27, summary[f"{col}_mean"].fillna(0), 0.27, yerr=err, label=label, capsize=2)
+    ax.set_xticks(x, summary["policy"])
+    ax.set_ylim(0, 1)
+    ax.set_ylabel("success rate")
+    ax.legend(frameon=False, ncols=3, loc="upper left")
+    fig.tight_layout()
+    tmp = path.with_name(f".{path.name}.tmp.png")
+    fig.savefig(tmp)
+    plt.close(fig)
+    tmp.replace(path)
+
+
 def _md(df: pd.DataFrame) -> str:
     cols = list(df.columns)
     lines = ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
@@ -137,6 +160,7 @@ def main(argv=None) -> int:
         _md(recovery) if len(recovery) else "(no hard objects)",
     ]
     atomic_write_text(out.with_name(out.name + ".md"), "\n".join(md) + "\n")
+    plot_success(summary, out.with_name(out.name + "_success.png"))
     log.info("\n%s", summary)
     return 0
 

@@ -7,7 +7,13 @@ rule augment:
         plates=rules.plates.output.plates,
         target="results/objects/{target}",
     output:
-        aug=directory("results/augmented/{ep}/{target}/{seed}"),
+        aug=report(
+            directory("results/augmented/{ep}/{target}/{seed}"),
+            patterns=["{kind}.png", "{kind}.mp4"],
+            caption="../workflow/report/augmented.rst",
+            category="Augmented episodes",
+            labels={"episode": "{ep}", "target": "{target}", "seed": "{seed}"},
+        ),
     params:
         swap=get_swap_params,
     log:

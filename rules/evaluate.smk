@@ -31,8 +31,15 @@ rule report:
         rollout_outputs(),
     output:
         md="results/report/policies.md",
-        success="results/report/policies_success.csv",
-        recovery="results/report/policies_recovery.csv",
+        success=report(
+            "results/report/policies_success.csv", caption="../workflow/report/policies.rst", category="Policies"
+        ),
+        recovery=report(
+            "results/report/policies_recovery.csv", caption="../workflow/report/recovery.rst", category="Policies"
+        ),
+        plot=report(
+            "results/report/policies_success.png", caption="../workflow/report/policies.rst", category="Policies"
+        ),
     params:
         base=config["evaluation"]["base_policy"] or "none",
         hard=config["evaluation"]["hard_threshold"],

@@ -34,7 +34,11 @@ rule quality_report:
         quality_outputs(),
     output:
         md="results/report/augmentation_quality.md",
-        csv="results/report/augmentation_quality.csv",
+        csv=report(
+            "results/report/augmentation_quality.csv",
+            caption="../workflow/report/augmentation_quality.rst",
+            category="Augmentation quality",
+        ),
     log:
         "results/logs/quality_report.log",
     threads: 1

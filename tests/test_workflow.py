@@ -194,3 +194,12 @@ def test_preset_replaces_config_yaml_and_a_missing_config_is_named(workflow_run,
     assert out.returncode != 0 and "no config.yaml in the working directory" in out.stdout + out.stderr
     out = run_snakemake(empty, "-n", "--config", "preset=nope", check=False)
     assert out.returncode != 0 and "unknown preset 'nope'; known: paper, test" in out.stdout + out.stderr
+
+
+def test_snakemake_report_shows_tables_plots_contact_sheets_and_videos(workflow_run, tmp_path):
+    report = tmp_path / "report.html"
+    run_snakemake(workflow_run["dir"], "--report", str(report))
+    html = report.read_text()
+    for name in ("augmentation_quality.csv", "policies_success.csv", "policies_success.png", "contact_sheet.png",
+                 "preview.mp4", "object_library.png"):  # fmt: skip
+        assert name in html, name

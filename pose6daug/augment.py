@@ -352,10 +352,25 @@ def augmented_meta(ep, target, vertices, seed: int, method: str) -> dict:
     return meta
 
 
+def write_augmented_files(tmp: Path, ep, meta: dict, frames: dict, traj, target_mesh) -> None:
+    """The episode files of an augmented episode (source layout, the target mesh as ``object_mesh.glb``), a
+    preview of original and augmented views side by side, and the contact sheet, into the folder ``tmp``."""
+    from pose6daug.episode_io import Episode, write_episode_files
+
+    glb = tmp / ".target.glb"
+    target_mesh.export(glb)
+    original = {c: ep.frames[c].rgb for c in ep.cameras}
+    augmented = {c: frames[c].rgb for c in ep.cameras}
+    views = list(original.values()) + list(augmented.values())
+    write_episode_files(tmp, Episode(None, meta, ep.K, ep.T_cam_world, frames, traj), glb, preview_views=views)
+    glb.unlink()
+    contact_sheet(original, augmented, ep.cameras).save(tmp / "contact_sheet.png")
+
+
 def augment_episode(ep_dir, poses_dir, plates_dir, target_dir, seed: int, params: SwapParams, out_dir) -> dict:
     import trimesh
 
-    from pose6daug.episode_io import CameraFrames, Episode, write_episode_files
+    from pose6daug.episode_io import CameraFrames
     from pose6daug.io_utils import atomic_dir, write_json
     from pose6daug.mesh_render import MeshRenderer
 
@@ -431,14 +446,7 @@ def augment_episode(ep_dir, poses_dir, plates_dir, target_dir, seed: int, params
         "cpu_seconds": time.process_time() - t0,
     }
     with atomic_dir(out_dir) as tmp:
-        glb = tmp / ".target.glb"
-        tgt_tm.export(glb)
-        views = [ep.frames[c].rgb for c in ep.cameras] + [frames[c].rgb for c in ep.cameras]
-        write_episode_files(tmp, Episode(None, meta, ep.K, ep.T_cam_world, frames, traj), glb, preview_views=views)
-        glb.unlink()
-        contact_sheet(
-            {c: ep.frames[c].rgb for c in ep.cameras}, {c: frames[c].rgb for c in ep.cameras}, ep.cameras
-        ).save(tmp / "contact_sheet.png")
+        write_augmented_files(tmp, ep, meta, frames, traj, tgt_tm)
         write_json(tmp / "augment.json", augment)
         write_json(tmp / "qc.json", qc)
     return {"qc": qc, "augment": augment}

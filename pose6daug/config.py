@@ -32,6 +32,14 @@ def _with_defaults(validator_class):
     return jsonschema.validators.extend(validator_class, {"properties": set_defaults})
 
 
+def settings_from_dict(cls, d: dict, section: str):
+    """A settings dataclass from a config mapping; unknown keys fail, naming the section."""
+    unknown = set(d) - set(cls.__dataclass_fields__)
+    if unknown:
+        raise ValueError(f"{section}: unknown keys {sorted(unknown)}")
+    return cls(**d)
+
+
 def load_schema(path: str | Path = SCHEMA_PATH) -> dict:
     return yaml.safe_load(Path(path).read_text())
 

@@ -126,8 +126,8 @@ def edit_episode(
     import trimesh
     from PIL import Image
 
-    from pose6daug.augment import augmented_meta, contact_sheet, load_plates, plan_target
-    from pose6daug.episode_io import CameraFrames, Episode, write_episode_files
+    from pose6daug.augment import augmented_meta, load_plates, plan_target, write_augmented_files
+    from pose6daug.episode_io import CameraFrames
     from pose6daug.io_utils import atomic_dir, write_json
 
     editor = editor or BoxPasteEditor()
@@ -161,15 +161,8 @@ def edit_episode(
         "cpu_seconds": time.process_time() - t0,
     }
     with atomic_dir(out_dir) as tmp:
-        glb = tmp / ".target.glb"
-        tgt_tm.export(glb)
-        views = [ep.frames[c].rgb for c in ep.cameras] + [frames[c].rgb for c in ep.cameras]
-        write_episode_files(tmp, Episode(None, meta, ep.K, ep.T_cam_world, frames, traj), glb, preview_views=views)
-        glb.unlink()
+        write_augmented_files(tmp, ep, meta, frames, traj, tgt_tm)
         Image.fromarray(reference).save(tmp / "reference.png")
-        contact_sheet(
-            {c: ep.frames[c].rgb for c in ep.cameras}, {c: frames[c].rgb for c in ep.cameras}, ep.cameras
-        ).save(tmp / "contact_sheet.png")
         write_json(tmp / "augment.json", record)
         write_json(tmp / "qc.json", {"pass": True, "reasons": [], "note": "a 2D editor makes no 3D checks"})
     return record

@@ -58,11 +58,9 @@ class MimicGenParams:
 
     @classmethod
     def from_dict(cls, d: dict) -> "MimicGenParams":
-        p = cls()
-        for k, v in d.items():
-            if hasattr(p, k):
-                setattr(p, k, v)
-        return p
+        from pose6daug.config import settings_from_dict
+
+        return settings_from_dict(cls, d, "baselines.mimicgen")
 
 
 def commanded_poses(T_world_eef: np.ndarray, actions: np.ndarray) -> np.ndarray:

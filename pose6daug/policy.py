@@ -47,10 +47,9 @@ class PolicyConfig:
 
     @classmethod
     def from_dict(cls, d: dict) -> "PolicyConfig":
-        unknown = set(d) - set(cls.__dataclass_fields__)
-        if unknown:
-            raise ValueError(f"policy: unknown keys {sorted(unknown)}")
-        return cls(**d)
+        from pose6daug.config import settings_from_dict
+
+        return settings_from_dict(cls, d, "training.params")
 
 
 # --- data ------------------------------------------------------------------------------------------------------

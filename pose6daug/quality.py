@@ -303,12 +303,9 @@ def evaluate(aug_dir, source_dir, target_dir, method: str, params: QualityParams
 def _shared_cpu(rows: list[dict]) -> dict:
     """Per method: CPU seconds of the per-episode stages it depends on (poses; plates for the image methods),
     counted once per source episode."""
-    out = {}
-    for r in rows:
-        key = (r["method"], r["source_episode"])
-        out[key] = r.get("shared_cpu_seconds", 0.0) or 0.0
-    per_method = {}
-    for (m, _), v in out.items():
+    once = {(r["method"], r["source_episode"]): r.get("shared_cpu_seconds") or 0.0 for r in rows}
+    per_method: dict[str, float] = {}
+    for (m, _), v in once.items():
         per_method[m] = per_method.get(m, 0.0) + v
     return per_method
 

@@ -37,10 +37,9 @@ class RolloutParams:
 
     @classmethod
     def from_dict(cls, d: dict) -> "RolloutParams":
-        unknown = set(d) - set(cls.__dataclass_fields__)
-        if unknown:
-            raise ValueError(f"rollout: unknown keys {sorted(unknown)}")
-        return cls(**d)
+        from pose6daug.config import settings_from_dict
+
+        return settings_from_dict(cls, d, "evaluation.params")
 
 
 def rollout_seed(seed: int, k: int) -> int:

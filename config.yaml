@@ -16,6 +16,9 @@ scene:
   fps: 20
   horizon: 600
   max_attempts: 5
+  # a 6 x 6 cm placement region and +-17 degrees of yaw: what a handful of demonstrations can cover (the paper
+  # preset uses the scene's full region and yaw range)
+  geometry: {region_x: [-0.21, -0.15], region_y: [-0.20, -0.14], yaw_range: [-0.3, 0.3]}
 
 render:
   width: 128
@@ -29,7 +32,7 @@ plates:
   reprojection_frames: 4
 
 swap:
-  targets: [jar_3, can_3]
+  targets: [can_1] # the augmentation-quality comparison (results/report/augmentation_quality.md)
   seeds: [0]
   pose_source: kinematic
   rotation_deg: 180
@@ -39,28 +42,47 @@ swap:
 baselines:
   methods: [mimicgen, edit2d]
   mimicgen:
-    attempts: 2 # keeps the default run in minutes on 2 CPU cores; the paper's budget (and the schema default) is 32
+    attempts: 1 # keeps the default run in minutes on 2 CPU cores; the paper's budget (and the schema default) is 32
 
 quality:
-  frame_stride: 4
+  frame_stride: 8
+
+# Failure-driven target choice: the base policy's rollouts over evaluation.objects pick the hard objects, each
+# paired with one source episode of its category; the hard_* dataset sources augment for these pairs.
+failure_driven:
+  include_unseen: true
+  pairing: category
+  per_object: 1
+  seeds: [0]
+
+datasets:
+  original: [original]
+  swap: [original, hard_pose6daug]
+  mimicgen: [original, hard_mimicgen]
+  edit2d: [original, hard_edit2d]
+  hard: [hard_pose6daug]
 
 training:
   policy: groot_style
-  params: {image_size: 64, d_model: 64, n_layers: 2, chunk: 16, steps: 300, batch_size: 16, lr: 0.001}
+  params: {image_size: 64, d_model: 64, n_layers: 2, chunk: 16, steps: 500, batch_size: 16, lr: 0.001, shift_px: 4}
   seeds: [0]
   policies:
-    base: {dataset: original}
-    swap: {dataset: swap}
-    swap_ft: {dataset: swap_only, init: base}
+    base: {dataset: original} # Table 1 and 2 baseline
+    swap: {dataset: swap} # Table 1: original + each method's episodes for the hard pairs, from scratch
+    mimicgen: {dataset: mimicgen}
+    edit2d: {dataset: edit2d}
+    swap_ft: {dataset: hard, init: base} # Table 2: the base policy continued on the swap's hard-pair episodes
 
 evaluation:
   base_policy: base
+  objects: [rs_can, bottle_0, can_1, jar_3] # seen ID (2), unseen ID, unseen OOD
   seeds: [0]
   params: {n: 2, horizon: 400, replan: 8}
 
 # Source episodes: id -> library object and scene seed.
 episodes:
   ep000: {object: rs_can, seed: 0}
-  ep001: {object: bottle_0, seed: 1}
-  ep002: {object: box_1, seed: 2}
+  ep001: {object: can_0, seed: 1}
+  ep002: {object: bottle_0, seed: 2}
   ep003: {object: cup_0, seed: 3}
+  ep004: {object: jar_0, seed: 4}

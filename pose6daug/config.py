@@ -89,6 +89,23 @@ def _check_references(config: dict, source: str) -> None:
     ev = config["evaluation"]
     if ev["base_policy"] and ev["base_policy"] not in pols:
         raise ConfigError(f"{source}: evaluation.base_policy: unknown policy {ev['base_policy']!r}")
+    hard_sets = [n for n, srcs in config["datasets"].items() if any(s.startswith("hard_") for s in srcs)]
+    if hard_sets and not ev["base_policy"]:
+        raise ConfigError(
+            f"{source}: datasets.{hard_sets[0]}: failure-driven sources need evaluation.base_policy (whose rollouts "
+            "choose the hard objects)"
+        )
+    if ev["base_policy"]:
+        p = pols[ev["base_policy"]]
+        while True:
+            if p["dataset"] in hard_sets:
+                raise ConfigError(
+                    f"{source}: training.policies.{ev['base_policy']}: the base policy (or one it continues from) "
+                    f"trains on dataset {p['dataset']!r}, built from the base policy's own failures"
+                )
+            if "init" not in p:
+                break
+            p = pols[p["init"]]
     for o in ev["objects"]:
         if o not in known:
             raise ConfigError(f"{source}: evaluation.objects: unknown object id {o!r}")

@@ -186,7 +186,7 @@ def run_attempt(ep_dir, poses_dir, target_dir, attempt: int, params: MimicGenPar
     from pose6daug.objects import load_object
     from pose6daug.poses import load_poses
     from pose6daug.record import render_states
-    from pose6daug.scene import CAMERAS, make_env
+    from pose6daug.scene import CAMERAS, SceneParams, make_env
 
     t0 = time.process_time()
     ep = load_episode(ep_dir, frames=False)
@@ -200,7 +200,8 @@ def run_attempt(ep_dir, poses_dir, target_dir, attempt: int, params: MimicGenPar
     rng = perturbation_rng(attempt, ep.meta["episode"], target.id)
     T_new, perturbation = new_object_pose(T_obj_src[0], tgt_v, a_xy, params, rng)
 
-    env = make_env(target_dir, seed=attempt, horizon=10**6, control_freq=ep.meta["fps"])
+    scene = SceneParams.from_config(ep.meta.get("scene"))
+    env = make_env(target_dir, seed=attempt, horizon=10**6, scene=scene, control_freq=ep.meta["fps"])
     env.reset()
     src_states = np.stack(ep.trajectory["sim_state"].to_numpy())
     if src_states.shape[1] != env.sim.get_state().flatten().shape[0]:

@@ -42,6 +42,7 @@ class PolicyConfig:
     lr: float = 3e-4
     weight_decay: float = 1e-4
     warmup_steps: int = 50
+    shift_px: int = 4  # random-shift image augmentation during training (pixels at image_size; 0 = off)
     seed: int = 0
     threads: int = 1
 
@@ -222,6 +223,19 @@ def cosine_schedule(step: int, total: int, warmup: int) -> float:
     return 0.5 * (1 + math.cos(math.pi * min(1.0, p)))
 
 
+def random_shift(images: torch.Tensor, pad: int, rng: np.random.Generator) -> torch.Tensor:
+    """Each image shifted by up to ``pad`` pixels (edge-replicate padding, then a random crop), as in DrQ and
+    Diffusion Policy: the few-demonstration regime's standard guard against memorising pixel positions."""
+    if pad <= 0:
+        return images
+    shape = images.shape
+    x = nn.functional.pad(images.reshape(-1, *shape[-3:]).float(), (pad,) * 4, mode="replicate")
+    H, W = shape[-2:]
+    dx, dy = rng.integers(0, 2 * pad + 1, (2, x.shape[0]))
+    out = torch.stack([x[k, :, dy[k] : dy[k] + H, dx[k] : dx[k] + W] for k in range(x.shape[0])])
+    return out.to(images.dtype).reshape(shape)
+
+
 def train(arrays: dict, cfg: PolicyConfig, init: dict | None = None, progress: bool = True):
     """Train (or continue training ``init``, a loaded checkpoint) on ``arrays``; returns the model and losses."""
     from tqdm import tqdm
@@ -245,14 +259,14 @@ def train(arrays: dict, cfg: PolicyConfig, init: dict | None = None, progress: b
     model.train()
     for _ in bar:
         b = torch.from_numpy(rng.integers(0, len(state), cfg.batch_size))
-        loss = model.loss(images[b], state[b], task[b], chunks[b], pad[b])
+        loss = model.loss(random_shift(images[b], cfg.shift_px, rng), state[b], task[b], chunks[b], pad[b])
         opt.zero_grad()
         loss.backward()
         torch.nn.utils.clip_grad_norm_(model.parameters(), 1.0)
         opt.step()
         sched.step()
         losses.append(float(loss.detach()))
-        bar.set_postfix(loss=f"{np.mean(losses[-20:]):.4f}")
+        bar.set_postfix(loss=f"{np.mean(losses[-20:]):.4f}", refresh=False)
     model.eval()
     return model, stats, losses
 

@@ -143,9 +143,9 @@ def gripper_geometry(ep, object_dir) -> dict:
     states replayed in the scene with the episode's object."""
     from pose6daug.augment import pad_points
     from pose6daug.expert import closing_axis_eef
-    from pose6daug.scene import make_env
+    from pose6daug.scene import SceneParams, make_env
 
-    env = make_env(object_dir, seed=0)
+    env = make_env(object_dir, seed=0, scene=SceneParams.from_config(ep.meta.get("scene")))
     env.reset()
     states = ep.vectors("sim_state")
     if states.shape[1] != env.sim.get_state().flatten().shape[0]:

@@ -128,16 +128,17 @@ def temporal_changes(rgb_a, rgb_b, mask_a, mask_b) -> tuple[np.ndarray, np.ndarr
 
 
 # --- simulator reference and replay ----------------------------------------------------------------------------
-def target_env(ep_dir: Path, target_dir: Path, workdir: Path):
-    """A Counter-to-Cabinet env whose object is the episode's ``object_mesh.glb`` (the target as rendered)."""
+def target_env(ep, ep_dir: Path, target_dir: Path, workdir: Path):
+    """A Counter-to-Cabinet env (the episode's scene) whose object is the episode's ``object_mesh.glb`` (the
+    target as rendered)."""
     from pose6daug.objects import load_object
     from pose6daug.objects.library import entry_from_mesh, load_mesh_file
-    from pose6daug.scene import make_env
+    from pose6daug.scene import SceneParams, make_env
 
     mesh = load_mesh_file(ep_dir / "object_mesh.glb")
     base = load_object(target_dir)
     entry_from_mesh(mesh, base, "quality_target", workdir / "target")
-    env = make_env(workdir / "target", seed=0, horizon=10**6)
+    env = make_env(workdir / "target", seed=0, horizon=10**6, scene=SceneParams.from_config(ep.meta.get("scene")))
     env.reset()
     return env, mesh
 
@@ -217,7 +218,7 @@ def evaluate(aug_dir, source_dir, target_dir, method: str, params: QualityParams
     frames = np.arange(0, ep.n_frames, params.frame_stride)
     static, moving = static_and_moving(ep.T_cam_world)
     with tempfile.TemporaryDirectory() as tmp:
-        env, mesh = target_env(aug_dir, target_dir, Path(tmp))
+        env, mesh = target_env(ep, aug_dir, target_dir, Path(tmp))
         if method == "mimicgen":
             ref = {c: (ep.frames[c].rgb[frames], None, ep.frames[c].seg[frames]) for c in ep.cameras}
         else:

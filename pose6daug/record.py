@@ -157,6 +157,7 @@ def record_episode(spec: dict, object_dir: str, out_dir: str) -> dict:
         "failed_attempts": failures,
         "placement_seed": attempt_seed(spec["seed"], attempt),
         "fps": spec["fps"],
+        "scene": spec.get("scene") or {},
         "cameras": list(cameras),
         "mujoco_cameras": cameras,
         "image_size": [render["height"], render["width"]],

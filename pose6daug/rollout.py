@@ -17,7 +17,7 @@ import json
 import logging
 import sys
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -34,6 +34,8 @@ class RolloutParams:
     height: int = 128
     videos: int = 1  # rollouts of the job kept as video
     shadows: bool = True
+    fps: int = 20  # control frequency (the episodes')
+    scene: dict = field(default_factory=dict)  # scene geometry overrides (the episodes')
 
     @classmethod
     def from_dict(cls, d: dict) -> "RolloutParams":
@@ -70,13 +72,19 @@ def run_rollouts(policy_dir, object_dir, seed: int, params: RolloutParams, out_p
     from pose6daug.objects import load_object
     from pose6daug.policy import load_checkpoint
     from pose6daug.render import MultiCameraRenderer
-    from pose6daug.scene import CAMERAS, make_env
+    from pose6daug.scene import CAMERAS, SceneParams, make_env
     from pose6daug.video import write_preview
 
     model, ckpt = load_checkpoint(Path(policy_dir) / "checkpoint.pt")
     cfg = model.cfg
     info = load_object(object_dir)
-    env = make_env(object_dir, seed=seed, horizon=params.horizon + 10)
+    env = make_env(
+        object_dir,
+        seed=seed,
+        horizon=params.horizon + 10,
+        scene=SceneParams.from_config(params.scene),
+        control_freq=params.fps,
+    )
     env.reset()
     env.step(np.zeros(env.action_dim))  # warms the controllers' jitted code before a GL context exists
     rows, videos = [], []

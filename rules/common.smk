@@ -129,6 +129,24 @@ def quality_outputs():
     return [f"results/quality/{m}/{e}/{t}/{s}.json" for m, e, t, s in method_jobs()]
 
 
+HARD_TARGETS = "results/hard/targets.json"
+
+
+def hard_method_jobs(method):
+    """(method, episode, target, seed-or-attempt) of the failure-driven pairs (read once checkpoint hard_objects
+    has run)."""
+    pairs = json.loads(Path(checkpoints.hard_objects.get().output.targets).read_text())["pairs"]
+    if method == "mimicgen":
+        seeds = range(config["baselines"]["mimicgen"]["attempts"])
+    else:
+        seeds = config["failure_driven"]["seeds"]
+    return [(method, p["episode"], p["target"], s) for p in pairs for s in seeds]
+
+
+def uses_failure_driven():
+    return any(src.startswith("hard_") for srcs in config["datasets"].values() for src in srcs)
+
+
 def dataset_sources(name):
     """Episode folders of a named dataset, in order, and the method of each augmented one."""
     folders, methods = [], {}
@@ -136,12 +154,35 @@ def dataset_sources(name):
         if src == "original":
             folders += [f"results/episodes/{e}" for e in EPISODES]
             continue
-        for m, e, t, s in method_jobs():
-            if m == src:
-                d = METHOD_DIRS[m].format(ep=e, target=t, seed=s)
+        if src.startswith("hard_"):
+            jobs = hard_method_jobs(src[len("hard_") :])
+        else:
+            jobs = [j for j in method_jobs() if j[0] == src]
+        for m, e, t, s in jobs:
+            d = METHOD_DIRS[m].format(ep=e, target=t, seed=s)
+            if d not in methods:
                 folders.append(d)
                 methods[d] = m
     return folders, methods
+
+
+def seen_objects(dataset):
+    """Objects a dataset's episodes show (before any failure-driven source)."""
+    seen = []
+    for src in config["datasets"][dataset]:
+        if src == "original":
+            seen += [e["object"] for e in EPISODES.values()]
+        elif not src.startswith("hard_"):
+            seen += list(config["swap"]["targets"])
+    return sorted(set(seen))
+
+
+def policy_meta():
+    """JSON policy -> {dataset, sources, init} for the report."""
+    pols = config["training"]["policies"]
+    meta = {p: {"dataset": s["dataset"], "sources": config["datasets"][s["dataset"]], "init": s.get("init")}
+            for p, s in pols.items()}  # fmt: skip
+    return json.dumps(meta, sort_keys=True)
 
 
 def get_init(wildcards):

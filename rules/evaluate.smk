@@ -7,7 +7,9 @@ rule rollout:
         table="results/rollouts/{policy}/{tseed}/{obj}/{rseed}.parquet",
     params:
         rollout=lambda wc: json.dumps(
-            {"width": config["render"]["width"], "height": config["render"]["height"]} | config["evaluation"]["params"],
+            {"width": config["render"]["width"], "height": config["render"]["height"], "fps": config["scene"]["fps"]}
+            | {"scene": config["scene"]["geometry"]}
+            | config["evaluation"]["params"],
             sort_keys=True,
         ),
     log:
@@ -25,24 +27,75 @@ rule rollout:
         " --params {params.rollout:q} --out {output.table} > {log} 2>&1"
 
 
-rule report:
-    """Success rates (ID, OOD, average), turnover and class recovery by policy, mean and spread over seeds."""
+checkpoint hard_objects:
+    """Failure-driven target choice: the base policy's rollouts over the evaluation objects mark the hard ones
+    (success <= evaluation.hard_threshold, or never seen in training), each paired with source episodes of its
+    category; datasets with hard_* sources augment for these pairs."""
     input:
-        rollout_outputs(),
+        lambda wc: expand(
+            "results/rollouts/{policy}/{tseed}/{obj}/{rseed}.parquet",
+            policy=config["evaluation"]["base_policy"],
+            tseed=config["training"]["seeds"],
+            obj=eval_objects(),
+            rseed=config["evaluation"]["seeds"],
+        ),
+    output:
+        targets=HARD_TARGETS,
+    params:
+        rollouts=lambda wc: f"results/rollouts/{config['evaluation']['base_policy']}",
+        pool=lambda wc: json.dumps(eval_objects()),
+        threshold=config["evaluation"]["hard_threshold"],
+        unseen=int(config["failure_driven"]["include_unseen"]),
+        seen=lambda wc: json.dumps(
+            seen_objects(config["training"]["policies"][config["evaluation"]["base_policy"]]["dataset"])
+        ),
+        categories=lambda wc: json.dumps({o: OBJECTS[o]["category"] for o in eval_objects()}, sort_keys=True),
+        episodes=lambda wc: json.dumps({e: OBJECTS[s["object"]]["category"] for e, s in EPISODES.items()}),
+        pairing=config["failure_driven"]["pairing"],
+        per_object=config["failure_driven"]["per_object"],
+    log:
+        "results/logs/hard_objects.log",
+    threads: 1
+    resources:
+        mem_mb=1000,
+        runtime=5,
+    conda:
+        "../envs/sim.yaml"
+    shell:
+        "python -m pose6daug.targets --rollouts {params.rollouts} --pool {params.pool:q} --threshold {params.threshold}"
+        " --include-unseen {params.unseen} --seen {params.seen:q} --categories {params.categories:q}"
+        " --episodes {params.episodes:q} --pairing {params.pairing} --per-object {params.per_object}"
+        " --out {output.targets} > {log} 2>&1"
+
+
+rule report:
+    """The paper's tables for this benchmark (Table 1: failure episodes by method; Table 2: hard objects; appendix:
+    all episodes, ID/OOD), mean and spread over training seeds, with plots."""
+    input:
+        rollouts=rollout_outputs(),
+        hard=HARD_TARGETS if uses_failure_driven() else [],
     output:
         md="results/report/policies.md",
-        success=report(
-            "results/report/policies_success.csv", caption="../workflow/report/policies.rst", category="Policies"
+        table1=report(
+            "results/report/table1_failure_episodes.csv", caption="../workflow/report/table1.rst", category="Policies"
         ),
-        recovery=report(
-            "results/report/policies_recovery.csv", caption="../workflow/report/recovery.rst", category="Policies"
+        table2=report(
+            "results/report/table2_hard_objects.csv", caption="../workflow/report/table2.rst", category="Policies"
+        ),
+        appendix=report(
+            "results/report/appendix_all_episodes.csv", caption="../workflow/report/policies.rst", category="Policies"
         ),
         plot=report(
             "results/report/policies_success.png", caption="../workflow/report/policies.rst", category="Policies"
         ),
+        hard_plot=report(
+            "results/report/hard_objects.png", caption="../workflow/report/table2.rst", category="Policies"
+        ),
     params:
         base=config["evaluation"]["base_policy"] or "none",
-        hard=config["evaluation"]["hard_threshold"],
+        policies=lambda wc: policy_meta(),
+        hard=lambda wc, input: f"--hard {input.hard}" if input.hard else "",
+        threshold=config["evaluation"]["hard_threshold"],
     log:
         "results/logs/report.log",
     threads: 1
@@ -52,5 +105,5 @@ rule report:
     conda:
         "../envs/sim.yaml"
     shell:
-        "python -m pose6daug.metrics --rollouts results/rollouts --base {params.base}"
-        " --hard-threshold {params.hard} --out-prefix results/report/policies > {log} 2>&1"
+        "python -m pose6daug.metrics --rollouts results/rollouts --base {params.base} --policies {params.policies:q}"
+        " {params.hard} --hard-threshold {params.threshold} --out-dir results/report > {log} 2>&1"

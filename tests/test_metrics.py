@@ -4,7 +4,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from pose6daug.metrics import class_recovery, success_rates, table, turnover
+from pose6daug.metrics import appendix_table, success_rates, table1, table2, turnover
+from pose6daug.targets import hard_objects, pair_sources
 
 
 def _outcomes(policy, seed, rates):
@@ -38,18 +39,66 @@ def test_turnover_counts_never_succeeded_objects_that_now_succeed():
     assert turnover(pd.Series({"a": 1.0}), pd.Series({"a": 1.0})) is None
 
 
-def test_class_recovery_on_hard_objects():
-    base = pd.Series({"a": 0.5, "b": 0.0, "c": 0.0, "d": 0.25})
-    new = pd.Series({"a": 0.75, "b": 0.25, "c": 0.0, "d": 0.5})
-    rc = class_recovery(base, new, 0.3)
-    assert set(rc.index) == {"b", "c", "d"}  # a (50%) is not hard
-    assert rc.loc["b", "recovery"] == 0.25 and rc.loc["c", "recovery"] == 0.0 and rc.loc["d", "recovery"] == 0.25
+def _rows(policy, seed, rates):
+    return pd.DataFrame(_outcomes(policy, seed, rates)).assign(seed=0)
 
 
-def test_table_means_and_spreads_over_seeds():
+POLICIES = {
+    "base": {"dataset": "original", "sources": ["original"], "init": None},
+    "aug": {"dataset": "swap", "sources": ["original", "pose6daug"], "init": None},
+    "ft": {"dataset": "hard", "sources": ["hard_pose6daug"], "init": "base"},
+}
+
+
+def test_table1_scores_the_base_policys_failure_episodes():
+    # base fails 13 of its 16 rollouts; aug succeeds on three of them (a/2, b/0, d/1), and on a/0, a/1, d/0, which
+    # base solved too (not failure episodes)
+    df = pd.concat([_rows("base", 0, BASE), _rows("aug", 0, NEW)], ignore_index=True)
+    t1 = table1(df, "base", POLICIES).set_index("policy")
+    assert set(t1.index) == {"base", "aug"}  # ft continues from base: Table 2, not Table 1
+    assert t1.loc["base", "failure_episodes"] == 13 and t1.loc["base", "failure_success_mean"] == 0.0
+    assert t1.loc["aug", "failure_success_mean"] == pytest.approx(3 / 13)
+    assert t1.loc["aug", "turnover_mean"] == 0.5 and np.isnan(t1.loc["base", "turnover_mean"])
+    assert t1.loc["aug", "data"] == "original + pose6daug"
+
+
+def test_table2_recovery_per_hard_object_and_over_them():
+    df = pd.concat([_rows("base", s, BASE) for s in (0, 1)] + [_rows("ft", 0, NEW)], ignore_index=True)
+    df = pd.concat([df, _rows("ft", 1, {**NEW, "b": ("id", [1, 1, 0, 0])})], ignore_index=True)
+    t2 = table2(df, "base", ["b", "c", "d"], POLICIES).set_index("object_id")
+    assert list(t2.index) == ["b", "c", "d", "all hard objects"]
+    assert t2.loc["b", "recovery_ft_mean"] == pytest.approx((0.25 + 0.5) / 2)
+    assert t2.loc["b", "recovery_ft_std"] == pytest.approx(np.std([0.25, 0.5], ddof=1))
+    assert t2.loc["c", "recovery_ft_mean"] == 0.0 and t2.loc["d", "base_mean"] == 0.25
+    assert t2.loc["all hard objects", "recovery_ft_mean"] == pytest.approx(np.mean([0.375, 0.0, 0.25]))
+
+
+def test_hard_objects_and_category_pairing():
+    rates = {"rs_can": 0.5, "can_1": 0.0, "jar_0": 0.6, "cup_0": 0.25}
+    hard = hard_objects(rates, seen={"rs_can", "cup_0", "can_1"}, threshold=0.3)
+    assert hard == {
+        "can_1": ["success 0% <= 30%"],
+        "jar_0": ["never seen in training"],
+        "cup_0": ["success 25% <= 30%"],
+    }
+    assert set(hard_objects(rates, {"rs_can", "cup_0", "can_1"}, 0.3, include_unseen=False)) == {"can_1", "cup_0"}
+    cats = {"can_1": "can", "jar_0": "jar", "cup_0": "cup"}
+    eps = {"e0": "can", "e1": "cup", "e2": "can"}
+    pairs, notes = pair_sources(list(hard), cats, eps)
+    assert [(p["episode"], p["target"]) for p in pairs] == [
+        ("e0", "can_1"), ("e2", "can_1"), ("e0", "jar_0"), ("e1", "jar_0"), ("e2", "jar_0"), ("e1", "cup_0")
+    ]  # fmt: skip
+    assert list(notes) == ["jar_0"]
+    pairs, _ = pair_sources(["can_1"], cats, eps, per_object=1)
+    assert pairs == [{"episode": "e0", "target": "can_1"}]
+    with pytest.raises(ValueError, match="failure_driven.pairing"):
+        pair_sources(["can_1"], cats, eps, pairing="nearest")
+
+
+def test_tables_mean_and_spread_over_seeds():
     rows = _outcomes("base", 0, BASE) + _outcomes("base", 1, BASE) + _outcomes("aug", 0, NEW)
     rows += _outcomes("aug", 1, {**NEW, "b": ("id", [0, 0, 0, 0])})  # seed 1: b does not turn over
-    df = pd.DataFrame(rows)
+    df = pd.DataFrame(rows).assign(seed=0)
     rates = success_rates(
         df.groupby(["policy", "train_seed", "object_id"])
         .agg(success=("success", "mean"), split=("object_split", "first"))
@@ -57,13 +106,12 @@ def test_table_means_and_spreads_over_seeds():
     )
     r = rates[(rates.policy == "base") & (rates.train_seed == 0)].iloc[0]
     assert (r["id"], r["ood"], r["average"]) == (0.25, 0.125, 0.1875)
-    summary, recovery = table(df, "base")
-    s = summary.set_index("policy")
-    assert s.loc["aug", "turnover_mean"] == pytest.approx(0.25)  # 0.5 on seed 0, 0.0 on seed 1
-    assert s.loc["aug", "turnover_std"] == pytest.approx(np.std([0.5, 0.0], ddof=1))
+    t1 = table1(df, "base", POLICIES).set_index("policy")
+    assert t1.loc["aug", "turnover_mean"] == pytest.approx(0.25)  # 0.5 on seed 0, 0.0 on seed 1
+    assert t1.loc["aug", "turnover_std"] == pytest.approx(np.std([0.5, 0.0], ddof=1))
+    s = appendix_table(df).set_index("policy")
     assert s.loc["aug", "id_mean"] == pytest.approx((0.5 + 0.375) / 2)
-    assert s.loc["base", "id_std"] == 0.0
-    assert set(recovery["object_id"]) == {"b", "c", "d"}
+    assert s.loc["base", "id_std"] == 0.0 and s.loc["base", "rollouts"] == 32
 
 
 @pytest.mark.slow
@@ -72,6 +120,28 @@ def test_workflow_rollouts_and_report(workflow_run):
     df = pd.read_parquet(wd / "rollouts" / "base" / "0" / "box_0" / "0.parquet")
     assert len(df) == 1 and df["steps"].iloc[0] <= 40 and df["object_id"].iloc[0] == "box_0"
     assert (wd / "rollouts" / "base" / "0" / "box_0" / "0_rollout0.mp4").stat().st_size > 0
-    summary = pd.read_csv(wd / "report" / "policies_success.csv").set_index("policy")
-    assert set(summary.index) == {"base", "ft"}
+    summary = pd.read_csv(wd / "report" / "appendix_all_episodes.csv").set_index("policy")
+    assert set(summary.index) == {"base", "swap", "hard_ft"}
     assert summary.loc["base", "id_mean"] == df["success"].mean()
+
+
+@pytest.mark.slow
+def test_workflow_failure_driven_targets_reach_the_hard_dataset(workflow_run):
+    import json
+
+    wd = workflow_run["dir"] / "results"
+    info = json.loads((wd / "hard" / "targets.json").read_text())
+    base = pd.concat([pd.read_parquet(p) for p in (wd / "rollouts" / "base" / "0").glob("*/0.parquet")])
+    rates = base.groupby("object_id")["success"].mean()
+    # rs_can is never seen in training (the only episode shows box_0); box_0 is hard only if the base fails on it
+    assert "never seen in training" in info["objects"]["rs_can"]["reasons"]
+    assert ("box_0" in info["hard"]) == (rates["box_0"] <= 0.3)
+    assert info["objects"]["rs_can"]["note"].startswith("no source episode of category 'can'")
+    assert [(p["episode"], p["target"]) for p in info["pairs"]] == [("t000", o) for o in info["hard"]]
+    sources = json.loads((wd / "datasets" / "hard" / "sources.json").read_text())
+    assert [r["folder"] for r in sources["episodes"]] == [f"results/augmented/t000/{o}/0" for o in info["hard"]]
+    t2 = pd.read_csv(wd / "report" / "table2_hard_objects.csv")
+    assert list(t2["object_id"]) == info["hard"] + ["all hard objects"]
+    t1 = pd.read_csv(wd / "report" / "table1_failure_episodes.csv").set_index("policy")
+    assert set(t1.index) == {"base", "swap"}  # hard_ft continues from base: Table 2
+    assert t1.loc["base", "failure_episodes"] == (~base["success"]).sum()

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 import torch
 
-from pose6daug.policy import PolicyConfig, action_chunks, load_arrays, load_checkpoint, train
+from pose6daug.policy import PolicyConfig, action_chunks, load_arrays, load_checkpoint, random_shift, train
 
 pytestmark = pytest.mark.slow
 
@@ -26,9 +26,28 @@ def test_action_chunks_stay_inside_their_episode():
     np.testing.assert_array_equal(chunks[4, :, 0], [4, 5, 6])
 
 
+def test_random_shift_translates_each_image_by_at_most_pad():
+    imgs = torch.arange(2 * 3 * 1 * 8 * 8, dtype=torch.float32).reshape(2, 3, 1, 8, 8).to(torch.uint8)
+    assert torch.equal(random_shift(imgs, 0, np.random.default_rng(0)), imgs)
+    out = random_shift(imgs, 2, np.random.default_rng(0))
+    assert out.shape == imgs.shape and out.dtype == torch.uint8
+    moved = 0
+    for a, b in zip(imgs.reshape(-1, 8, 8), out.reshape(-1, 8, 8)):
+        # the centre 4x4 of the shifted image is the original's, offset by (dy, dx) in [-2, 2]
+        hits = [
+            (dy, dx)
+            for dy in range(-2, 3)
+            for dx in range(-2, 3)
+            if torch.equal(b[2:6, 2:6], a[2 + dy : 6 + dy, 2 + dx : 6 + dx])
+        ]
+        assert hits, "not a translation"
+        moved += hits[0] != (0, 0)
+    assert moved >= 4  # of 6 images, almost all move
+
+
 def test_policy_overfits_one_episode(arrays):
     assert arrays["n_episodes"] == 1
-    cfg = PolicyConfig(image_size=32, d_model=64, n_layers=2, chunk=8, steps=1200, batch_size=16, lr=1e-3,
+    cfg = PolicyConfig(image_size=32, d_model=64, n_layers=2, chunk=8, steps=1200, batch_size=16, lr=1e-3, shift_px=0,
                        warmup_steps=20)  # fmt: skip
     model, stats, losses = train(arrays, cfg, progress=False)
     assert np.mean(losses[-20:]) < np.mean(losses[:10]) / 10, (np.mean(losses[:10]), np.mean(losses[-20:]))
@@ -61,9 +80,9 @@ def test_workflow_checkpoints_record_config_dataset_and_init(workflow_run, tmp_p
     model, ckpt = load_checkpoint(pol / "base" / "0" / "checkpoint.pt")  # weights_only=True inside
     assert ckpt["config"]["d_model"] == 32 and ckpt["code_version"]
     assert ckpt["dataset"]["repo_id"] == "pose6daug/original" and ckpt["dataset"]["n_episodes"] == 1
-    ft = json.loads((pol / "ft" / "0" / "train.json").read_text())
+    ft = json.loads((pol / "hard_ft" / "0" / "train.json").read_text())
     assert ft["regime"] == "finetune" and ft["init"].endswith("policies/base/0")
-    assert ft["dataset"]["repo_id"] == "pose6daug/swap"
+    assert ft["dataset"]["repo_id"] == "pose6daug/hard"
     with pytest.raises(ValueError, match="another architecture"):
         train_groot_style(
             workflow_run["dir"] / "results" / "datasets" / "swap", "pose6daug/swap",

@@ -1,5 +1,6 @@
 """The workflow end to end on a tiny real configuration: dry run, run, outputs, caching, replay."""
 
+import json
 import re
 
 import numpy as np
@@ -32,9 +33,10 @@ def test_dry_run_lists_the_expected_jobs(workflow_run):
         "edit2d": 1,
         "quality": 4,
         "quality_report": 1,
-        "dataset": 2,
-        "train": 2,
-        "rollout": 2,
+        "dataset": 3,
+        "train": 3,
+        "rollout": 6,
+        "hard_objects": 1,
         "report": 1,
         "all": 1,
     }
@@ -60,9 +62,10 @@ def test_new_episode_schedules_only_its_job(workflow_run, tmp_path):
         "edit2d": 1,
         "quality": 4,
         "quality_report": 1,
-        "dataset": 2,
-        "train": 2,
-        "rollout": 2,
+        "dataset": 3,
+        "train": 3,
+        "rollout": 6,
+        "hard_objects": 1,
         "report": 1,
         "all": 1,
     }
@@ -75,15 +78,16 @@ def test_new_target_schedules_only_the_new_swap_jobs(workflow_run, tmp_path):
     extra = tmp_path / "more.yaml"
     extra.write_text(yaml.safe_dump(cfg))
     out = run_snakemake(workflow_run["dir"], "-n", "--configfile", str(extra))
+    hard = json.loads((workflow_run["dir"] / "results" / "hard" / "targets.json").read_text())["hard"]
     assert job_counts(out.stdout + out.stderr) == {
-        "augment": 3,
+        "augment": 3 - ("box_0" in hard),  # t000/box_0/0 exists if the failure-driven pairs made it
         "edit2d": 3,
         "mimicgen": 2,
         "quality": 8,
         "quality_report": 1,
         "dataset": 1,
         "train": 1,
-        "rollout": 1,
+        "rollout": 2,
         "report": 1,
         "all": 1,
     }
@@ -158,7 +162,7 @@ def test_default_config_dry_run_lists_the_default_jobs(tmp_path):
     n_swaps = len(cfg["episodes"]) * len(cfg["swap"]["targets"]) * len(cfg["swap"]["seeds"])
     n_attempts = len(cfg["episodes"]) * len(cfg["swap"]["targets"]) * cfg["baselines"]["mimicgen"]["attempts"]
     n_policies = len(cfg["training"]["policies"]) * len(cfg["training"]["seeds"])
-    n_eval_objects = len({e["object"] for e in cfg["episodes"].values()} | set(cfg["swap"]["targets"]))
+    n_eval_objects = len(cfg["evaluation"]["objects"])
     assert job_counts(out.stdout + out.stderr) == {
         "objects": n_objects,
         "object_library": 1,
@@ -173,6 +177,7 @@ def test_default_config_dry_run_lists_the_default_jobs(tmp_path):
         "dataset": len(validate_config(cfg)["datasets"]),
         "train": n_policies,
         "rollout": n_policies * n_eval_objects * len(cfg["evaluation"]["seeds"]),
+        "hard_objects": 1,  # the checkpoint: the failure-driven jobs join the DAG once it has run
         "report": 1,
         "all": 1,
     }
@@ -200,6 +205,7 @@ def test_snakemake_report_shows_tables_plots_contact_sheets_and_videos(workflow_
     report = tmp_path / "report.html"
     run_snakemake(workflow_run["dir"], "--report", str(report))
     html = report.read_text()
-    for name in ("augmentation_quality.csv", "policies_success.csv", "policies_success.png", "contact_sheet.png",
+    for name in ("augmentation_quality.csv", "table1_failure_episodes.csv", "table2_hard_objects.csv",
+                 "appendix_all_episodes.csv", "policies_success.png", "hard_objects.png", "contact_sheet.png",
                  "preview.mp4", "object_library.png"):  # fmt: skip
         assert name in html, name

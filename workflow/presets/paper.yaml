@@ -1,6 +1,7 @@
 # Preset 'paper': the paper's protocol, for a cluster (snakemake --config preset=paper --workflow-profile
-# workflow/profiles/slurm).  16 augmented episodes per (episode, target) pair, 32 MimicGen-style attempts per pair,
-# quality on every frame, 3 training seeds, 200 rollouts per (policy, object set) and 20 per hard object.
+# workflow/profiles/slurm).  16 augmented episodes per (episode, hard object) pair, 32 MimicGen-style attempts per
+# pair, quality on every frame, 3 training seeds, 200 rollouts per (policy, seed): 20 on each of 10 objects, so 20
+# per hard object.
 # Days of CPU time on one machine; sized for many parallel jobs.
 objects:
   robosuite_assets: [bottle, can, cereal, lemon, milk, bread]
@@ -14,14 +15,19 @@ baselines:
   methods: [mimicgen, edit2d]
   mimicgen: {attempts: 32}
 quality: {frame_stride: 1}
+failure_driven:
+  include_unseen: true
+  pairing: category
+  per_object: 0
+  seeds: [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15]
 datasets:
   original: [original]
-  swap: [original, pose6daug]
-  mimicgen: [original, mimicgen]
-  edit2d: [original, edit2d]
-  swap_only: [pose6daug]
-  mimicgen_only: [mimicgen]
-  edit2d_only: [edit2d]
+  swap: [original, hard_pose6daug]
+  mimicgen: [original, hard_mimicgen]
+  edit2d: [original, hard_edit2d]
+  swap_only: [hard_pose6daug]
+  mimicgen_only: [hard_mimicgen]
+  edit2d_only: [hard_edit2d]
 training:
   policy: groot_style
   params: {image_size: 96, d_model: 256, n_layers: 4, chunk: 16, steps: 30000, batch_size: 64, lr: 0.0003}
@@ -36,6 +42,7 @@ training:
     edit2d_ft: {dataset: edit2d_only, init: base}
 evaluation:
   base_policy: base
+  objects: [rs_can, bottle_0, box_1, cup_0, can_2, jar_2, fruit_2, bottle_3, can_3, box_3] # seen, unseen ID, OOD
   seeds: [0, 1, 2, 3, 4, 5, 6, 7, 8, 9]  # 10 jobs x n = 20 rollouts per (policy, object)
   params: {n: 2, horizon: 600, replan: 8}
 episodes:

@@ -37,12 +37,17 @@ baselines:
     attempts: 2
 quality:
   frame_stride: 6
+failure_driven:
+  seeds:
+  - 0
 datasets:
   original:
   - original
   swap:
   - original
   - pose6daug
+  hard:
+  - hard_pose6daug
 training:
   params:
     image_size: 32
@@ -54,13 +59,16 @@ training:
   policies:
     base:
       dataset: original
-    ft:
+    swap:
       dataset: swap
+    hard_ft:
+      dataset: hard
       init: base
 evaluation:
   base_policy: base
   objects:
   - box_0
+  - rs_can
   params:
     n: 1
     horizon: 40

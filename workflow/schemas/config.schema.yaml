@@ -229,8 +229,10 @@ properties:
   datasets:
     type: object
     description: >-
-      LeRobot datasets (rule dataset) by name; each lists its sources: original (the source episodes) and the
-      augmented episodes of a method (pose6daug, mimicgen, edit2d). Only valid episodes go in.
+      LeRobot datasets (rule dataset) by name; each lists its sources: original (the source episodes), the
+      augmented episodes of a method for swap.targets (pose6daug, mimicgen, edit2d), and those of a method for the
+      failure-driven pairs (hard_pose6daug, hard_mimicgen, hard_edit2d; see failure_driven). Only valid episodes
+      go in.
     propertyNames: {pattern: "^[A-Za-z0-9_-]+$"}
     default:
       original: [original]
@@ -240,9 +242,36 @@ properties:
       swap_only: [pose6daug]
     additionalProperties:
       type: array
-      items: {type: string, enum: [original, pose6daug, mimicgen, edit2d]}
+      items: {type: string, enum: [original, pose6daug, mimicgen, edit2d, hard_pose6daug, hard_mimicgen, hard_edit2d]}
       minItems: 1
       uniqueItems: true
+  failure_driven:
+    type: object
+    description: >-
+      Failure-driven target choice (checkpoint hard_objects, results/hard/targets.json): evaluation.base_policy is
+      rolled out over the evaluation objects; an object is hard when its success is at most
+      evaluation.hard_threshold (or, with include_unseen, when the policy's training data never showed it); each
+      hard object is paired with the source episodes of its category. Datasets use the pairs through the sources
+      hard_pose6daug, hard_mimicgen and hard_edit2d.
+    additionalProperties: false
+    default: {}
+    properties:
+      include_unseen: {type: boolean, default: true, description: Objects never seen in training are hard too.}
+      pairing:
+        type: string
+        enum: [category, any]
+        default: category
+        description: >-
+          category: source episodes of the hard object's category (every episode when none has it, noted in
+          targets.json); any: every source episode.
+      per_object: {type: integer, minimum: 0, default: 0, description: Source episodes per hard object (0 = all).}
+      seeds:
+        type: array
+        items: {type: integer, minimum: 0}
+        uniqueItems: true
+        minItems: 1
+        default: [0]
+        description: Augmentation seeds per pair (MimicGen-style makes baselines.mimicgen.attempts attempts).
   training:
     type: object
     description: Policies trained on the datasets (rule train), one job per named policy and seed.

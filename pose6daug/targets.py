@@ -1,0 +1,108 @@
+"""Failure-driven target choice (checkpoint ``hard_objects``): which objects to augment for, and from which episodes.
+
+The base policy is rolled out over the object pool; an object is *hard* when its success rate (over every rollout
+of every training seed) is at most ``threshold``, or, with ``include_unseen``, when no episode of the policy's
+training data shows it.  Each hard object is paired with the source episodes of its category (``pairing:
+category``; an object whose category no source episode has falls back to every source episode, and says so), or
+with every source episode (``pairing: any``); ``per_object`` > 0 keeps the first that many.
+
+    python -m pose6daug.targets --rollouts results/rollouts/base --threshold 0.3 \\
+        --episodes '{"ep000": "can"}' --seen '["rs_can"]' --categories '{"rs_can": "can", ...}' \\
+        --out results/hard/targets.json
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import sys
+from pathlib import Path
+
+log = logging.getLogger("pose6daug.targets")
+
+
+def hard_objects(
+    rates: dict[str, float], seen: set[str], threshold: float, include_unseen: bool = True
+) -> dict[str, list[str]]:
+    """Hard objects of the pool (``rates``: object id -> success rate) with the reasons each is hard."""
+    out = {}
+    for obj, r in rates.items():
+        reasons = [f"success {r:.0%} <= {threshold:.0%}"] if r <= threshold else []
+        if include_unseen and obj not in seen:
+            reasons.append("never seen in training")
+        if reasons:
+            out[obj] = reasons
+    return out
+
+
+def pair_sources(
+    hard: list[str], categories: dict[str, str], episodes: dict[str, str], pairing: str = "category", per_object=0
+) -> tuple[list[dict], dict[str, str]]:
+    """(episode, target) pairs for the hard objects (``episodes``: episode id -> its object's category), and a note
+    per object paired outside its category."""
+    if pairing not in ("category", "any"):
+        raise ValueError(f"failure_driven.pairing: {pairing!r} is not 'category' or 'any'")
+    pairs, notes = [], {}
+    for obj in hard:
+        eps = [e for e, c in episodes.items() if c == categories[obj]] if pairing == "category" else []
+        if not eps:
+            eps = list(episodes)
+            if pairing == "category":
+                notes[obj] = f"no source episode of category {categories[obj]!r}: paired with every episode"
+        pairs += [{"episode": e, "target": obj} for e in (eps[:per_object] if per_object > 0 else eps)]
+    return pairs, notes
+
+
+def main(argv=None) -> int:
+    from pose6daug.io_utils import write_json
+    from pose6daug.metrics import load_rollouts
+
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--rollouts", required=True, help="the base policy's rollout folder ({seed}/{obj}/{rseed})")
+    ap.add_argument("--pool", required=True, help="JSON list of the object ids rolled out")
+    ap.add_argument("--threshold", type=float, required=True)
+    ap.add_argument("--include-unseen", type=int, default=1)
+    ap.add_argument("--seen", required=True, help="JSON list of the object ids in the policy's training data")
+    ap.add_argument("--categories", required=True, help="JSON object id -> category")
+    ap.add_argument("--episodes", required=True, help="JSON source episode id -> its object's category")
+    ap.add_argument("--pairing", default="category")
+    ap.add_argument("--per-object", type=int, default=0)
+    ap.add_argument("--out", required=True)
+    args = ap.parse_args(argv)
+    logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s %(levelname)s %(message)s")
+    root = Path(args.rollouts)
+    df = load_rollouts(root.parent, policies=[root.name])
+    pool = json.loads(args.pool)
+    missing = sorted(set(pool) - set(df["object_id"]))
+    if missing:
+        raise FileNotFoundError(f"{root}: no rollouts of pool objects {missing}")
+    df = df[df["object_id"].isin(pool)]
+    rates = df.groupby("object_id")["success"].mean().reindex(pool).astype(float).to_dict()
+    seen = set(json.loads(args.seen))
+    hard = hard_objects(rates, seen, args.threshold, bool(args.include_unseen))
+    categories = json.loads(args.categories)
+    pairs, notes = pair_sources(list(hard), categories, json.loads(args.episodes), args.pairing, args.per_object)
+    objects = {
+        o: {
+            "success": rates[o],
+            "rollouts": int((df["object_id"] == o).sum()),
+            "category": categories[o],
+            "seen_in_training": o in seen,
+            "hard": o in hard,
+            "reasons": hard.get(o, []),
+            **({"note": notes[o]} if o in notes else {}),
+        }
+        for o in pool
+    }
+    write_json(
+        Path(args.out),
+        {"policy": root.name, "threshold": args.threshold, "pairing": args.pairing, "objects": objects,
+         "hard": list(hard), "pairs": pairs},
+    )  # fmt: skip
+    log.info("hard objects: %s; %d (episode, target) pairs", list(hard), len(pairs))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

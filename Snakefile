@@ -24,6 +24,8 @@
 
 import os
 
+import yaml
+
 from snakemake.utils import min_version
 
 min_version("9.0")
@@ -32,6 +34,10 @@ min_version("9.0")
 # config.yaml of the working directory, unless a preset is asked for (--config preset=test|paper).
 if "preset" not in config:
     if os.path.exists("config.yaml"):
+        try:  # Snakemake's own message would not name the file or the line
+            yaml.safe_load(open("config.yaml"))
+        except yaml.YAMLError as e:
+            raise WorkflowError(f"config.yaml: not valid YAML ({e})")
 
         configfile: "config.yaml"
 
@@ -60,7 +66,7 @@ rule all:
         expand("results/plates/{ep}", ep=EPISODES),
         augmented_outputs(),
         baseline_outputs(),
-        rules.quality_report.output,
+        rules.quality_report.output if config["quality"]["enabled"] else [],
         expand("results/datasets/{name}", name=config["datasets"]),
         expand(
             "results/policies/{policy}/{tseed}", policy=config["training"]["policies"], tseed=config["training"]["seeds"]

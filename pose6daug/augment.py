@@ -321,15 +321,19 @@ def plan_target(ep_dir, poses_dir, target_dir, seed: int, params: SwapParams):
 
 
 def load_plates(plates_dir, ep) -> dict:
+    from pose6daug.io_utils import load_npz
+
     plates = {}
     for c in ep.cameras:
         path = Path(plates_dir) / f"{c}.npz"
         if not path.exists():
             raise FileNotFoundError(f"{path}: no plate for camera {c!r}")
-        with np.load(path) as z:
-            plates[c] = {k: z[k] for k in ("rgb", "depth", "seg")}
-        if plates[c]["rgb"].shape[0] != ep.n_frames:
-            raise ValueError(f"{path}: {plates[c]['rgb'].shape[0]} frames, the episode has {ep.n_frames}")
+        plates[c] = load_npz(path, ("rgb", "depth", "seg"))
+        H, W = ep.meta["image_size"]
+        if plates[c]["rgb"].shape != (ep.n_frames, H, W, 3):
+            raise ValueError(
+                f"{path}: rgb of shape {plates[c]['rgb'].shape}; the episode has {ep.n_frames} frames of {H}x{W}"
+            )
     return plates
 
 
@@ -452,15 +456,61 @@ def augment_episode(ep_dir, poses_dir, plates_dir, target_dir, seed: int, params
     return {"qc": qc, "augment": augment}
 
 
+def augment_batch(
+    ep_dir, poses_dir, plates_dir, objects_root, jobs, params: SwapParams, out_root, manifest
+) -> dict:
+    """Several augmented episodes of one source episode in one job (``swap.per_job`` > 1): ``jobs`` lists
+    ``(target, seed)``; each episode goes to ``out_root/{target}/{seed}`` as the single-episode job writes it. A folder
+    already there from an earlier, interrupted run with the same settings is kept, not recomputed. The manifest
+    (written last, atomically) lists every folder and whether it passed."""
+    from pose6daug.io_utils import read_json, write_json
+
+    rows = []
+    for target, seed in jobs:
+        out = Path(out_root) / str(target) / str(seed)
+        done = out / "augment.json"
+        same = json.loads(json.dumps(asdict(params)))
+        if done.exists() and read_json(done).get("params") == same and (out / "qc.json").exists():
+            qc, reused = read_json(out / "qc.json"), True
+        else:
+            qc = augment_episode(ep_dir, poses_dir, plates_dir, Path(objects_root) / target, seed, params, out)[
+                "qc"
+            ]
+            reused = False
+        rows.append(
+            {"target": target, "seed": int(seed), "folder": str(out), "pass": qc["pass"], "reused": reused}
+        )
+        log.info("%s: %s%s", out, "PASS" if qc["pass"] else "REJECTED", " (kept from an earlier run)" * reused)
+    record = {"episode": str(ep_dir), "episodes": rows}
+    write_json(Path(manifest), record)
+    return record
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    for name in ("episode", "poses", "plates", "target", "out"):
+    for name in ("episode", "poses", "plates"):
         ap.add_argument(f"--{name}", required=True)
-    ap.add_argument("--seed", type=int, required=True)
+    ap.add_argument("--target", help="one augmented episode: the target's library entry (with --seed, --out)")
+    ap.add_argument("--seed", type=int)
+    ap.add_argument("--out")
+    ap.add_argument("--jobs", help="a batch: JSON [[target, seed], ...] (with --objects, --out-root, --manifest)")
+    ap.add_argument("--objects", help="the object library folder (batch)")
+    ap.add_argument("--out-root", help="results/augmented/{episode} (batch)")
+    ap.add_argument("--manifest", help="the batch's manifest (batch)")
     ap.add_argument("--params", default="{}", help="swap parameters as JSON (config section swap)")
     args = ap.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s %(levelname)s %(message)s")
     params = SwapParams.from_dict(json.loads(args.params))
+    if args.jobs is not None:
+        if not (args.objects and args.out_root and args.manifest):
+            ap.error("--jobs needs --objects, --out-root and --manifest")
+        augment_batch(
+            args.episode, args.poses, args.plates, args.objects, json.loads(args.jobs), params, args.out_root,
+            args.manifest,
+        )  # fmt: skip
+        return 0
+    if args.target is None or args.seed is None or args.out is None:
+        ap.error("one augmented episode needs --target, --seed and --out (or a batch: --jobs)")
     res = augment_episode(args.episode, args.poses, args.plates, args.target, args.seed, params, args.out)
     log.info(
         "%s: %s %s; perturbation %s",

@@ -102,6 +102,7 @@ def build_dataset(episodes: list[str], repo_id: str, out_dir, name: str, method_
                     root=tmp,
                     robot_type="panda",
                     use_videos=True,
+                    streaming_encoding=True,  # frames go to the encoder as they come: no PNG round trip
                 )
             elif (ep.cameras, H, W, ep.meta["fps"]) != shape:
                 raise ValueError(
@@ -144,16 +145,36 @@ def build_dataset(episodes: list[str], repo_id: str, out_dir, name: str, method_
     return sources
 
 
+def expand_manifests(entries: list[str], methods: dict) -> tuple[list[str], dict]:
+    """Episode folders in order: a batch manifest (``results/augmented/{ep}/batch_{k}.json``) stands for the folders
+    it lists, which inherit its method."""
+    from pose6daug.io_utils import read_json
+
+    folders, out = [], dict(methods)
+    for e in entries:
+        if not e.endswith(".json"):
+            folders.append(e)
+            continue
+        rows = read_json(e).get("episodes")
+        if not isinstance(rows, list) or not all(isinstance(r, dict) and "folder" in r for r in rows):
+            raise ValueError(f"{e}: not a batch manifest (no 'episodes' list of folders)")
+        for r in rows:
+            folders.append(r["folder"])
+            out[r["folder"]] = methods.get(e, "original")
+    return folders, out
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--name", required=True)
     ap.add_argument("--repo-id", required=True)
     ap.add_argument("--out", required=True)
-    ap.add_argument("--episodes", nargs="+", required=True, help="episode folders, in order")
-    ap.add_argument("--methods", default="{}", help="JSON: folder -> method (others are 'original')")
+    ap.add_argument("--episodes", nargs="+", required=True, help="episode folders or batch manifests, in order")
+    ap.add_argument("--methods", default="{}", help="JSON: folder or manifest -> method (others are 'original')")
     args = ap.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s %(levelname)s %(message)s")
-    src = build_dataset(args.episodes, args.repo_id, args.out, args.name, json.loads(args.methods))
+    folders, methods = expand_manifests(args.episodes, json.loads(args.methods))
+    src = build_dataset(folders, args.repo_id, args.out, args.name, methods)
     log.info(
         "%s: %d episodes, %d frames (%d left out)",
         args.out,

@@ -14,7 +14,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from pose6daug.io_utils import atomic_dir, read_json, save_npz, write_json
+from pose6daug.geometry import check_rigid
+from pose6daug.io_utils import atomic_dir, load_npz, read_json, save_npz, write_json
 
 MATRIX_COLUMNS = ("T_world_eef", "T_world_obj")
 VECTOR_COLUMNS = ("action", "joint_pos", "sim_state")
@@ -114,19 +115,24 @@ def load_episode(ep_dir: str | os.PathLike, frames: bool = True) -> Episode:
         m = np.stack(traj[col].to_numpy())
         if m.shape != (T, 16) or not np.all(np.isfinite(m)):
             _fail(traj_path, f"column {col!r} must hold 16 finite floats per row, got shape {m.shape}")
+        check_rigid(m.reshape(T, 4, 4), f"{traj_path}: column {col!r}")
     cams_path = ep_dir / "cameras.npz"
-    with np.load(cams_path) as z:
-        K = {}
-        T_cw = {}
-        for c in meta["cameras"]:
-            for key in (f"K_{c}", f"T_cam_world_{c}"):
-                if key not in z:
-                    _fail(cams_path, f"missing array {key!r} for camera {c!r} (has {sorted(z.files)})")
-            K[c], T_cw[c] = z[f"K_{c}"], z[f"T_cam_world_{c}"]
-            if K[c].shape != (3, 3):
-                _fail(cams_path, f"K_{c} must be (3, 3), got {K[c].shape}")
-            if T_cw[c].shape != (T, 4, 4):
-                _fail(cams_path, f"T_cam_world_{c} must be ({T}, 4, 4) for {T} frames, got {T_cw[c].shape}")
+    z = load_npz(cams_path)
+    listed = {f"{kind}_{c}" for c in meta["cameras"] for kind in ("K", "T_cam_world")}
+    extra = sorted(set(z) - listed)
+    if extra:
+        _fail(cams_path, f"arrays {extra} for cameras that meta.json does not list ({meta['cameras']})")
+    K, T_cw = {}, {}
+    for c in meta["cameras"]:
+        for key in (f"K_{c}", f"T_cam_world_{c}"):
+            if key not in z:
+                _fail(cams_path, f"missing array {key!r} for camera {c!r} (has {sorted(z)})")
+        K[c], T_cw[c] = z[f"K_{c}"], z[f"T_cam_world_{c}"]
+        if K[c].shape != (3, 3) or not np.all(np.isfinite(K[c])) or K[c][0, 0] <= 0 or K[c][1, 1] <= 0:
+            _fail(cams_path, f"K_{c} must be a finite (3, 3) intrinsic matrix with positive focal lengths")
+        if T_cw[c].shape != (T, 4, 4):
+            _fail(cams_path, f"T_cam_world_{c} must be ({T}, 4, 4) for {T} frames, got {T_cw[c].shape}")
+        check_rigid(T_cw[c], f"{cams_path}: T_cam_world_{c}")
     out = {}
     if frames:
         H, W = meta["image_size"]
@@ -134,14 +140,16 @@ def load_episode(ep_dir: str | os.PathLike, frames: bool = True) -> Episode:
             p = ep_dir / "frames" / f"{c}.npz"
             if not p.exists():
                 _fail(p, f"frames of camera {c!r} not found")
-            with np.load(p) as z:
-                f = CameraFrames(z["rgb"], z["depth"], z["seg"])
-            for name, arr, shape in (
-                ("rgb", f.rgb, (T, H, W, 3)),
-                ("depth", f.depth_m, (T, H, W)),
-                ("seg", f.seg, (T, H, W)),
+            z = load_npz(p, ("rgb", "depth", "seg"))
+            f = CameraFrames(z["rgb"], z["depth"], z["seg"])
+            for name, arr, shape, dtype in (
+                ("rgb", f.rgb, (T, H, W, 3), np.uint8),
+                ("depth", f.depth_m, (T, H, W), np.float32),
+                ("seg", f.seg, (T, H, W), np.uint8),
             ):
                 if arr.shape != shape:
-                    _fail(p, f"array {name!r} must have shape {shape}, got {arr.shape}")
+                    _fail(p, f"array {name!r} must have shape {shape} ({T} frames of {H}x{W}), got {arr.shape}")
+                if arr.dtype != dtype:
+                    _fail(p, f"array {name!r} must be {np.dtype(dtype).name}, got {arr.dtype}")
             out[c] = f
     return Episode(ep_dir, meta, K, T_cw, out, traj)

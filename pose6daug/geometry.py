@@ -103,3 +103,26 @@ def rotation_angle_deg(R_a: np.ndarray, R_b: np.ndarray) -> np.ndarray:
     R = np.swapaxes(R_a, -1, -2) @ R_b
     cos = (np.trace(R, axis1=-2, axis2=-1) - 1.0) / 2.0
     return np.rad2deg(np.arccos(np.clip(cos, -1.0, 1.0)))
+
+
+def check_rigid(T: np.ndarray, where: str, tol: float = 1e-3) -> None:
+    """Raise a ValueError naming ``where`` unless every matrix of ``T (..., 4, 4)`` is a finite rigid transform
+    (orthonormal rotation with determinant +1, bottom row 0 0 0 1)."""
+    T = np.asarray(T, float)
+    if T.shape[-2:] != (4, 4):
+        raise ValueError(f"{where}: expected 4x4 matrices, got shape {T.shape}")
+    M = T.reshape(-1, 4, 4)
+    bad = ~np.all(np.isfinite(M), axis=(1, 2))
+    if bad.any():
+        raise ValueError(f"{where}: matrix {int(np.argmax(bad))} holds non-finite values")
+    R = M[:, :3, :3]
+    ortho = np.abs(np.einsum("nji,njk->nik", R, R) - np.eye(3)).max(axis=(1, 2))
+    det = np.linalg.det(R)
+    row = np.abs(M[:, 3] - [0, 0, 0, 1]).max(axis=1)
+    err = np.maximum(np.maximum(ortho, np.abs(det - 1)), row)
+    if err.max() > tol:
+        i = int(np.argmax(err))
+        raise ValueError(
+            f"{where}: matrix {i} is not a rigid transform (|R^T R - I| {ortho[i]:.3g}, det {det[i]:.3g}, "
+            f"bottom row {M[i, 3].round(4).tolist()})"
+        )

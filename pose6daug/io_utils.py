@@ -61,3 +61,21 @@ def save_npz(path: str | os.PathLike, compresslevel: int = 1, **arrays: np.ndarr
         for name, arr in arrays.items():
             with zf.open(f"{name}.npy", "w", force_zip64=True) as f:
                 np.lib.format.write_array(f, np.asanyarray(arr), allow_pickle=False)
+
+
+def load_npz(path: str | os.PathLike, keys: list[str] | tuple[str, ...] | None = None) -> dict[str, np.ndarray]:
+    """The arrays of an ``.npz`` (all, or ``keys``), never unpickling anything; an error names the file and the
+    problem: not found, not readable as ``.npz`` (corrupt, truncated), or an array missing."""
+    path = Path(path)
+    if not path.exists():
+        raise FileNotFoundError(f"{path}: file not found")
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            missing = [k for k in (keys or ()) if k not in z.files]
+            if missing:
+                raise KeyError(f"{path}: missing arrays {missing} (has {sorted(z.files)})")
+            return {k: z[k] for k in (keys or z.files)}
+    except KeyError as e:
+        raise ValueError(e.args[0]) from None
+    except (zipfile.BadZipFile, OSError, ValueError, EOFError) as e:
+        raise ValueError(f"{path}: cannot be read as .npz ({type(e).__name__}: {e})") from None

@@ -208,15 +208,19 @@ def load_poses(poses_dir, source: str = "kinematic") -> tuple[np.ndarray, tuple[
     """``T_world_obj (T, 4, 4)`` of the chosen source (``kinematic`` or ``sim``) and the grasp interval."""
     from pathlib import Path
 
+    from pose6daug.geometry import check_rigid
+    from pose6daug.io_utils import load_npz
+
     path = Path(poses_dir) / "poses.npz"
     key = {"kinematic": "T_world_obj_kinematic", "sim": "T_world_obj_sim"}.get(source)
     if key is None:
         raise ValueError(f"pose source must be 'kinematic' or 'sim'. Got {source!r}")
-    with np.load(path) as z:
-        T = z[key]
-        if not np.all(np.isfinite(T)):
-            raise ValueError(f"{path}: array {key!r} holds non-finite values")
-        onset, release = (int(v) for v in z["grasp"])
+    z = load_npz(path, [key, "grasp"])
+    T = z[key]
+    check_rigid(T, f"{path}: array {key!r}")
+    onset, release = (int(v) for v in z["grasp"])
+    if not 0 <= onset <= release <= len(T):
+        raise ValueError(f"{path}: grasp interval {onset}-{release} outside the {len(T)} frames")
     return T, (onset, release)
 
 

@@ -75,6 +75,7 @@ def run_rollouts(policy_dir, object_dir, seed: int, params: RolloutParams, out_p
     from pose6daug.scene import CAMERAS, SceneParams, make_env
     from pose6daug.video import write_preview
 
+    torch.set_num_threads(1)  # one core per rollout job; results do not depend on the machine's core count
     model, ckpt = load_checkpoint(Path(policy_dir) / "checkpoint.pt")
     cfg = model.cfg
     info = load_object(object_dir)

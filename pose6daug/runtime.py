@@ -62,3 +62,9 @@ def mark_jit_warm() -> None:
     """Record that an environment has already stepped in this process (no renderer existed before)."""
     global _jit_warm
     _jit_warm = True
+
+
+def offline() -> None:
+    """Keep Hugging Face libraries and wandb off the network (a value the user set wins)."""
+    for key, value in (("HF_HUB_OFFLINE", "1"), ("HF_DATASETS_OFFLINE", "1"), ("WANDB_MODE", "disabled")):
+        os.environ.setdefault(key, value)

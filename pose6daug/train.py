@@ -111,12 +111,14 @@ def main(argv=None) -> int:
     ap.add_argument("--params", default="{}", help="model and optimisation settings as JSON")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--init", default=None, help="a trained policy folder to continue from")
+    ap.add_argument("--threads", type=int, default=1, help="CPU threads (the job's; params.threads wins)")
     ap.add_argument("--out", required=True)
     args = ap.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s %(levelname)s %(message)s")
     params = json.loads(args.params)
     root, out = Path(args.dataset), Path(args.out)
     if args.policy == "groot_style":
+        params.setdefault("threads", args.threads)
         rec = train_groot_style(root, args.repo_id, params, args.seed, Path(args.init) if args.init else None, out)
         log.info(
             "%s: loss %.4f -> %.4f, %.0f s CPU",

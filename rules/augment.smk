@@ -30,3 +30,33 @@ rule augment:
         "python -m pose6daug.augment --episode {input.ep} --poses {input.poses} --plates {input.plates}"
         " --target {input.target} --seed {wildcards.seed}"
         " --params {params.swap:q} --out {output.aug} > {log} 2>&1"
+
+
+rule augment_batch:
+    """Several augmented episodes of one source episode in one job (swap.per_job > 1): the same folders as rule
+    augment writes, one at a time and atomically, then the manifest listing them; a rerun after a crash keeps the
+    folders already written."""
+    input:
+        ep=rules.episode.output.ep,
+        poses=rules.poses.output.poses,
+        plates=rules.plates.output.plates,
+        targets=lambda wc: sorted({f"results/objects/{t}" for t, _ in BATCHES[int(wc.batch)]}),
+    output:
+        manifest="results/augmented/{ep}/batch_{batch}.json",
+    params:
+        jobs=lambda wc: json.dumps(BATCHES[int(wc.batch)]),
+        swap=get_swap_params,
+    log:
+        "results/logs/augment_batch/{ep}/{batch}.log",
+    benchmark:
+        "results/benchmarks/augment_batch/{ep}/{batch}.tsv"
+    threads: 1
+    resources:
+        mem_mb=3000,
+        runtime=lambda wc: 10 * len(BATCHES[int(wc.batch)]),
+    conda:
+        "../envs/sim.yaml"
+    shell:
+        "python -m pose6daug.augment --episode {input.ep} --poses {input.poses} --plates {input.plates}"
+        " --jobs {params.jobs:q} --objects results/objects --out-root results/augmented/{wildcards.ep}"
+        " --manifest {output.manifest} --params {params.swap:q} > {log} 2>&1"

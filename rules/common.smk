@@ -1,5 +1,6 @@
 # Helpers shared by every rule: config validation, the object library and episode specs, input functions.
 
+import functools
 import json
 import re
 from pathlib import Path
@@ -9,15 +10,26 @@ import yaml
 from pose6daug.config import ConfigError, validate_config
 from pose6daug.objects.library import library_specs
 
-# --config preset=test|paper replaces config.yaml by workflow/presets/<preset>.yaml (the default is config.yaml).
+# --config preset=test|paper replaces config.yaml by workflow/presets/<preset>.yaml (the default is config.yaml);
+# other --config / --configfile values given with it override the preset's.
 PRESET = config.pop("preset", None)
 if PRESET is not None:
     _preset = Path(workflow.basedir) / "workflow" / "presets" / f"{PRESET}.yaml"
     if not re.fullmatch(r"[A-Za-z0-9_-]+", str(PRESET)) or not _preset.exists():
         known = sorted(p.stem for p in (Path(workflow.basedir) / "workflow" / "presets").glob("*.yaml"))
         raise WorkflowError(f"config: preset: unknown preset {PRESET!r}; known: {', '.join(known)}")
+    _overrides = dict(config)  # --configfile / --config given with the preset win over it, key by key
     config.clear()
     config.update(yaml.safe_load(_preset.read_text()))
+
+    def _merge(base, over):
+        for k, v in over.items():
+            if isinstance(v, dict) and isinstance(base.get(k), dict):
+                _merge(base[k], v)
+            else:
+                base[k] = v
+
+    _merge(config, _overrides)
 
 try:
     validate_config(config, source="config")
@@ -31,6 +43,7 @@ wildcard_constraints:
     ep="[A-Za-z0-9_-]+",
     target="[A-Za-z0-9_-]+",
     seed="[0-9]+",
+    batch="[0-9]+",
     attempt="[0-9]+",
     method="pose6daug|mimicgen|edit2d",
     name="[A-Za-z0-9_-]+",
@@ -72,11 +85,28 @@ def get_episode_spec(wildcards):
 
 def get_swap_params(wildcards):
     """JSON of the swap settings (config section swap, without the job list)."""
-    return json.dumps({k: v for k, v in config["swap"].items() if k not in ("targets", "seeds")}, sort_keys=True)
+    return json.dumps(
+        {k: v for k, v in config["swap"].items() if k not in ("targets", "seeds", "per_job")}, sort_keys=True
+    )
+
+
+PER_JOB = config["swap"]["per_job"]
+# swap.per_job > 1: per episode, the (target, seed) list cut into batches; BATCH_OF maps each to its batch number.
+_pairs = [(t, s) for t in config["swap"]["targets"] for s in config["swap"]["seeds"]]
+BATCHES = [_pairs[k : k + PER_JOB] for k in range(0, len(_pairs), PER_JOB)] if PER_JOB > 1 else []
+BATCH_OF = {ts: k for k, b in enumerate(BATCHES) for ts in b}
+
+
+def batch_manifest(ep, target, seed):
+    """The manifest of the batch job that writes (ep, target, seed), or None when it is no batch's."""
+    k = BATCH_OF.get((target, int(seed)))
+    return None if k is None else f"results/augmented/{ep}/batch_{k}.json"
 
 
 def augmented_outputs():
-    """Every (episode, target, seed) the config asks for."""
+    """Every (episode, target, seed) the config asks for: the folders, or the batch manifests that list them."""
+    if BATCHES:
+        return expand("results/augmented/{ep}/batch_{k}.json", ep=EPISODES, k=range(len(BATCHES)))
     return expand(
         "results/augmented/{ep}/{target}/{seed}", ep=EPISODES, target=config["swap"]["targets"],
         seed=config["swap"]["seeds"],
@@ -102,12 +132,20 @@ def get_method_output(wildcards):
     return METHOD_DIRS[wildcards.method].format(**wildcards)
 
 
+def get_method_input(wildcards):
+    """What a consumer of that folder depends on: the folder, or the manifest of the batch job that writes it."""
+    if wildcards.method == "pose6daug":
+        return batch_manifest(wildcards.ep, wildcards.target, wildcards.seed) or get_method_output(wildcards)
+    return get_method_output(wildcards)
+
+
 def get_quality_shared(wildcards):
     """The per-episode stages a method depends on (their CPU time counts toward its cost)."""
     stages = ["results/poses/{ep}"] + ([] if wildcards.method == "mimicgen" else ["results/plates/{ep}"])
     return [s.format(ep=wildcards.ep) for s in stages]
 
 
+@functools.cache
 def method_jobs():
     """(method, episode, target, seed-or-attempt) of every augmented episode the config asks for."""
     targets = config["swap"]["targets"]
@@ -126,6 +164,8 @@ def baseline_outputs():
 
 
 def quality_outputs():
+    if not config["quality"]["enabled"]:
+        return []
     return [f"results/quality/{m}/{e}/{t}/{s}.json" for m, e, t, s in method_jobs()]
 
 
@@ -148,22 +188,25 @@ def uses_failure_driven():
 
 
 def dataset_sources(name):
-    """Episode folders of a named dataset, in order, and the method of each augmented one."""
-    folders, methods = [], {}
+    """A named dataset's episodes, in order: (the files its job depends on, the entries it is given: episode folders
+    or batch manifests, which stand for every folder they list, and the method of each augmented entry)."""
+    deps, entries, methods = [], [], {}
     for src in config["datasets"][name]:
         if src == "original":
-            folders += [f"results/episodes/{e}" for e in EPISODES]
+            deps += [f"results/episodes/{e}" for e in EPISODES]
+            entries += [f"results/episodes/{e}" for e in EPISODES]
             continue
-        if src.startswith("hard_"):
-            jobs = hard_method_jobs(src[len("hard_") :])
-        else:
-            jobs = [j for j in method_jobs() if j[0] == src]
+        hard = src.startswith("hard_")
+        jobs = hard_method_jobs(src[len("hard_") :]) if hard else [j for j in method_jobs() if j[0] == src]
         for m, e, t, s in jobs:
-            d = METHOD_DIRS[m].format(ep=e, target=t, seed=s)
-            if d not in methods:
-                folders.append(d)
-                methods[d] = m
-    return folders, methods
+            folder = METHOD_DIRS[m].format(ep=e, target=t, seed=s)
+            manifest = batch_manifest(e, t, s) if m == "pose6daug" else None
+            entry = manifest if manifest and not hard else folder  # a static source takes whole batches
+            if entry not in methods:
+                deps.append(manifest or folder)
+                entries.append(entry)
+                methods[entry] = m
+    return list(dict.fromkeys(deps)), entries, methods
 
 
 def seen_objects(dataset):

@@ -2,11 +2,12 @@ rule dataset:
     """A LeRobot v3.0 dataset written with lerobot's API from the valid episodes of its sources (config section
     datasets); sources.json records which episodes went in."""
     input:
-        episodes=lambda wc: dataset_sources(wc.name)[0],
+        episodes=lambda wc: dataset_sources(wc.name)[0],  # folders, or the manifests of the batches writing them
     output:
         dataset=directory("results/datasets/{name}"),
     params:
-        methods=lambda wc: json.dumps(dataset_sources(wc.name)[1], sort_keys=True),
+        entries=lambda wc: dataset_sources(wc.name)[1],
+        methods=lambda wc: json.dumps(dataset_sources(wc.name)[2], sort_keys=True),
     log:
         "results/logs/dataset/{name}.log",
     benchmark:
@@ -19,4 +20,4 @@ rule dataset:
         "../envs/sim.yaml"
     shell:
         "python -m pose6daug.dataset --name {wildcards.name} --repo-id pose6daug/{wildcards.name}"
-        " --out {output.dataset} --episodes {input.episodes} --methods {params.methods:q} > {log} 2>&1"
+        " --out {output.dataset} --episodes {params.entries} --methods {params.methods:q} > {log} 2>&1"

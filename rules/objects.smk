@@ -1,5 +1,7 @@
 rule objects:
     """One object-library entry: canonical mesh, MJCF, drop test in MuJoCo, thumbnail."""
+    input:
+        mesh=lambda wc: [OBJECTS[wc.obj]["file"]] if OBJECTS[wc.obj]["source"] == "file" else [],
     output:
         obj=directory("results/objects/{obj}"),
     params:

@@ -2,7 +2,7 @@ rule quality:
     """Quality of one augmented episode of any method: fidelity against the simulator's re-render, cross-view and
     temporal consistency, penetration, physics replay, cost.  {seed} is the attempt number for mimicgen."""
     input:
-        aug=get_method_output,
+        aug=get_method_input,
         ep=rules.episode.output.ep,
         poses=rules.poses.output.poses,
         shared=get_quality_shared,
@@ -10,8 +10,9 @@ rule quality:
     output:
         json="results/quality/{method}/{ep}/{target}/{seed}.json",
     params:
-        quality=lambda wc: json.dumps(config["quality"], sort_keys=True),
+        quality=lambda wc: json.dumps({k: v for k, v in config["quality"].items() if k != "enabled"}, sort_keys=True),
         shared=lambda wc, input: " ".join(f"{d}/{n}.json" for d, n in zip(input.shared, ("poses", "plates"))),
+        folder=get_method_output,
     log:
         "results/logs/quality/{method}/{ep}/{target}/{seed}.log",
     benchmark:
@@ -23,7 +24,7 @@ rule quality:
     conda:
         "../envs/sim.yaml"
     shell:
-        "python -m pose6daug.quality episode --episode {input.aug} --method {wildcards.method}"
+        "python -m pose6daug.quality episode --episode {params.folder} --method {wildcards.method}"
         " --source {input.ep} --target {input.target} --shared {params.shared}"
         " --params {params.quality:q} --out {output.json} > {log} 2>&1"
 

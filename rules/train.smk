@@ -24,4 +24,5 @@ rule train:
         "../envs/sim.yaml"
     shell:
         "python -m pose6daug.train --dataset {input.dataset} --repo-id {params.repo_id} --policy {params.kind}"
-        " --params {params.params:q} --seed {wildcards.tseed} {params.init} --out {output.policy} > {log} 2>&1"
+        " --params {params.params:q} --seed {wildcards.tseed} {params.init} --threads {threads}"
+        " --out {output.policy} > {log} 2>&1"

@@ -112,7 +112,7 @@ def test_schema_defaults_and_swap_params_agree():
 
     from pose6daug.config import validate_config
 
-    schema = {k: v for k, v in validate_config({})["swap"].items() if k not in ("targets", "seeds")}
+    schema = {k: v for k, v in validate_config({})["swap"].items() if k not in ("targets", "seeds", "per_job")}
     params = {k: list(v) if isinstance(v, tuple) else v for k, v in asdict(SwapParams()).items()}
     assert schema == params
 

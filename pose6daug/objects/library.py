@@ -45,6 +45,14 @@ def library_specs(objects_cfg: dict) -> dict[str, dict]:
         specs[f"rs_{name}"] = dict(
             id=f"rs_{name}", source="robosuite", asset=name, category=a["category"], split=a["split"], **phys
         )
+    for obj_id, m in objects_cfg.get("meshes", {}).items():
+        if obj_id in specs:
+            raise ValueError(f"objects.meshes.{obj_id}: id already taken by a robosuite asset")
+        specs[obj_id] = dict(
+            id=obj_id, source="file", file=m["file"], category=m["category"], split=m.get("split", "ood"),
+            scale=float(m.get("scale", 1.0)), color=list(m.get("color", [180, 180, 180])),
+            max_faces=int(objects_cfg.get("max_faces", 200000)), **phys,
+        )  # fmt: skip
     proc = objects_cfg["procedural"]
     n, n_ood = proc["per_category"], proc["ood_per_category"]
     if n_ood > n:
@@ -52,6 +60,8 @@ def library_specs(objects_cfg: dict) -> dict[str, dict]:
     for category in proc["categories"]:
         for k in range(n):
             obj_id = f"{category}_{k}"
+            if obj_id in specs:
+                raise ValueError(f"objects.meshes.{obj_id}: id already taken by a procedural instance")
             specs[obj_id] = dict(
                 id=obj_id,
                 source="procedural",
@@ -79,6 +89,46 @@ def _robosuite_mesh(asset: str) -> tuple[TexturedMesh, np.ndarray, dict]:
     mesh = TexturedMesh(vertices, np.asarray(tm.faces, np.int64), np.mod(np.asarray(uv, float), 1.0))
     texture = np.asarray(Image.open(tex_path).convert("RGB").resize((procedural.TEXTURE_SIZE,) * 2))
     return mesh, texture, {"mesh_file": str(mesh_path.relative_to(root.parent.parent)), "scale": list(a["scale"])}
+
+
+GRASPABLE_M = (0.01, 0.5)  # extent bounds of a library object, metres
+
+
+def _file_mesh(spec: dict) -> tuple[TexturedMesh, np.ndarray, dict]:
+    """A user's mesh file (``objects.meshes``), validated: readable, triangles, finite, at most ``max_faces``,
+    a graspable size after ``scale``; its texture if it has one, else a uniform ``color``."""
+    import hashlib
+
+    path = Path(spec["file"])
+    if path.exists() and path.stat().st_size == 0:
+        raise ValueError(f"{path}: empty file (objects.meshes.{spec['id']}.file)")
+    tm = load_mesh_file(path)
+    if len(tm.faces) > spec["max_faces"]:
+        raise ValueError(
+            f"{path}: {len(tm.faces)} faces, more than objects.max_faces ({spec['max_faces']}); decimate the mesh "
+            "first (e.g. open3d's simplify_quadric_decimation)"
+        )
+    vertices = np.asarray(tm.vertices, float) * spec["scale"]
+    dims = vertices.max(0) - vertices.min(0)
+    lo, hi = GRASPABLE_M
+    if not (np.all(dims >= lo) and dims.max() <= hi):
+        raise ValueError(
+            f"{path}: extent {np.round(dims, 4).tolist()} m after scale {spec['scale']} is not a graspable object "
+            f"(every side {lo}-{hi} m); set objects.meshes.{spec['id']}.scale"
+        )
+    visual = tm.visual
+    uv = getattr(visual, "uv", None)
+    material = getattr(visual, "material", None)
+    image = getattr(material, "baseColorTexture", None) or getattr(material, "image", None)
+    if uv is not None and len(uv) == len(vertices) and image is not None:
+        texture = np.asarray(image.convert("RGB").resize((procedural.TEXTURE_SIZE,) * 2))
+        uv = np.mod(np.asarray(uv, float), 1.0)
+    else:
+        texture = np.broadcast_to(np.asarray(spec["color"], np.uint8), (8, 8, 3)).copy()
+        uv = np.full((len(vertices), 2), 0.5)
+    digest = hashlib.sha256(path.read_bytes()).hexdigest()[:16]
+    mesh = TexturedMesh(vertices, np.asarray(tm.faces, np.int64), uv)
+    return mesh, texture, {"kind": "file", "file": str(path), "sha256_16": digest, "scale": spec["scale"]}
 
 
 def canonicalise(mesh: TexturedMesh) -> tuple[TexturedMesh, np.ndarray]:
@@ -157,6 +207,8 @@ def build_object(spec: dict, out_dir: str | os.PathLike) -> dict:
             "generator": f"pose6daug.objects.procedural:{spec['category']}",
             "seed": spec["seed"],
         }
+    elif spec["source"] == "file":
+        mesh, texture, source = _file_mesh(spec)
     else:
         raise ValueError(f"object {spec['id']}: unknown source {spec['source']!r}")
     mesh, T_canon_mesh = canonicalise(mesh)

@@ -35,6 +35,29 @@ properties:
             maximum: 1000
             default: 1
             description: Of those, how many are held out (split ood, other shape families and palettes).
+      meshes:
+        type: object
+        description: >-
+          Your own target meshes by id (any format trimesh reads: OBJ, GLB, PLY, STL, ...), e.g. from an
+          image-to-3D model; each is canonicalised, drop-tested and added to the library like the others.
+        default: {}
+        propertyNames: {pattern: "^[A-Za-z0-9_-]+$"}
+        additionalProperties:
+          type: object
+          additionalProperties: false
+          required: [file, category]
+          properties:
+            file: {type: string, minLength: 1, description: Mesh file (relative to the working directory).}
+            category: {type: string, pattern: "^[A-Za-z0-9_-]+$", description: Object category (pairs it with source episodes).}
+            split: {type: string, enum: [id, ood], default: ood, description: Evaluation split.}
+            scale: {type: number, exclusiveMinimum: 0, maximum: 1000, default: 1.0, description: Metres per mesh unit.}
+            color: {type: array, items: {type: integer, minimum: 0, maximum: 255}, minItems: 3, maxItems: 3, default: [180, 180, 180], description: RGB of an untextured mesh.}
+      max_faces:
+        type: integer
+        minimum: 4
+        maximum: 10000000
+        default: 200000
+        description: A mesh with more faces is refused (decimate it first; rendering and collision cost grow with it).
       density_kg_m3:
         type: number
         exclusiveMinimum: 0
@@ -112,10 +135,22 @@ properties:
         description: Frames per view used as reprojection sources for a frame (besides the same frame of the other views).
   swap:
     type: object
-    description: The 3D object swap (rule augment); one job per episode, target and seed.
+    description: >-
+      The 3D object swap (rule augment: one job per episode, target and seed; or rule augment_batch: per_job
+      augmented episodes of one source episode per job).
     additionalProperties: false
     default: {}
     properties:
+      per_job:
+        type: integer
+        minimum: 1
+        maximum: 1000000
+        default: 1
+        description: >-
+          Augmented episodes (swap.targets x swap.seeds of one source episode, in that order) per job. 1 = one job
+          each (small runs); more = batch jobs writing the same folders plus a manifest,
+          results/augmented/{ep}/batch_{k}.json (large runs: a million augmented episodes plan in seconds). Any
+          single results/augmented/{ep}/{target}/{seed} stays a valid target either way.
       targets:
         type: array
         description: Target object ids (from the library); every episode is swapped to each.
@@ -226,6 +261,7 @@ properties:
         default: 10
         description: Fewest mask pixels for a centroid in the cross-view measure.
       physics_replay: {type: boolean, default: true, description: Replay the source actions with the target in physics.}
+      enabled: {type: boolean, default: true, description: Measure quality (off for large generation runs).}
   datasets:
     type: object
     description: >-

@@ -1,0 +1,76 @@
+"""Job granularity (swap.per_job): batch jobs write exactly what single jobs write, resume after a crash, and plan
+as fewer jobs while any single augmented episode stays a target."""
+
+import json
+import os
+
+import numpy as np
+import pytest
+import yaml
+
+from pose6daug.augment import SwapParams, augment_batch
+from pose6daug.episode_io import load_episode
+from tests.conftest import TEST_CONFIG, run_snakemake
+
+pytestmark = pytest.mark.slow
+
+
+def test_batch_job_writes_what_the_single_job_writes_and_resumes(workflow_run, tmp_path):
+    wd = workflow_run["dir"] / "results"
+    params = SwapParams.from_dict(
+        {k: v for k, v in TEST_CONFIG["swap"].items() if k not in ("targets", "seeds", "per_job")}
+    )
+    inputs = (wd / "episodes" / "t000", wd / "poses" / "t000", wd / "plates" / "t000", wd / "objects")
+    jobs = [("rs_can", 0), ("rs_can", 1)]
+    out, manifest = tmp_path / "aug", tmp_path / "batch_0.json"
+    rec = augment_batch(*inputs, jobs, params, out, manifest)
+    assert [(r["target"], r["seed"], r["reused"]) for r in rec["episodes"]] == [
+        ("rs_can", 0, False),
+        ("rs_can", 1, False),
+    ]
+    single, batched = load_episode(wd / "augmented" / "t000" / "rs_can" / "0"), load_episode(out / "rs_can" / "0")
+    for c in single.cameras:
+        np.testing.assert_array_equal(batched.frames[c].rgb, single.frames[c].rgb)
+        np.testing.assert_array_equal(batched.frames[c].seg, single.frames[c].seg)
+    assert json.loads((out / "rs_can" / "0" / "qc.json").read_text()) == json.loads(
+        (wd / "augmented" / "t000" / "rs_can" / "0" / "qc.json").read_text()
+    )
+    # a crash after the first episode: its folder is complete (atomic), the second and the manifest are missing
+    import shutil
+
+    shutil.rmtree(out / "rs_can" / "1")
+    manifest.unlink()
+    stamp = (out / "rs_can" / "0" / "augment.json").stat().st_mtime_ns
+    rec = augment_batch(*inputs, jobs, params, out, manifest)
+    assert [r["reused"] for r in rec["episodes"]] == [True, False]
+    assert (out / "rs_can" / "0" / "augment.json").stat().st_mtime_ns == stamp
+    # other settings: nothing is reused
+    other = SwapParams.from_dict({**params.__dict__, "shift_m": 0.0})
+    rec = augment_batch(*inputs, jobs, other, out, manifest)
+    assert [r["reused"] for r in rec["episodes"]] == [False, False]
+
+
+def test_batch_granularity_plans_fewer_jobs_and_single_episodes_stay_targets(tmp_path):
+    cfg = yaml.safe_load(yaml.safe_dump(TEST_CONFIG))
+    cfg["swap"].update(seeds=[0, 1, 2, 3], per_job=3)
+    (tmp_path / "config.yaml").write_text(yaml.safe_dump(cfg))
+    out = run_snakemake(tmp_path, "-n", "results/datasets/swap")
+    text = out.stdout + out.stderr
+    assert "augment_batch" in text and "results/augmented/t000/batch_1.json" in text
+    assert "rule augment:" not in text and "localrule augment:" not in text
+    out = run_snakemake(tmp_path, "-n", "results/augmented/t000/rs_can/2")
+    text = out.stdout + out.stderr
+    assert "augment:" in text and "augment_batch" not in text
+
+
+def test_dag_benchmark_config_is_the_workflows_shape(tmp_path):
+    import sys
+
+    sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "benchmarks"))
+    from bench_dag import dry_run, synthetic_config
+
+    jobs_seed, _, _ = dry_run(synthetic_config(4, 3, 2, 1))
+    jobs_ep, _, peak = dry_run(synthetic_config(4, 3, 2, 6))
+    # objects (3 targets + 4 episode objects, of which some shared), library, 3 stages per episode, the dataset,
+    # all; then 24 swap jobs, or 4 batch jobs
+    assert jobs_seed - jobs_ep == 24 - 4 and peak > 0

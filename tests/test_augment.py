@@ -166,7 +166,7 @@ def test_augmented_target_matches_the_simulator_rendering_it_there(workflow_run,
         ("point_cloud", "no triangles in the mesh"),
         ("nan_pose", "non-finite"),
         ("missing_camera", "no plate for camera 'wrist'"),
-        ("frame_count", "frames, the episode has"),
+        ("frame_count", "the episode has 330 frames"),
         ("no_pads", "missing array 'pads_world'"),
     ],
 )

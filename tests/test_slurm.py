@@ -137,7 +137,7 @@ def test_test_preset_through_slurm_equals_the_local_run(workflow_run, local_slur
     cmd = [sys.executable, "-m", "snakemake", "--snakefile", str(REPO / "Snakefile"), "--directory", str(wd),
            "--workflow-profile", str(REPO / "workflow" / "profiles" / "slurm"), "--config", "preset=test",
            "--slurm-no-account", "--slurm-status-command", "squeue", "--slurm-init-seconds-before-status-checks", "2",
-           "--jobs", "4", "--latency-wait", "5"]  # fmt: skip
+           "--jobs", "4", "--cores", "2", "--latency-wait", "5"]  # fmt: skip
     proc = subprocess.run(cmd, capture_output=True, text=True, timeout=1500)
     assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-5000:]
     text = proc.stdout + proc.stderr

@@ -30,6 +30,7 @@ set-resources:
 # Seconds-long jobs go out in groups, so that the cluster never sees thousands of tiny jobs: each group job runs
 # up to group-components independent jobs of its rule (e.g. all seeds of an episode and target). Rollouts are not
 # grouped: the base policy's feed the failure-driven checkpoint, which the fine-tuned policies' depend on.
+# Pass --cores <cores of a node>: a group job's members that would not fit one node then run in series.
 groups:
   objects: objects
   augment: swap

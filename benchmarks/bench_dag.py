@@ -4,8 +4,8 @@ Each size is a synthetic config of this workflow's shape (episodes, their poses 
 meshes, the swap of every episode x target x seed, one aggregate dataset; no baselines, quality or training),
 dry-run in an empty working directory.  Printed per (size, ``swap.per_job``): jobs planned, dry-run wall time and
 the peak memory of the Snakemake process.  Granularities: 1 (one job per episode, target and seed), the number of
-seeds (one job per episode and target), and targets x seeds (one job per episode).  The 1M / per-seed case takes
-about 15 minutes and 20 GB (measured 0.9 ms and 20 KB per job): it is left out unless ``--all``.
+seeds (one job per episode and target), and targets x seeds (one job per episode).  The 1M / per-seed case would
+take about 30 minutes and 24 GB (1.7 ms and 24 KB per job measured at 100k): it is left out unless ``--all``.
 
     python benchmarks/bench_dag.py            # 10k, 100k, 1M at the feasible granularities
     python benchmarks/bench_dag.py --sizes 10k --all
@@ -80,7 +80,7 @@ def main() -> int:
         n_eps, n_t, n_s = SIZES[size]
         for per_job, label in ((1, "episode x target x seed"), (n_s, "episode x target"), (n_t * n_s, "episode")):
             if size == "1M" and per_job == 1 and not args.all:
-                print(f"{size:>10} {per_job:>8} {label:>22} {'skipped: ~15 min, ~20 GB (--all)':>28}")
+                print(f"{size:>10} {per_job:>8} {label:>22} {'skipped: ~30 min, ~24 GB (--all)':>28}")
                 continue
             jobs, wall, peak = dry_run(synthetic_config(n_eps, n_t, n_s, per_job))
             print(f"{size:>10} {per_job:>8} {label:>22} {jobs:>8} {wall:>10.1f} {peak:>8.0f}", flush=True)

@@ -141,6 +141,16 @@ def load_rollouts(root: Path, policies: list[str] | None = None) -> pd.DataFrame
     return pd.concat(frames, ignore_index=True)
 
 
+def _save_figure(fig, path: Path) -> None:
+    """Write a figure through a temporary file and a rename, then close it."""
+    import matplotlib.pyplot as plt
+
+    tmp = path.with_name(f".{path.name}.tmp.png")
+    fig.savefig(tmp)
+    plt.close(fig)
+    tmp.replace(path)
+
+
 def plot_success(summary: pd.DataFrame, path: Path) -> None:
     """Bar chart of success (ID, OOD, average) by policy, with the spread over seeds as error bars."""
     import matplotlib
@@ -158,10 +168,7 @@ def plot_success(summary: pd.DataFrame, path: Path) -> None:
     ax.set_ylabel("success rate")
     ax.legend(frameon=False, ncols=3, loc="upper left")
     fig.tight_layout()
-    tmp = path.with_name(f".{path.name}.tmp.png")
-    fig.savefig(tmp)
-    plt.close(fig)
-    tmp.replace(path)
+    _save_figure(fig, path)
 
 
 def plot_hard(t2: pd.DataFrame, path: Path) -> None:
@@ -188,10 +195,7 @@ def plot_hard(t2: pd.DataFrame, path: Path) -> None:
     if pols:
         ax.legend(frameon=False, ncols=len(pols), loc="upper left")
     fig.tight_layout()
-    tmp = path.with_name(f".{path.name}.tmp.png")
-    fig.savefig(tmp)
-    plt.close(fig)
-    tmp.replace(path)
+    _save_figure(fig, path)
 
 
 COUNTS = ("failure_episodes", "rollouts", "train_seeds")

@@ -69,6 +69,26 @@ def validity(folder: Path) -> tuple[bool, str]:
     return True, ""
 
 
+def check_video_spans(root: Path, shown: Path) -> None:
+    """Every episode's stretch of every video lasts exactly its frame count (a dropped frame shortens it)."""
+    import pandas as pd
+
+    from pose6daug.io_utils import read_json
+
+    info = read_json(root / "meta" / "info.json")
+    fps = info["fps"]
+    keys = [k for k, f in info["features"].items() if f["dtype"] == "video"]
+    eps = pd.concat([pd.read_parquet(p) for p in sorted((root / "meta" / "episodes").rglob("*.parquet"))])
+    for _, ep in eps.iterrows():
+        for k in keys:
+            frames = (ep[f"videos/{k}/to_timestamp"] - ep[f"videos/{k}/from_timestamp"]) * fps
+            if abs(frames - ep["length"]) > 0.5:
+                raise RuntimeError(
+                    f"{shown}/videos/{k}: episode {ep['episode_index']} has {frames:.0f} video frames for "
+                    f"{ep['length']} dataset frames (the encoder lost frames); nothing was written"
+                )
+
+
 def build_dataset(episodes: list[str], repo_id: str, out_dir, name: str, method_of: dict | None = None) -> dict:
     """Write the LeRobot dataset of the valid ``episodes`` to ``out_dir`` (atomically); returns ``sources.json``."""
     from lerobot.datasets.lerobot_dataset import LeRobotDataset
@@ -102,7 +122,11 @@ def build_dataset(episodes: list[str], repo_id: str, out_dir, name: str, method_
                     root=tmp,
                     robot_type="panda",
                     use_videos=True,
-                    streaming_encoding=True,  # frames go to the encoder as they come: no PNG round trip
+                    # Frames go to the encoder as they come (no PNG round trip).  lerobot's streaming encoder is
+                    # made for live recording: with a bounded queue it drops frames when the encoder falls behind
+                    # (a busy node); offline every frame must be kept, so the queue is unbounded.
+                    streaming_encoding=True,
+                    encoder_queue_maxsize=0,
                 )
             elif (ep.cameras, H, W, ep.meta["fps"]) != shape:
                 raise ValueError(
@@ -129,6 +153,7 @@ def build_dataset(episodes: list[str], repo_id: str, out_dir, name: str, method_
         if ds is None:
             raise ValueError(f"dataset {name!r}: none of the {len(episodes)} episodes is valid: {records}")
         ds.finalize()
+        check_video_spans(tmp, out_dir)
         sources = {
             "name": name,
             "repo_id": repo_id,

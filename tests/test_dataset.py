@@ -46,6 +46,54 @@ def test_dataset_round_trip_reads_back_what_was_written(workflow_run):
         start += ep.n_frames
 
 
+def test_a_slow_encoder_loses_no_frames(workflow_run, tmp_path, monkeypatch):
+    """lerobot's streaming encoder drops a frame when its queue stays full for 0.1 s (live recording); a busy node
+    once did that to a dataset.  Stall every camera's encoder for its first frames: nothing may be lost."""
+    import threading
+    import time
+
+    from lerobot.datasets import video_utils
+
+    real, seen, lock = video_utils.Image, {}, threading.Lock()
+
+    class SlowImage:
+        @staticmethod
+        def fromarray(a):
+            with lock:
+                n = seen[threading.get_ident()] = seen.get(threading.get_ident(), 0) + 1
+            if n <= 4:
+                time.sleep(0.25)
+            return real.fromarray(a)
+
+    monkeypatch.setattr(video_utils, "Image", SlowImage)
+    out = tmp_path / "ds"
+    build_dataset([str(workflow_run["dir"] / "results" / "episodes" / "t000")], "pose6daug/t", out, "t")
+    assert len(seen) == 3  # one encoder thread per camera, all stalled
+    ds = _load(out, "pose6daug/t")
+    ep = load_episode(workflow_run["dir"] / "results" / "episodes" / "t000")
+    for t in (0, ep.n_frames // 2, ep.n_frames - 1):
+        for c in ep.cameras:
+            img = (ds[t][f"observation.images.{c}"].permute(1, 2, 0).numpy() * 255).astype(np.float64)
+            assert np.abs(img - ep.frames[c].rgb[t]).mean() < 8, (c, t)
+
+
+def test_a_lost_video_frame_fails_the_build(workflow_run, tmp_path, monkeypatch):
+    from lerobot.datasets import video_utils
+
+    real, fed = video_utils.StreamingVideoEncoder.feed_frame, {}
+
+    def lossy(self, key, image):
+        fed[key] = fed.get(key, 0) + 1
+        if not (key.endswith(".right") and fed[key] == 7):
+            real(self, key, image)
+
+    monkeypatch.setattr(video_utils.StreamingVideoEncoder, "feed_frame", lossy)
+    out = tmp_path / "ds"
+    with pytest.raises(RuntimeError, match=r"ds/videos/observation.images.right: episode 0 has \d+ video frames"):
+        build_dataset([str(workflow_run["dir"] / "results" / "episodes" / "t000")], "pose6daug/t", out, "t")
+    assert not out.exists() and not list(tmp_path.glob(".ds.tmp-*"))
+
+
 def test_rejected_episodes_are_left_out_and_recorded(workflow_run, tmp_path):
     wd = workflow_run["dir"] / "results"
     bad = tmp_path / "rejected"

@@ -131,6 +131,21 @@ def local_slurm(tmp_path_factory):
             shutil.rmtree(MUNGE_RUN, ignore_errors=True)
 
 
+def failed_logs(wd: Path, state: Path) -> str:
+    """The rule and Slurm logs that mention an error, and the Slurm daemons' log tails: what a failure needs."""
+    parts = []
+    for log in sorted((wd / "results" / "logs").rglob("*.log")) + sorted(
+        (wd / ".snakemake" / "slurm_logs").rglob("*.log")
+    ):
+        text = log.read_text(errors="replace")
+        if any(w in text for w in ("Error", "Traceback", "error:", "Killed", "CANCELLED")):
+            parts.append(f"\n--- {log.relative_to(wd)}\n{text[-4000:]}")
+    for name in ("slurmctld.log", "slurmd.log"):
+        if (state / name).exists():
+            parts.append(f"\n--- {name}\n{(state / name).read_text(errors='replace')[-3000:]}")
+    return "".join(parts)
+
+
 def test_test_preset_through_slurm_equals_the_local_run(workflow_run, local_slurm, tmp_path):
     wd = tmp_path / "w"
     wd.mkdir()
@@ -139,7 +154,7 @@ def test_test_preset_through_slurm_equals_the_local_run(workflow_run, local_slur
            "--slurm-no-account", "--slurm-status-command", "squeue", "--slurm-init-seconds-before-status-checks", "2",
            "--jobs", "4", "--cores", "2", "--latency-wait", "5"]  # fmt: skip
     proc = subprocess.run(cmd, capture_output=True, text=True, timeout=1500)
-    assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-5000:]
+    assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-5000:] + failed_logs(wd, local_slurm)
     text = proc.stdout + proc.stderr
     assert "Job " in text and "has been submitted with SLURM jobid" in text  # really went through sbatch
     ref, got = workflow_run["dir"] / "results", wd / "results"

@@ -45,6 +45,17 @@ if "preset" not in config:
         raise WorkflowError("no config.yaml in the working directory: add one, or pass --configfile or --config preset=...")
 
 
+onstart:
+    # Probe the OpenGL backend once for this machine's jobs (each would otherwise spend ~0.5 s on it); jobs on
+    # other hosts probe for themselves (pose6daug.runtime.configure_gl).
+    try:
+        from pose6daug.runtime import configure_gl
+
+        configure_gl()
+    except ImportError:  # jobs in their own conda environments
+        pass
+
+
 include: "rules/common.smk"
 include: "rules/objects.smk"
 include: "rules/episodes.smk"

@@ -33,7 +33,8 @@ class RolloutParams:
     width: int = 128
     height: int = 128
     videos: int = 1  # rollouts of the job kept as video
-    shadows: bool = True
+    shadows: bool = True  # rendered as the episodes were (config section render)
+    reflections: bool = False
     fps: int = 20  # control frequency (the episodes')
     scene: dict = field(default_factory=dict)  # scene geometry overrides (the episodes')
 
@@ -91,7 +92,14 @@ def run_rollouts(policy_dir, object_dir, seed: int, params: RolloutParams, out_p
     rows, videos = [], []
     cams = {c: CAMERAS[c] for c in cfg.cameras}
     gen = torch.Generator().manual_seed(seed)
-    with MultiCameraRenderer(env.sim.model._model, cams, params.width, params.height, shadows=params.shadows) as r:
+    with MultiCameraRenderer(
+        env.sim.model._model,
+        cams,
+        params.width,
+        params.height,
+        shadows=params.shadows,
+        reflections=params.reflections,
+    ) as r:
         for k in range(params.n):
             t0 = time.process_time()
             env.reseed_placement(rollout_seed(seed, k))

@@ -14,6 +14,7 @@ Two things must happen before MuJoCo renders anything:
 from __future__ import annotations
 
 import os
+import socket
 import subprocess
 import sys
 
@@ -28,13 +29,23 @@ _jit_warm = False
 
 
 def configure_gl() -> str:
-    """Choose ``MUJOCO_GL`` (and ``PYOPENGL_PLATFORM``) before mujoco is imported; returns the backend."""
+    """Choose ``MUJOCO_GL`` (and ``PYOPENGL_PLATFORM``) before mujoco is imported; returns the backend.
+
+    A ``MUJOCO_GL`` the user set is kept.  Otherwise EGL is probed (about 0.5 s) and the answer is exported with the
+    host it holds for (``POSE6DAUG_GL_PROBED_ON``): the workflow probes once at start and its local jobs inherit
+    the answer, while a job on another host (a cluster node) probes again.
+    """
+    host = socket.gethostname()
     backend = os.environ.get("MUJOCO_GL")
-    if not backend:
+    probed_on = os.environ.get("POSE6DAUG_GL_PROBED_ON")
+    if not backend or (probed_on is not None and probed_on != host):
         env = dict(os.environ, MUJOCO_GL="egl", PYOPENGL_PLATFORM="egl")
-        probe = subprocess.run([sys.executable, "-c", _EGL_PROBE], env=env, capture_output=True, timeout=120)
-        backend = "egl" if probe.returncode == 0 else "osmesa"
-        os.environ["MUJOCO_GL"] = backend
+        try:  # a driver that hangs in EGL initialisation counts as no EGL
+            ok = subprocess.run([sys.executable, "-c", _EGL_PROBE], env=env, capture_output=True, timeout=120)
+            backend = "egl" if ok.returncode == 0 else "osmesa"
+        except subprocess.TimeoutExpired:
+            backend = "osmesa"
+        os.environ.update(MUJOCO_GL=backend, PYOPENGL_PLATFORM=backend, POSE6DAUG_GL_PROBED_ON=host)
     os.environ.setdefault("PYOPENGL_PLATFORM", backend)
     return backend
 

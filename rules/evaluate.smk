@@ -7,8 +7,8 @@ rule rollout:
         table="results/rollouts/{policy}/{tseed}/{obj}/{rseed}.parquet",
     params:
         rollout=lambda wc: json.dumps(
-            {"width": config["render"]["width"], "height": config["render"]["height"], "fps": config["scene"]["fps"]}
-            | {"scene": config["scene"]["geometry"]}
+            {k: config["render"][k] for k in ("width", "height", "shadows", "reflections")}  # as the episodes saw it
+            | {"fps": config["scene"]["fps"], "scene": config["scene"]["geometry"]}
             | config["evaluation"]["params"],
             sort_keys=True,
         ),

@@ -53,3 +53,29 @@ def test_first_render_in_a_cold_process_is_right(tmp_path, object_dir):
         np.testing.assert_array_equal(child[f"{cam}_seg"], seg)
         np.testing.assert_allclose(child[f"{cam}_depth"], depth, atol=1e-5)
         assert np.abs(child[f"{cam}_rgb"].astype(int) - rgb).mean() < 1.0
+
+
+def test_gl_backend_is_probed_once_per_host(monkeypatch):
+    """A job inherits the workflow's probe on the same host, probes again on another, and keeps a user's choice."""
+    import socket
+
+    calls = []
+
+    def probe(*a, **k):
+        calls.append(a)
+        return subprocess.CompletedProcess(a, 1)  # no EGL
+
+    monkeypatch.setattr(runtime.subprocess, "run", probe)
+    monkeypatch.setenv("PYOPENGL_PLATFORM", os.environ.get("PYOPENGL_PLATFORM", ""))  # restored afterwards
+    monkeypatch.setenv("MUJOCO_GL", "egl")
+    monkeypatch.setenv("POSE6DAUG_GL_PROBED_ON", socket.gethostname())
+    assert runtime.configure_gl() == "egl" and not calls  # this host's answer: no probe
+    monkeypatch.setenv("POSE6DAUG_GL_PROBED_ON", "another-node")
+    assert runtime.configure_gl() == "osmesa" and len(calls) == 1  # inherited from the submit host: probe
+    assert (
+        os.environ["PYOPENGL_PLATFORM"] == "osmesa"
+        and os.environ["POSE6DAUG_GL_PROBED_ON"] == socket.gethostname()
+    )
+    monkeypatch.delenv("POSE6DAUG_GL_PROBED_ON")
+    monkeypatch.setenv("MUJOCO_GL", "egl")
+    assert runtime.configure_gl() == "egl" and len(calls) == 1  # the user's choice

@@ -109,3 +109,33 @@ def test_lerobot_policy_route_trains_through_lerobot_train(workflow_run, tmp_pat
     rec = json.loads((out / "train.json").read_text())
     assert rec["policy"] == "lerobot:act" and rec["dataset"]["repo_id"] == "pose6daug/original"
     assert list((out / "lerobot").rglob("model.safetensors")), "lerobot-train saved no checkpoint"
+
+
+def test_rollout_observes_what_training_saw(workflow_run, arrays):
+    """Put the rollout env in the recorded episode's first state: the policy's images and state through the rollout
+    path equal the dataset's first frame as training loads it (video codec aside).  A camera order, flip, colour
+    order, resize or state layout that differs between the two would break it."""
+    from pose6daug.episode_io import load_episode
+    from pose6daug.render import MultiCameraRenderer
+    from pose6daug.rollout import observe
+    from pose6daug.scene import CAMERAS, SceneParams, make_env
+
+    wd = workflow_run["dir"] / "results"
+    ep = load_episode(wd / "episodes" / "t000")
+    env = make_env(wd / "objects" / ep.meta["object_id"], seed=ep.meta["scene_seed"], horizon=10,
+                   scene=SceneParams.from_config(ep.meta["scene"]), control_freq=ep.meta["fps"])  # fmt: skip
+    env.reset()
+    env.step(np.zeros(env.action_dim))
+    env.sim.set_state_from_flattened(np.asarray(ep.trajectory["sim_state"].iloc[0]))
+    env.sim.forward()
+    H, W = ep.meta["image_size"]
+    cams = ["left", "right", "wrist"]
+    with MultiCameraRenderer(env.sim.model._model, {c: CAMERAS[c] for c in cams}, W, H) as r:
+        imgs, state, _ = observe(env, r, cams, 32)
+    env.close()
+    train_imgs = arrays["images"][0].astype(np.float64)  # (views, 3, 32, 32), decoded from the dataset's videos
+    err = np.abs(imgs[0].numpy() - train_imgs).mean(axis=(1, 2, 3))
+    assert (err < 6).all(), err
+    other = np.abs(imgs[0].numpy()[[1, 2, 0]] - train_imgs).mean(axis=(1, 2, 3))
+    assert (other > 3 * err).all(), (err, other)  # the check tells the views apart
+    np.testing.assert_allclose(state[0].numpy(), arrays["state"][0], atol=1e-6)

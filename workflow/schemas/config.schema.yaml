@@ -369,7 +369,7 @@ properties:
       params:
         type: object
         default: {}
-        description: "Fields of pose6daug.rollout.RolloutParams: n, horizon, replan, width, height, videos, shadows."
+        description: "Fields of pose6daug.rollout.RolloutParams: n, horizon, replan, videos; width, height, shadows and reflections default to section render (what the episodes were rendered with)."
   episodes:
     type: object
     description: Source episodes by id; each names a library object and a scene seed.

@@ -7,7 +7,8 @@
 
 Tables: **Table 1** (failure episodes, by method: policies trained from scratch on original + augmented data,
 success on the rollouts the base policy failed), **Table 2** (hard objects: base vs fine-tuned success and
-recovery per object), **appendix** (all episodes, ID / OOD / average, every policy).
+recovery per object), **appendix** (all episodes, ID / OOD / average, every policy), and **task progress** (share
+of rollouts that grasped, lifted, reached the cabinet, succeeded: where success is rare, how far policies get).
 
     python -m pose6daug.metrics --rollouts results/rollouts --base base --policies '{"base": {...}}' \\
         --hard results/hard/targets.json --out-dir results/report
@@ -69,6 +70,21 @@ def appendix_table(df: pd.DataFrame) -> pd.DataFrame:
     """The appendix table: success on all episodes, ID / OOD / average, per policy (mean, std over seeds)."""
     rates = success_rates(per_object(df))
     out = _mean_std(rates, ["policy"], ["id", "ood", "average"])
+    out.insert(1, "rollouts", df.groupby("policy", sort=False).size().reindex(out["policy"]).to_numpy())
+    return out
+
+
+STAGES = ["grasped", "lifted", "reached_cabinet", "success"]
+
+
+def progress_table(df: pd.DataFrame) -> pd.DataFrame:
+    """Share of rollouts that reached each stage of the task (grasped, lifted, reached the cabinet, success), per
+    policy (mean, std over seeds): where success is rare, this shows how far each policy gets."""
+    missing = [c for c in STAGES if c not in df.columns]
+    if missing:
+        raise ValueError(f"rollout tables lack the task-progress columns {missing} (rerun the rollouts)")
+    rates = df.groupby(["policy", "train_seed"], sort=False)[STAGES].mean().astype(float).reset_index()
+    out = _mean_std(rates, ["policy"], STAGES)
     out.insert(1, "rollouts", df.groupby("policy", sort=False).size().reindex(out["policy"]).to_numpy())
     return out
 
@@ -246,6 +262,7 @@ def main(argv=None) -> int:
     df = load_rollouts(Path(args.rollouts), policies=list(policies))
     out = Path(args.out_dir)
     appendix = appendix_table(df)
+    progress = progress_table(df)
     md = [
         "# Policy success in Counter-to-Cabinet rollouts",
         "",
@@ -287,8 +304,18 @@ def main(argv=None) -> int:
     atomic_write_text(out / "table1_failure_episodes.csv", t1.to_csv(index=False))
     atomic_write_text(out / "table2_hard_objects.csv", t2.to_csv(index=False))
     atomic_write_text(out / "appendix_all_episodes.csv", appendix.to_csv(index=False))
+    atomic_write_text(out / "progress_all_episodes.csv", progress.to_csv(index=False))
     plot_hard(t2, out / "hard_objects.png")
     md += ["## Appendix: all episodes, ID / OOD", "", _md(appendix), ""]
+    md += [
+        "## Task progress: how far rollouts get",
+        "",
+        "Share of all rollouts that ever grasped the object (both finger pads on it), lifted it "
+        "(grasped, 5 cm above its start), brought it inside the cabinet, and succeeded.",
+        "",
+        _md(progress),
+        "",
+    ]
     atomic_write_text(out / "policies.md", "\n".join(md))
     plot_success(appendix, out / "policies_success.png")
     log.info("\n%s", "\n".join(md))

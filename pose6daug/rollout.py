@@ -3,7 +3,8 @@
 The policy is in the loop: every ``replan`` steps it sees the three RGB views (rendered at the dataset's size and
 resized as in training) and the robot state, and predicts an action chunk whose first ``replan`` actions are
 executed.  Success is the scene's RoboCasa rule (the object's bounding box inside the cabinet interior, the
-gripper open and away), checked every step; a rollout stops at success or at the horizon.  Only RGB is rendered
+gripper open and away), checked every step; a rollout stops at success or at the horizon.  Each rollout also records how far it got
+(:class:`TaskProgress`: grasped, lifted, reached the cabinet).  Only RGB is rendered
 (no depth read-back, no segmentation pass), with one renderer for all rollouts of the job.
 
     python -m pose6daug.rollout --policy results/policies/swap/0 --object results/objects/jar_3 --seed 0 \\
@@ -47,6 +48,31 @@ class RolloutParams:
 
 def rollout_seed(seed: int, k: int) -> int:
     return int(np.random.SeedSequence([seed, k, 11]).generate_state(1)[0])
+
+
+class TaskProgress:
+    """How far a rollout got, stage by stage (ever, not only at the end): grasped (robosuite's grasp test), lifted
+    (grasped with the object ``lift_m`` above where it started), in the cabinet; success is the task's own rule.
+    Where success is rare, these tell policies apart and show where they fail."""
+
+    lift_m = 0.05
+
+    def __init__(self, env):
+        self.z0 = float(env.T_world_obj()[2, 3])
+        self.grasped = self.lifted = self.in_cabinet = False
+        self.max_lift_m = 0.0
+
+    def update(self, env) -> None:
+        lift = float(env.T_world_obj()[2, 3]) - self.z0
+        grasped = env.is_grasped()
+        self.max_lift_m = max(self.max_lift_m, lift)
+        self.grasped |= grasped
+        self.lifted |= grasped and lift >= self.lift_m
+        self.in_cabinet |= env.object_in_cabinet()
+
+    def record(self) -> dict:
+        return {"grasped": self.grasped, "lifted": self.lifted, "reached_cabinet": self.in_cabinet,
+                "max_lift_m": self.max_lift_m}  # fmt: skip
 
 
 def observe(env, renderer, cameras, image_size):
@@ -104,6 +130,7 @@ def run_rollouts(policy_dir, object_dir, seed: int, params: RolloutParams, out_p
             t0 = time.process_time()
             env.reseed_placement(rollout_seed(seed, k))
             env.reset()
+            progress = TaskProgress(env)
             frames, success, t, chunk = [], False, 0, []
             while t < params.horizon:
                 if not chunk:
@@ -114,6 +141,7 @@ def run_rollouts(policy_dir, object_dir, seed: int, params: RolloutParams, out_p
                         frames.append(views)
                 env.step(chunk.pop(0))
                 t += 1
+                progress.update(env)
                 if env._check_success():
                     success = True
                     break
@@ -131,6 +159,7 @@ def run_rollouts(policy_dir, object_dir, seed: int, params: RolloutParams, out_p
                     "success": success,
                     "steps": t,
                     "object_in_cabinet": bool(env.object_in_cabinet()),
+                    **progress.record(),
                     "final_object_xyz": T[:3, 3].tolist(),
                     "cpu_seconds": time.process_time() - t0,
                 }

@@ -269,6 +269,10 @@ class CounterToCabinet(ManipulationEnv):
         p_obj = self.T_world_obj()[:3, 3] + np.array([0, 0, self.obj_dims[2] / 2])
         return bool(np.linalg.norm(self.T_world_eef()[:3, 3] - p_obj) > self.scene.gripper_far_m)
 
+    def is_grasped(self) -> bool:
+        """robosuite's grasp test: both finger pads touch the object."""
+        return bool(self._check_grasp(gripper=self.robots[0].gripper["right"], object_geoms=self.obj))
+
     def _check_success(self):
         return (
             self.object_in_cabinet() and self.gripper_opening() > self.scene.gripper_open_m and self.gripper_far()

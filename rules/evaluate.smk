@@ -85,6 +85,9 @@ rule report:
         appendix=report(
             "results/report/appendix_all_episodes.csv", caption="../workflow/report/policies.rst", category="Policies"
         ),
+        progress=report(
+            "results/report/progress_all_episodes.csv", caption="../workflow/report/progress.rst", category="Policies"
+        ),
         plot=report(
             "results/report/policies_success.png", caption="../workflow/report/policies.rst", category="Policies"
         ),

@@ -4,7 +4,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from pose6daug.metrics import appendix_table, success_rates, table1, table2, turnover
+from pose6daug.metrics import appendix_table, progress_table, success_rates, table1, table2, turnover
 from pose6daug.targets import hard_objects, pair_sources
 
 
@@ -114,6 +114,26 @@ def test_tables_mean_and_spread_over_seeds():
     assert s.loc["base", "id_std"] == 0.0 and s.loc["base", "rollouts"] == 32
 
 
+def test_progress_table_counts_each_stage_over_all_rollouts():
+    stages = {  # (grasped, lifted, reached_cabinet, success) per rollout
+        ("p", 0): [(1, 1, 1, 1), (1, 1, 0, 0), (1, 0, 0, 0), (0, 0, 0, 0)],
+        ("p", 1): [(1, 1, 1, 0), (0, 0, 0, 0), (0, 0, 0, 0), (0, 0, 0, 0)],
+    }
+    rows = [{"policy": pol, "train_seed": seed, **dict(zip(["grasped", "lifted", "reached_cabinet", "success"],
+                                                           map(bool, r)))}
+            for (pol, seed), rs in stages.items() for r in rs]  # fmt: skip
+    t = progress_table(pd.DataFrame(rows)).set_index("policy")
+    assert t.loc["p", "rollouts"] == 8
+    assert t.loc["p", "grasped_mean"] == pytest.approx((0.75 + 0.25) / 2)
+    assert t.loc["p", "lifted_mean"] == pytest.approx((0.5 + 0.25) / 2)
+    assert t.loc["p", "reached_cabinet_mean"] == pytest.approx(0.25)
+    assert t.loc["p", "success_mean"] == pytest.approx(0.125) and t.loc["p", "success_std"] == pytest.approx(
+        np.std([0.25, 0.0], ddof=1)
+    )
+    with pytest.raises(ValueError, match="task-progress columns"):
+        progress_table(pd.DataFrame(rows).drop(columns=["lifted"]))
+
+
 @pytest.mark.slow
 def test_workflow_rollouts_and_report(workflow_run):
     wd = workflow_run["dir"] / "results"
@@ -123,6 +143,10 @@ def test_workflow_rollouts_and_report(workflow_run):
     summary = pd.read_csv(wd / "report" / "appendix_all_episodes.csv").set_index("policy")
     assert set(summary.index) == {"base", "swap", "hard_ft"}
     assert summary.loc["base", "id_mean"] == df["success"].mean()
+    progress = pd.read_csv(wd / "report" / "progress_all_episodes.csv").set_index("policy")
+    base = pd.concat(pd.read_parquet(p) for p in (wd / "rollouts" / "base" / "0").glob("*/*.parquet"))
+    assert progress.loc["base", "grasped_mean"] == base["grasped"].mean()
+    assert (base["lifted"] <= base["grasped"]).all() and (base["success"] <= base["reached_cabinet"]).all()
 
 
 @pytest.mark.slow

@@ -68,3 +68,28 @@ def test_placement_is_seeded_and_inside_the_region(object_dir):
 def test_unknown_scene_key_is_named():
     with pytest.raises(ValueError, match="scene: unknown key 'cabinet_colour'"):
         SceneParams.from_config({"cabinet_colour": "red"})
+
+
+def test_task_progress_sees_every_stage_of_the_expert_and_none_of_a_still_robot(object_dir):
+    from pose6daug.rollout import TaskProgress
+
+    env = make_env(object_dir, seed=5)
+    env.reset()
+    expert = ScriptedExpert()
+    expert.reset(env)
+    progress, grasp_steps = TaskProgress(env), 0
+    for _ in range(600):
+        env.step(expert.act(env))
+        progress.update(env)
+        grasp_steps += env.is_grasped()
+        if env._check_success():
+            break
+    rec = progress.record()
+    assert env._check_success() and rec["grasped"] and rec["lifted"] and rec["reached_cabinet"], rec
+    assert rec["max_lift_m"] > 0.05 and grasp_steps > 50  # held through the carry, not a touch
+    env.reset()
+    still = TaskProgress(env)
+    for _ in range(50):
+        env.step(np.zeros(env.action_dim))
+        still.update(env)
+    assert not any(still.record()[k] for k in ("grasped", "lifted", "reached_cabinet")), still.record()

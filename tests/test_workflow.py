@@ -206,6 +206,7 @@ def test_snakemake_report_shows_tables_plots_contact_sheets_and_videos(workflow_
     run_snakemake(workflow_run["dir"], "--report", str(report))
     html = report.read_text()
     for name in ("augmentation_quality.csv", "table1_failure_episodes.csv", "table2_hard_objects.csv",
-                 "appendix_all_episodes.csv", "policies_success.png", "hard_objects.png", "contact_sheet.png",
+                 "appendix_all_episodes.csv", "progress_all_episodes.csv", "policies_success.png", "hard_objects.png",
+                 "contact_sheet.png",
                  "preview.mp4", "object_library.png"):  # fmt: skip
         assert name in html, name

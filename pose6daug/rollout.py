@@ -3,9 +3,9 @@
 The policy is in the loop: every ``replan`` steps it sees the three RGB views (rendered at the dataset's size and
 resized as in training) and the robot state, and predicts an action chunk whose first ``replan`` actions are
 executed.  Success is the scene's RoboCasa rule (the object's bounding box inside the cabinet interior, the
-gripper open and away), checked every step; a rollout stops at success or at the horizon.  Each rollout also records how far it got
-(:class:`TaskProgress`: grasped, lifted, reached the cabinet).  Only RGB is rendered
-(no depth read-back, no segmentation pass), with one renderer for all rollouts of the job.
+gripper open and away), checked every step; a rollout stops at success or at the horizon, and records how far it
+got (:class:`TaskProgress`: grasped, lifted, reached the cabinet).  Only RGB is rendered (no depth read-back, no
+segmentation pass), with one renderer for all rollouts of the job.
 
     python -m pose6daug.rollout --policy results/policies/swap/0 --object results/objects/jar_3 --seed 0 \\
         --params '{"n": 2, "horizon": 400}' --out results/rollouts/swap/0/jar_3/0.parquet

@@ -47,9 +47,9 @@ if "preset" not in config:
 
 onstart:
     # Probe the OpenGL backend once for this machine's jobs (each would otherwise spend ~0.5 s on it); jobs on
-    # other hosts probe for themselves (pose6daug.runtime.configure_gl).
+    # other hosts probe for themselves (pose6daug.core.runtime.configure_gl).
     try:
-        from pose6daug.runtime import configure_gl
+        from pose6daug.core.runtime import configure_gl
 
         configure_gl()
     except ImportError:  # jobs in their own conda environments

@@ -17,9 +17,10 @@ from pathlib import Path
 import numpy as np
 
 import pose6daug
-from pose6daug import runtime
-from pose6daug.config import load_config
+from pose6daug.core import runtime
 from pose6daug.objects.library import build_object, library_specs
+from pose6daug.plan.config import load_config
+from pose6daug.sim import jit
 
 
 def build_library(cfg: dict, root: Path) -> dict[str, Path]:
@@ -34,10 +35,10 @@ def build_library(cfg: dict, root: Path) -> dict[str, Path]:
 
 
 def expert_success(dirs: dict[str, Path], seeds: int) -> dict:
-    from pose6daug.expert import ScriptedExpert
     from pose6daug.objects import load_object
-    from pose6daug.record import attempt_seed, simulate
-    from pose6daug.scene import make_env
+    from pose6daug.sim.episode import attempt_seed, simulate
+    from pose6daug.sim.expert import ScriptedExpert
+    from pose6daug.sim.scene import make_env
 
     per_obj = {}
     for obj_id, d in dirs.items():
@@ -58,7 +59,7 @@ def expert_success(dirs: dict[str, Path], seeds: int) -> dict:
 
 
 def sim_speed(obj_dir: Path, steps: int = 300) -> float:
-    from pose6daug.scene import make_env
+    from pose6daug.sim.scene import make_env
 
     env = make_env(obj_dir, seed=0)
     env.reset()
@@ -70,13 +71,13 @@ def sim_speed(obj_dir: Path, steps: int = 300) -> float:
 
 
 def direct_render_speed(obj_dir: Path, size: int, frames: int = 30, shadows: bool = True) -> float:
-    """Environment steps per second, each followed by 3 cameras of RGB + depth + segmentation (pose6daug.render)."""
-    from pose6daug.render import MultiCameraRenderer
-    from pose6daug.scene import CAMERAS, make_env
+    """Environment steps per second, each followed by 3 cameras of RGB + depth + segmentation (pose6daug.sim.render)."""
+    from pose6daug.sim.render import MultiCameraRenderer
+    from pose6daug.sim.scene import CAMERAS, make_env
 
     env = make_env(obj_dir, seed=0)
     env.reset()
-    runtime.ensure_jit_warm()
+    jit.ensure_jit_warm()
     with MultiCameraRenderer(env.sim.model._model, CAMERAS, size, size, shadows=shadows) as r:
         r.render(env.sim.data._data)
         t = time.perf_counter()
@@ -91,7 +92,7 @@ def robosuite_render_speed(obj_dir: Path, size: int, frames: int = 30) -> float:
     import robosuite
     from robosuite.controllers import load_composite_controller_config
 
-    from pose6daug.scene import CAMERAS
+    from pose6daug.sim.scene import CAMERAS
 
     env = robosuite.make(
         "CounterToCabinet",
@@ -120,7 +121,7 @@ def robosuite_render_speed(obj_dir: Path, size: int, frames: int = 30) -> float:
 
 
 def episode_cost(cfg: dict, dirs: dict[str, Path], n: int) -> list[dict]:
-    from pose6daug.record import record_episode
+    from pose6daug.sim.episode import record_episode
 
     out = []
     for ep_id, ep in list(cfg["episodes"].items())[:n]:

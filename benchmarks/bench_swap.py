@@ -23,11 +23,11 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 def main() -> None:
     import trimesh
 
-    from pose6daug.augment import composite
-    from pose6daug.episode_io import load_episode
-    from pose6daug.mesh_render import MeshRenderer
-    from pose6daug.plates import compute_plates
-    from pose6daug.poses import load_poses
+    from pose6daug.core.contract import load_episode
+    from pose6daug.swap.composite import composite
+    from pose6daug.swap.plates import compute_plates
+    from pose6daug.swap.poses import load_poses
+    from pose6daug.swap.raycast import MeshRenderer
 
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--episode", default="results/episodes/ep000")
@@ -57,7 +57,7 @@ def main() -> None:
     # Ray casting alone (the same rays, no shading) to split the render time.
     import open3d as o3d
 
-    from pose6daug.geometry import inv_T
+    from pose6daug.core.geometry import inv_T
 
     v, u = np.mgrid[0:H, 0:W]
     t_ray = 0.0
@@ -72,7 +72,7 @@ def main() -> None:
     # Writing: compressed frames of all views and the side-by-side preview.
     import tempfile
 
-    from pose6daug.video import write_preview
+    from pose6daug.core.video import write_preview
 
     with tempfile.TemporaryDirectory() as tmp:
         a = time.perf_counter()

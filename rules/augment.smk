@@ -27,7 +27,7 @@ rule augment:
     conda:
         "../envs/sim.yaml"
     shell:
-        "python -m pose6daug.augment --episode {input.ep} --poses {input.poses} --plates {input.plates}"
+        "python -m pose6daug.swap.augment --episode {input.ep} --poses {input.poses} --plates {input.plates}"
         " --target {input.target} --seed {wildcards.seed}"
         " --params {params.swap:q} --out {output.aug} > {log} 2>&1"
 
@@ -57,6 +57,6 @@ rule augment_batch:
     conda:
         "../envs/sim.yaml"
     shell:
-        "python -m pose6daug.augment --episode {input.ep} --poses {input.poses} --plates {input.plates}"
+        "python -m pose6daug.swap.augment --episode {input.ep} --poses {input.poses} --plates {input.plates}"
         " --jobs {params.jobs:q} --objects results/objects --out-root results/augmented/{wildcards.ep}"
         " --manifest {output.manifest} --params {params.swap:q} > {log} 2>&1"

@@ -21,7 +21,7 @@ rule mimicgen:
     conda:
         "../envs/sim.yaml"
     shell:
-        "python -m pose6daug.mimicgen --episode {input.ep} --poses {input.poses} --target {input.target}"
+        "python -m pose6daug.baselines.mimicgen --episode {input.ep} --poses {input.poses} --target {input.target}"
         " --attempt {wildcards.attempt} --params {params.mimicgen:q} --out {output.out} > {log} 2>&1"
 
 
@@ -48,6 +48,6 @@ rule edit2d:
     conda:
         "../envs/sim.yaml"
     shell:
-        "python -m pose6daug.edit2d --episode {input.ep} --poses {input.poses} --plates {input.plates}"
+        "python -m pose6daug.baselines.edit2d --episode {input.ep} --poses {input.poses} --plates {input.plates}"
         " --target {input.target} --seed {wildcards.seed}"
         " --params {params.swap:q} --out {output.out} > {log} 2>&1"

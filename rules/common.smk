@@ -7,7 +7,7 @@ from pathlib import Path
 
 import yaml
 
-from pose6daug.config import ConfigError, validate_config
+from pose6daug.plan.config import ConfigError, validate_config
 from pose6daug.objects.library import library_specs
 
 # --config preset=test|paper replaces config.yaml by workflow/presets/<preset>.yaml (the default is config.yaml);

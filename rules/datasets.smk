@@ -19,5 +19,5 @@ rule dataset:
     conda:
         "../envs/sim.yaml"
     shell:
-        "python -m pose6daug.dataset --name {wildcards.name} --repo-id pose6daug/{wildcards.name}"
+        "python -m pose6daug.learn.dataset --name {wildcards.name} --repo-id pose6daug/{wildcards.name}"
         " --out {output.dataset} --episodes {params.entries} --methods {params.methods:q} > {log} 2>&1"

@@ -18,4 +18,4 @@ rule episode:
     conda:
         "../envs/sim.yaml"
     shell:
-        "python -m pose6daug.record --spec {params.spec:q} --object-dir {input.obj} --out {output.ep} > {log} 2>&1"
+        "python -m pose6daug.sim.episode --spec {params.spec:q} --object-dir {input.obj} --out {output.ep} > {log} 2>&1"

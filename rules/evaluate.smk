@@ -23,7 +23,7 @@ rule rollout:
     conda:
         "../envs/sim.yaml"
     shell:
-        "python -m pose6daug.rollout --policy {input.policy} --object {input.obj} --seed {wildcards.rseed}"
+        "python -m pose6daug.learn.rollout --policy {input.policy} --object {input.obj} --seed {wildcards.rseed}"
         " --params {params.rollout:q} --out {output.table} > {log} 2>&1"
 
 
@@ -62,7 +62,7 @@ checkpoint hard_objects:
     conda:
         "../envs/sim.yaml"
     shell:
-        "python -m pose6daug.targets --rollouts {params.rollouts} --pool {params.pool:q} --threshold {params.threshold}"
+        "python -m pose6daug.report.hard_objects --rollouts {params.rollouts} --pool {params.pool:q} --threshold {params.threshold}"
         " --include-unseen {params.unseen} --seen {params.seen:q} --categories {params.categories:q}"
         " --episodes {params.episodes:q} --pairing {params.pairing} --per-object {params.per_object}"
         " --out {output.targets} > {log} 2>&1"
@@ -108,5 +108,5 @@ rule report:
     conda:
         "../envs/sim.yaml"
     shell:
-        "python -m pose6daug.metrics --rollouts results/rollouts --base {params.base} --policies {params.policies:q}"
+        "python -m pose6daug.report --rollouts results/rollouts --base {params.base} --policies {params.policies:q}"
         " {params.hard} --hard-threshold {params.threshold} --out-dir results/report > {log} 2>&1"

@@ -19,5 +19,5 @@ rule plates:
     conda:
         "../envs/sim.yaml"
     shell:
-        "python -m pose6daug.plates --episode {input.ep} --out {output.plates}"
+        "python -m pose6daug.swap.plates --episode {input.ep} --out {output.plates}"
         " --dilate-px {params.dilate_px} --reprojection-frames {params.reprojection_frames} > {log} 2>&1"

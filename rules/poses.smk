@@ -18,5 +18,5 @@ rule poses:
     conda:
         "../envs/sim.yaml"
     shell:
-        "python -m pose6daug.poses --episode {input.ep} --object-dir {input.source} --out {output.poses}"
+        "python -m pose6daug.swap.poses --episode {input.ep} --object-dir {input.source} --out {output.poses}"
         " > {log} 2>&1"

@@ -23,6 +23,6 @@ rule train:
     conda:
         "../envs/sim.yaml"
     shell:
-        "python -m pose6daug.train --dataset {input.dataset} --repo-id {params.repo_id} --policy {params.kind}"
+        "python -m pose6daug.learn.train --dataset {input.dataset} --repo-id {params.repo_id} --policy {params.kind}"
         " --params {params.params:q} --seed {wildcards.tseed} {params.init} --threads {threads}"
         " --out {output.policy} > {log} 2>&1"

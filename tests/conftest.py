@@ -51,7 +51,7 @@ def workflow_run(tmp_path_factory):
 def object_dir(tmp_path_factory):
     """One library entry (a procedural box) built into a temporary folder."""
     from pose6daug.objects.library import build_object, library_specs
-    from pose6daug.config import validate_config
+    from pose6daug.plan.config import validate_config
 
     cfg = validate_config({"objects": TEST_CONFIG["objects"]})
     spec = library_specs(cfg["objects"])["box_0"]
@@ -63,9 +63,9 @@ def object_dir(tmp_path_factory):
 @pytest.fixture(scope="session")
 def expert_rollout(object_dir):
     """A full scripted-expert rollout (no rendering): the environment and its per-frame table."""
-    from pose6daug.expert import ScriptedExpert
-    from pose6daug.record import simulate
-    from pose6daug.scene import make_env
+    from pose6daug.sim.episode import simulate
+    from pose6daug.sim.expert import ScriptedExpert
+    from pose6daug.sim.scene import make_env
 
     env = make_env(object_dir, seed=5)
     env.reset()
@@ -79,8 +79,9 @@ def expert_rollout(object_dir):
 @pytest.fixture(scope="session")
 def identity_swap(workflow_run, tmp_path_factory):
     """The test episode swapped with its own object, unperturbed: (result, augmented, source, results dir)."""
-    from pose6daug.augment import SwapParams, augment_episode
-    from pose6daug.episode_io import load_episode
+    from pose6daug.core.contract import load_episode
+    from pose6daug.core.settings import SwapParams
+    from pose6daug.swap.augment import augment_episode
 
     wd = workflow_run["dir"] / "results"
     out = tmp_path_factory.mktemp("identity") / "aug"

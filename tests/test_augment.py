@@ -5,11 +5,13 @@ import numpy as np
 import pytest
 import trimesh
 
-from pose6daug.augment import GraspGeometry, SwapParams, augment_episode, perturbation_rng, plan_swap
-from pose6daug.episode_io import load_episode
-from pose6daug.geometry import inv_T
-from pose6daug.poses import load_poses
-from pose6daug.render import LABEL_OBJECT
+from pose6daug.core.contract import LABEL_OBJECT, load_episode
+from pose6daug.core.geometry import inv_T
+from pose6daug.core.settings import SwapParams
+from pose6daug.swap.augment import augment_episode
+from pose6daug.swap.grasp import GraspGeometry, plan_swap
+from pose6daug.swap.perturb import perturbation_rng
+from pose6daug.swap.poses import load_poses
 
 
 def _grasp(width=0.05, tip_z=0.08):
@@ -110,7 +112,7 @@ def test_swap_follows_the_gripper_rigidly_and_is_deterministic(workflow_run, tmp
 def test_schema_defaults_and_swap_params_agree():
     from dataclasses import asdict
 
-    from pose6daug.config import validate_config
+    from pose6daug.plan.config import validate_config
 
     schema = {k: v for k, v in validate_config({})["swap"].items() if k not in ("targets", "seeds", "per_job")}
     params = {k: list(v) if isinstance(v, tuple) else v for k, v in asdict(SwapParams()).items()}
@@ -123,8 +125,8 @@ def test_augmented_target_matches_the_simulator_rendering_it_there(workflow_run,
     render: the augmented episode's target mask must match MuJoCo's, occlusions by the robot included."""
     from scipy.spatial.transform import Rotation
 
-    from pose6daug.record import render_states
-    from pose6daug.scene import CAMERAS, make_env
+    from pose6daug.sim.episode import render_states
+    from pose6daug.sim.scene import CAMERAS, make_env
 
     wd = workflow_run["dir"] / "results"
     made = wd / "augmented" / "t000" / "rs_can" / "0"
@@ -232,9 +234,10 @@ def test_keep_going_finishes_the_other_swaps(workflow_run, tmp_path):
 
 
 def test_penetration_measures_fingers_inside_a_too_wide_target(expert_rollout, object_dir):
-    from pose6daug.augment import pad_points, penetration_depths
     from pose6daug.objects import load_object
-    from pose6daug.poses import grasp_interval
+    from pose6daug.sim.gripper import pad_points
+    from pose6daug.swap.grasp import penetration_depths
+    from pose6daug.swap.poses import grasp_interval
 
     env, traj = expert_rollout
     onset, release = grasp_interval(traj["gripper_closed"].to_numpy(), traj["gripper_opening_m"].to_numpy())

@@ -13,8 +13,9 @@ import pandas as pd
 import pytest
 import yaml
 
-from pose6daug.augment import SwapParams, augment_episode
-from pose6daug.config import ConfigError, validate_config
+from pose6daug.core.settings import SwapParams
+from pose6daug.plan.config import ConfigError, validate_config
+from pose6daug.swap.augment import augment_episode
 from tests.conftest import TEST_CONFIG, run_snakemake
 
 pytestmark = pytest.mark.slow
@@ -251,7 +252,7 @@ def test_config_yaml_syntax_error_names_the_file(tmp_path):
 
 
 def test_existing_dataset_folder_is_refused_and_kept(workflow_run, tmp_path):
-    from pose6daug.dataset import build_dataset
+    from pose6daug.learn.dataset import build_dataset
 
     out = tmp_path / "mine"
     out.mkdir()
@@ -262,7 +263,7 @@ def test_existing_dataset_folder_is_refused_and_kept(workflow_run, tmp_path):
 
 
 def test_not_a_batch_manifest_is_refused(tmp_path):
-    from pose6daug.dataset import expand_manifests
+    from pose6daug.learn.dataset import expand_manifests
 
     (tmp_path / "batch_0.json").write_text('{"rows": []}')
     with pytest.raises(ValueError, match=r"batch_0\.json: not a batch manifest"):
@@ -277,8 +278,8 @@ class _Evil:
 def test_checkpoints_never_unpickle_code_and_other_configs_are_refused(workflow_run, tmp_path):
     import torch
 
-    from pose6daug.policy import load_checkpoint
-    from pose6daug.train import train_groot_style
+    from pose6daug.learn.modeling_groot import load_checkpoint
+    from pose6daug.learn.train import train_groot_style
 
     torch.save({"state_dict": {}, "config": {}, "stats": _Evil()}, tmp_path / "evil.pt")
     with pytest.raises(ValueError, match=r"evil\.pt: not a loadable checkpoint \(UnpicklingError"):

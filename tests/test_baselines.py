@@ -5,11 +5,11 @@ import json
 import numpy as np
 import pytest
 
-from pose6daug.episode_io import load_episode
-from pose6daug.geometry import inv_T, rot_z
-from pose6daug.mimicgen import MimicGenParams, execute, generate_plan, subtask_bounds, transform_poses
-from pose6daug.poses import load_poses
-from pose6daug.render import LABEL_OBJECT, LABEL_ROBOT
+from pose6daug.baselines.mimicgen import execute, generate_plan, subtask_bounds, transform_poses
+from pose6daug.core.contract import LABEL_OBJECT, LABEL_ROBOT, load_episode
+from pose6daug.core.geometry import inv_T, rot_z
+from pose6daug.core.settings import MimicGenParams
+from pose6daug.swap.poses import load_poses
 
 
 def _shifted(T, d):
@@ -61,7 +61,7 @@ def test_plan_shifts_the_grasp_segment_with_the_object_and_keeps_the_place_segme
 
 
 def _run(wd, ep, T_obj, onset, T_new, params):
-    from pose6daug.scene import make_env
+    from pose6daug.sim.scene import make_env
 
     env = make_env(wd / "objects" / ep.meta["object_id"], seed=0, horizon=10**6)
     env.reset()
@@ -77,7 +77,7 @@ def _run(wd, ep, T_obj, onset, T_new, params):
 def test_identity_mimicgen_reproduces_the_successful_source_episode(source, tmp_path):
     """Target = source object, no perturbation, no noise: the transform is the identity; the attempt succeeds along
     the source's path and is written as a full simulator-rendered episode."""
-    from pose6daug.mimicgen import run_attempt
+    from pose6daug.baselines.mimicgen import run_attempt
 
     wd, ep, T_obj, onset = source
     params = MimicGenParams(action_noise=0.0, rotation_deg=0.0, shift_m=0.0, flip_prob=0.0)

@@ -1,6 +1,6 @@
 import pytest
 
-from pose6daug.config import ConfigError, load_config, validate_config
+from pose6daug.plan.config import ConfigError, load_config, validate_config
 from tests.conftest import REPO
 
 

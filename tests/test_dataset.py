@@ -9,8 +9,8 @@ import sys
 import numpy as np
 import pytest
 
-from pose6daug.dataset import build_dataset, episode_state
-from pose6daug.episode_io import load_episode
+from pose6daug.core.contract import load_episode
+from pose6daug.learn.dataset import build_dataset, episode_state
 
 pytestmark = pytest.mark.slow
 

@@ -71,9 +71,9 @@ def finished_outputs(log_text: str) -> set[str]:
 
 def check_outputs_valid(results: Path) -> int:
     """Load every output that exists with the loader its consumers use; returns how many were checked."""
-    from pose6daug.episode_io import load_episode
+    from pose6daug.core.contract import load_episode
+    from pose6daug.learn.modeling_groot import load_checkpoint
     from pose6daug.objects import load_object
-    from pose6daug.policy import load_checkpoint
 
     n = 0
     for d in sorted((results / "objects").glob("[!.]*/")):
@@ -116,7 +116,7 @@ def test_kill_9_a_job_then_the_scheduler_and_rerun(workflow_run, tmp_path):
 
     # 1. kill -9 the base policy's training job while it runs: Snakemake stops with an error, nothing half-written
     proc = _start(wd, tmp_path / "run1.log")
-    pid = _wait(lambda: _session_procs(proc.pid, "pose6daug.train"), proc, 900, "the training job")[0]
+    pid = _wait(lambda: _session_procs(proc.pid, "pose6daug.learn.train"), proc, 900, "the training job")[0]
     os.kill(pid, signal.SIGKILL)
     assert proc.wait(timeout=600) != 0
     assert not (results / "policies" / "base" / "0").exists()
@@ -148,7 +148,7 @@ def test_kill_9_a_job_then_the_scheduler_and_rerun(workflow_run, tmp_path):
                 np.testing.assert_array_equal(a[key], b[key], err_msg=f"{rel}:{key}")
     for rel in ("datasets/swap/data/chunk-000/file-000.parquet",):
         pd.testing.assert_frame_equal(pd.read_parquet(ref / rel), pd.read_parquet(results / rel))
-    from pose6daug.policy import load_checkpoint
+    from pose6daug.learn.modeling_groot import load_checkpoint
 
     for pol in ("base", "swap", "hard_ft"):
         _, a = load_checkpoint(ref / "policies" / pol / "0" / "checkpoint.pt")

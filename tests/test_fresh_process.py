@@ -8,15 +8,16 @@ import sys
 
 import numpy as np
 
-from pose6daug import runtime
-from pose6daug.render import MultiCameraRenderer
-from pose6daug.scene import CAMERAS, make_env
+from pose6daug.core import runtime
+from pose6daug.sim import jit
+from pose6daug.sim.render import MultiCameraRenderer
+from pose6daug.sim.scene import CAMERAS, make_env
 
 CHILD = r"""
 import json, sys, numpy as np
 import pose6daug
-from pose6daug.render import MultiCameraRenderer
-from pose6daug.scene import CAMERAS, make_env
+from pose6daug.sim.render import MultiCameraRenderer
+from pose6daug.sim.scene import CAMERAS, make_env
 env = make_env(sys.argv[1], seed=11)
 env.reset()
 r = MultiCameraRenderer(env.sim.model._model, CAMERAS, 64, 64)   # before any env.step in this process
@@ -43,7 +44,7 @@ def test_first_render_in_a_cold_process_is_right(tmp_path, object_dir):
     # Reference: this process, whose numba functions are compiled and which has stepped before rendering.
     env = make_env(object_dir, seed=11)
     env.reset()
-    runtime.ensure_jit_warm()
+    jit.ensure_jit_warm()
     env.step(np.zeros(env.action_dim))
     with MultiCameraRenderer(env.sim.model._model, CAMERAS, 64, 64) as r:
         ref = r.render(env.sim.data._data)

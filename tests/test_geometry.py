@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from pose6daug.geometry import (
+from pose6daug.core.geometry import (
     T_cam_world_from_mujoco,
     T_from_pos_quat_wxyz,
     intrinsics_from_fovy,

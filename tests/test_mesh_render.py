@@ -2,8 +2,8 @@ import numpy as np
 import pytest
 import trimesh
 
-from pose6daug.geometry import make_T
-from pose6daug.mesh_render import Lighting, MeshRenderer
+from pose6daug.core.geometry import make_T
+from pose6daug.swap.raycast import Lighting, MeshRenderer
 
 
 def test_box_depth_and_silhouette_from_a_known_camera():

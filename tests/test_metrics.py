@@ -4,8 +4,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from pose6daug.metrics import appendix_table, progress_table, success_rates, table1, table2, turnover
-from pose6daug.targets import hard_objects, pair_sources
+from pose6daug.report.hard_objects import hard_objects, pair_sources
+from pose6daug.report.tables import appendix_table, progress_table, success_rates, table1, table2, turnover
 
 
 def _outcomes(policy, seed, rates):

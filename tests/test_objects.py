@@ -2,9 +2,9 @@ import numpy as np
 import pytest
 import trimesh
 
-from pose6daug.config import validate_config
 from pose6daug.objects import procedural
 from pose6daug.objects.library import build_object, canonicalise, library_specs, load_object
+from pose6daug.plan.config import validate_config
 
 PANDA_MAX_OPENING_M = 0.08
 

@@ -3,9 +3,8 @@
 import numpy as np
 import pytest
 
-from pose6daug.episode_io import load_episode
-from pose6daug.plates import INPAINT, KEPT, REPROJECTION, TEMPORAL, nearest_clean_frame, splat
-from pose6daug.render import LABEL_OBJECT
+from pose6daug.core.contract import LABEL_OBJECT, load_episode
+from pose6daug.swap.plates import INPAINT, KEPT, REPROJECTION, TEMPORAL, nearest_clean_frame, splat
 
 pytestmark = pytest.mark.slow
 
@@ -27,8 +26,8 @@ def test_splat_keeps_the_nearest_point():
 
 
 def _render_without_object(wd, ep, frames_idx):
-    from pose6daug.record import render_states
-    from pose6daug.scene import CAMERAS, make_env
+    from pose6daug.sim.episode import render_states
+    from pose6daug.sim.scene import CAMERAS, make_env
 
     env = make_env(wd / "results" / "objects" / ep.meta["object_id"], seed=0)
     env.reset()

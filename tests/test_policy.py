@@ -6,7 +6,14 @@ import numpy as np
 import pytest
 import torch
 
-from pose6daug.policy import PolicyConfig, action_chunks, load_arrays, load_checkpoint, random_shift, train
+from pose6daug.learn.modeling_groot import (
+    PolicyConfig,
+    action_chunks,
+    load_arrays,
+    load_checkpoint,
+    random_shift,
+    train,
+)
 
 pytestmark = pytest.mark.slow
 
@@ -74,7 +81,7 @@ def test_training_is_deterministic(arrays):
 
 
 def test_workflow_checkpoints_record_config_dataset_and_init(workflow_run, tmp_path):
-    from pose6daug.train import train_groot_style
+    from pose6daug.learn.train import train_groot_style
 
     pol = workflow_run["dir"] / "results" / "policies"
     model, ckpt = load_checkpoint(pol / "base" / "0" / "checkpoint.pt")  # weights_only=True inside
@@ -95,7 +102,7 @@ def test_workflow_checkpoints_record_config_dataset_and_init(workflow_run, tmp_p
 
 def test_lerobot_policy_route_trains_through_lerobot_train(workflow_run, tmp_path):
     """``policy: lerobot:<type>``: one of lerobot's own policies trained through its entry point, offline."""
-    from pose6daug.train import main
+    from pose6daug.learn.train import main
 
     root = workflow_run["dir"] / "results" / "datasets" / "original"
     params = {
@@ -115,15 +122,16 @@ def test_rollout_observes_what_training_saw(workflow_run, arrays):
     """Put the rollout env in the recorded episode's first state: the policy's images and state through the rollout
     path equal the dataset's first frame as training loads it (video codec aside).  A camera order, flip, colour
     order, resize or state layout that differs between the two would break it."""
-    from pose6daug.episode_io import load_episode
-    from pose6daug.render import MultiCameraRenderer
-    from pose6daug.rollout import observe
-    from pose6daug.scene import CAMERAS, SceneParams, make_env
+    from pose6daug.core.contract import load_episode
+    from pose6daug.core.settings import SceneParams
+    from pose6daug.learn.rollout import observe
+    from pose6daug.sim.render import MultiCameraRenderer
+    from pose6daug.sim.scene import CAMERAS, make_env
 
     wd = workflow_run["dir"] / "results"
     ep = load_episode(wd / "episodes" / "t000")
     env = make_env(wd / "objects" / ep.meta["object_id"], seed=ep.meta["scene_seed"], horizon=10,
-                   scene=SceneParams.from_config(ep.meta["scene"]), control_freq=ep.meta["fps"])  # fmt: skip
+                   scene=SceneParams.from_dict(ep.meta["scene"]), control_freq=ep.meta["fps"])  # fmt: skip
     env.reset()
     env.step(np.zeros(env.action_dim))
     env.sim.set_state_from_flattened(np.asarray(ep.trajectory["sim_state"].iloc[0]))

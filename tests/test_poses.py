@@ -4,9 +4,9 @@ import numpy as np
 import pytest
 import trimesh
 
-from pose6daug.episode_io import load_episode
-from pose6daug.geometry import inv_T, make_T, rot_z
-from pose6daug.poses import grasp_interval, kinematic_trajectory, load_poses, seat_on_support
+from pose6daug.core.contract import load_episode
+from pose6daug.core.geometry import inv_T, make_T, rot_z
+from pose6daug.swap.poses import grasp_interval, kinematic_trajectory, load_poses, seat_on_support
 
 
 def test_grasp_interval_waits_for_the_fingers_to_stop():

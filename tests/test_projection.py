@@ -1,16 +1,16 @@
 """The camera convention, proved against the simulator: the canonical mesh, posed with ``T_world_obj`` and ray-cast
-(pose6daug.mesh_render) with ``K`` and ``T_cam_world``, must cover the simulator's object mask, and its depth must
+(pose6daug.swap.raycast) with ``K`` and ``T_cam_world``, must cover the simulator's object mask, and its depth must
 match."""
 
 import numpy as np
 import pytest
 
-from pose6daug import runtime
-from pose6daug.mesh_render import MeshRenderer
+from pose6daug.core.contract import LABEL_OBJECT
 from pose6daug.objects import load_object
-from pose6daug.record import render_states
-from pose6daug.render import LABEL_OBJECT
-from pose6daug.scene import CAMERAS
+from pose6daug.sim import jit
+from pose6daug.sim.episode import render_states
+from pose6daug.sim.scene import CAMERAS
+from pose6daug.swap.raycast import MeshRenderer
 
 SIZE = 128
 
@@ -18,7 +18,7 @@ SIZE = 128
 @pytest.fixture(scope="module")
 def rendered(expert_rollout, object_dir):
     env, traj = expert_rollout
-    runtime.mark_jit_warm()
+    jit.mark_jit_warm()
     phases = traj["phase"].to_numpy()
     picks = {
         "start": 0,

@@ -7,9 +7,12 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from pose6daug.episode_io import load_episode
-from pose6daug.geometry import project_points
-from pose6daug.quality import QualityParams, cross_view_errors, evaluate, psnr, write_report
+from pose6daug.core.contract import load_episode
+from pose6daug.core.geometry import project_points
+from pose6daug.core.settings import QualityParams
+from pose6daug.quality.evaluate import evaluate
+from pose6daug.quality.measures import cross_view_errors, psnr
+from pose6daug.quality.report import write_report
 
 pytestmark = pytest.mark.slow
 

@@ -8,8 +8,9 @@ import numpy as np
 import pytest
 import yaml
 
-from pose6daug.augment import SwapParams, augment_batch
-from pose6daug.episode_io import load_episode
+from pose6daug.core.contract import load_episode
+from pose6daug.core.settings import SwapParams
+from pose6daug.swap.augment import augment_batch
 from tests.conftest import TEST_CONFIG, run_snakemake
 
 pytestmark = pytest.mark.slow

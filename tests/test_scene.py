@@ -2,9 +2,10 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from pose6daug.expert import ScriptedExpert
-from pose6daug.record import simulate
-from pose6daug.scene import SceneParams, make_env
+from pose6daug.core.settings import SceneParams
+from pose6daug.sim.episode import simulate
+from pose6daug.sim.expert import ScriptedExpert
+from pose6daug.sim.scene import make_env
 
 
 def _put_object(env, xyz, yaw=0.0):
@@ -67,11 +68,11 @@ def test_placement_is_seeded_and_inside_the_region(object_dir):
 
 def test_unknown_scene_key_is_named():
     with pytest.raises(ValueError, match="scene: unknown key 'cabinet_colour'"):
-        SceneParams.from_config({"cabinet_colour": "red"})
+        SceneParams.from_dict({"cabinet_colour": "red"})
 
 
 def test_task_progress_sees_every_stage_of_the_expert_and_none_of_a_still_robot(object_dir):
-    from pose6daug.rollout import TaskProgress
+    from pose6daug.learn.rollout import TaskProgress
 
     env = make_env(object_dir, seed=5)
     env.reset()

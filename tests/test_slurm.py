@@ -166,7 +166,7 @@ def test_test_preset_through_slurm_equals_the_local_run(workflow_run, local_slur
         with np.load(ref / rel) as a, np.load(got / rel) as b:
             for key in a.files:
                 np.testing.assert_array_equal(a[key], b[key], err_msg=f"{rel}:{key}")
-    from pose6daug.policy import load_checkpoint
+    from pose6daug.learn.modeling_groot import load_checkpoint
 
     for pol in ("base", "hard_ft"):
         _, a = load_checkpoint(ref / "policies" / pol / "0" / "checkpoint.pt")

@@ -7,8 +7,7 @@ import numpy as np
 import pytest
 import yaml
 
-from pose6daug.episode_io import load_episode
-from pose6daug.render import LABEL_OBJECT, LABEL_ROBOT
+from pose6daug.core.contract import LABEL_OBJECT, LABEL_ROBOT, load_episode
 from tests.conftest import TEST_CONFIG, run_snakemake
 
 pytestmark = pytest.mark.slow
@@ -113,8 +112,9 @@ def test_episode_folder_follows_the_contract(workflow_run):
 
 
 def test_replaying_recorded_states_reproduces_the_frames(workflow_run):
-    from pose6daug.record import render_states
-    from pose6daug.scene import CAMERAS, SceneParams, make_env
+    from pose6daug.core.settings import SceneParams
+    from pose6daug.sim.episode import render_states
+    from pose6daug.sim.scene import CAMERAS, make_env
 
     wd = workflow_run["dir"]
     ep = load_episode(wd / "results" / "episodes" / "t000")
@@ -148,9 +148,8 @@ def test_unsafe_target_is_refused(workflow_run):
 def test_default_config_dry_run_lists_the_default_jobs(tmp_path):
     import shutil
 
+    from pose6daug.plan.config import validate_config
     from tests.conftest import REPO
-
-    from pose6daug.config import validate_config
 
     shutil.copy(REPO / "config.yaml", tmp_path / "config.yaml")
     out = run_snakemake(tmp_path, "-n")

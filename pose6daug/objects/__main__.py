@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from pose6daug.io_utils import write_json
+from pose6daug.core.io_utils import write_json
 from pose6daug.objects.library import build_object, load_object
 
 log = logging.getLogger("pose6daug.objects")

@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from pose6daug.io_utils import atomic_dir, read_json, write_json
+from pose6daug.core.io_utils import atomic_dir, read_json, write_json
 from pose6daug.objects import procedural
 from pose6daug.objects.meshes import TexturedMesh
 
@@ -74,9 +74,9 @@ def library_specs(objects_cfg: dict) -> dict[str, dict]:
 
 
 def _robosuite_mesh(asset: str) -> tuple[TexturedMesh, np.ndarray, dict]:
+    import robosuite
     import trimesh
     from PIL import Image
-    import robosuite
 
     a = ROBOSUITE_ASSETS[asset]
     root = Path(robosuite.__file__).parent / "models" / "assets"
@@ -193,6 +193,7 @@ def build_object(spec: dict, out_dir: str | os.PathLike) -> dict:
     """Generate one library entry into ``out_dir`` (atomically); returns its ``info.json`` content."""
     from PIL import Image
 
+    # lazy: mujoco, which the Snakefile (library_specs) must not import
     from pose6daug.objects.physics_check import drop_test_and_thumbnail
 
     if not ID_PATTERN.match(spec["id"]):

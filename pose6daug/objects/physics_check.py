@@ -6,7 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
-from pose6daug import runtime
+from pose6daug.core import runtime
 
 
 def load_xml_object(mjcf: Path, name: str):

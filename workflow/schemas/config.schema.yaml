@@ -95,7 +95,7 @@ properties:
       geometry:
         type: object
         description: >-
-          Overrides of pose6daug.scene.SceneParams (placement region, cabinet, success thresholds, cameras);
+          Overrides of pose6daug.sim.scene.SceneParams (placement region, cabinet, success thresholds, cameras);
           unknown keys fail when an episode is recorded.
         default: {}
   render:
@@ -319,13 +319,13 @@ properties:
         pattern: "^(groot_style|lerobot:[a-z0-9_]+)$"
         default: groot_style
         description: >-
-          groot_style (pose6daug.policy, CPU) or lerobot:<type> (lerobot's own policy through lerobot-train;
+          groot_style (pose6daug.learn.modeling_groot, CPU) or lerobot:<type> (lerobot's own policy through lerobot-train;
           lerobot:groot is GR00T N1.5, which needs a GPU and its weights).
       params:
         type: object
         default: {}
         description: >-
-          For groot_style: fields of pose6daug.policy.PolicyConfig (image_size, d_model, n_layers, chunk, steps,
+          For groot_style: fields of pose6daug.learn.modeling_groot.PolicyConfig (image_size, d_model, n_layers, chunk, steps,
           batch_size, lr, ...). For lerobot:<type>: lerobot-train options without the leading dashes.
       seeds:
         type: array
@@ -369,7 +369,7 @@ properties:
       params:
         type: object
         default: {}
-        description: "Fields of pose6daug.rollout.RolloutParams: n, horizon, replan, videos; width, height, shadows and reflections default to section render (what the episodes were rendered with)."
+        description: "Fields of pose6daug.learn.rollout.RolloutParams: n, horizon, replan, videos; width, height, shadows and reflections default to section render (what the episodes were rendered with)."
   episodes:
     type: object
     description: Source episodes by id; each names a library object and a scene seed.

@@ -12,7 +12,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from pose6daug.geometry import rot_z
+from pose6daug.core.geometry import rot_z
+from pose6daug.sim.gripper import closing_axis_eef
 
 # Top-down hand orientation: approach axis (eef z) pointing down.
 R_TOP = np.array([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])
@@ -37,16 +38,6 @@ class ExpertParams:
     grasp_min_height_m: float = 0.018  # ... but fingertips clear the counter
     clearance_m: float = 0.04  # object bottom above the cabinet floor while carrying
     insert_depth_m: float = 0.10  # object centre behind the cabinet's opening
-
-
-def closing_axis_eef(env) -> np.ndarray:
-    """Finger-closing direction in the eef-site frame (from the finger bodies)."""
-    d = env.sim.data
-    m = env.sim.model
-    left = d.body_xpos[m.body_name2id("gripper0_right_leftfinger")]
-    right = d.body_xpos[m.body_name2id("gripper0_right_rightfinger")]
-    a = env.T_world_eef()[:3, :3].T @ (left - right)
-    return a / np.linalg.norm(a)
 
 
 Q7_SAFE = 2.6  # |joint 7| kept below this (limit 2.9 rad)

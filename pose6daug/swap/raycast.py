@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from pose6daug.geometry import inv_T
+from pose6daug.core.geometry import inv_T
 
 
 @dataclass

@@ -12,11 +12,10 @@ from pathlib import Path
 import jsonschema
 import yaml
 
-SCHEMA_PATH = Path(__file__).resolve().parent.parent / "workflow" / "schemas" / "config.schema.yaml"
+from pose6daug.core.settings import ConfigError
+from pose6daug.objects.library import library_specs
 
-
-class ConfigError(ValueError):
-    pass
+SCHEMA_PATH = Path(__file__).resolve().parents[2] / "workflow" / "schemas" / "config.schema.yaml"
 
 
 def _with_defaults(validator_class):
@@ -30,14 +29,6 @@ def _with_defaults(validator_class):
         yield from validate_properties(validator, properties, instance, schema)
 
     return jsonschema.validators.extend(validator_class, {"properties": set_defaults})
-
-
-def settings_from_dict(cls, d: dict, section: str):
-    """A settings dataclass from a config mapping; unknown keys fail, naming the section."""
-    unknown = set(d) - set(cls.__dataclass_fields__)
-    if unknown:
-        raise ValueError(f"{section}: unknown keys {sorted(unknown)}")
-    return cls(**d)
 
 
 def load_schema(path: str | Path = SCHEMA_PATH) -> dict:
@@ -60,7 +51,6 @@ def validate_config(config: dict, source: str = "config", schema: dict | None = 
 
 
 def _check_references(config: dict, source: str) -> None:
-    from pose6daug.objects.library import library_specs
 
     try:
         known = library_specs(config["objects"])

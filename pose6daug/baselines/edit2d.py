@@ -14,7 +14,7 @@ output is the plate's.
 
 A real model plugs in as another :class:`PerViewEditor`.
 
-    python -m pose6daug.edit2d --episode results/episodes/ep000 --poses results/poses/ep000 \
+    python -m pose6daug.baselines.edit2d --episode results/episodes/ep000 --poses results/poses/ep000 \
         --plates results/plates/ep000 --target results/objects/jar_3 --seed 0 --params '{...}' \
         --out results/baselines/edit2d/ep000/jar_3/0
 """
@@ -30,10 +30,15 @@ from typing import Protocol
 
 import numpy as np
 
-from pose6daug.geometry import intrinsics_from_fovy
-from pose6daug.render import LABEL_OBJECT, LABEL_ROBOT
+from pose6daug.core.contract import LABEL_OBJECT, LABEL_ROBOT, CameraFrames
+from pose6daug.core.geometry import intrinsics_from_fovy
+from pose6daug.core.io_utils import atomic_dir, write_json
+from pose6daug.core.settings import SwapParams
+from pose6daug.swap.plan import load_plates, plan_target
+from pose6daug.swap.raycast import MeshRenderer
+from pose6daug.swap.writer import augmented_meta, write_augmented_files
 
-log = logging.getLogger("pose6daug.edit2d")
+log = logging.getLogger("pose6daug.baselines.edit2d")
 
 REFERENCE_SIZE = 160
 REFERENCE_ELEVATION_DEG = 30.0
@@ -68,7 +73,6 @@ def look_at_cv(eye: np.ndarray, target: np.ndarray) -> np.ndarray:
 
 def reference_image(mesh, size: int = REFERENCE_SIZE) -> np.ndarray:
     """One RGBA render (cropped to the object) of ``mesh`` from the canonical reference view."""
-    from pose6daug.mesh_render import MeshRenderer
 
     v = np.asarray(mesh.vertices)
     centre = (v.max(0) + v.min(0)) / 2
@@ -126,10 +130,6 @@ def edit_episode(
     import trimesh
     from PIL import Image
 
-    from pose6daug.augment import augmented_meta, load_plates, plan_target, write_augmented_files
-    from pose6daug.episode_io import CameraFrames
-    from pose6daug.io_utils import atomic_dir, write_json
-
     editor = editor or BoxPasteEditor()
     t0 = time.process_time()
     plan = plan_target(ep_dir, poses_dir, target_dir, seed, params)
@@ -169,7 +169,6 @@ def edit_episode(
 
 
 def main(argv=None) -> int:
-    from pose6daug.augment import SwapParams
 
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     for name in ("episode", "poses", "plates", "target", "out"):

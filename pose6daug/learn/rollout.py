@@ -7,7 +7,7 @@ gripper open and away), checked every step; a rollout stops at success or at the
 got (:class:`TaskProgress`: grasped, lifted, reached the cabinet).  Only RGB is rendered (no depth read-back, no
 segmentation pass), with one renderer for all rollouts of the job.
 
-    python -m pose6daug.rollout --policy results/policies/swap/0 --object results/objects/jar_3 --seed 0 \\
+    python -m pose6daug.learn.rollout --policy results/policies/swap/0 --object results/objects/jar_3 --seed 0 \\
         --params '{"n": 2, "horizon": 400}' --out results/rollouts/swap/0/jar_3/0.parquet
 """
 
@@ -18,32 +18,18 @@ import json
 import logging
 import sys
 import time
-from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-log = logging.getLogger("pose6daug.rollout")
+from pose6daug.core.settings import RolloutParams, SceneParams
+from pose6daug.core.video import write_preview
+from pose6daug.learn.modeling_groot import load_checkpoint
+from pose6daug.objects import load_object
+from pose6daug.sim.render import MultiCameraRenderer
+from pose6daug.sim.scene import CAMERAS, make_env
 
-
-@dataclass
-class RolloutParams:
-    n: int = 2  # rollouts per job
-    horizon: int = 400
-    replan: int = 8  # actions executed per predicted chunk
-    width: int = 128
-    height: int = 128
-    videos: int = 1  # rollouts of the job kept as video
-    shadows: bool = True  # rendered as the episodes were (config section render)
-    reflections: bool = False
-    fps: int = 20  # control frequency (the episodes')
-    scene: dict = field(default_factory=dict)  # scene geometry overrides (the episodes')
-
-    @classmethod
-    def from_dict(cls, d: dict) -> "RolloutParams":
-        from pose6daug.config import settings_from_dict
-
-        return settings_from_dict(cls, d, "evaluation.params")
+log = logging.getLogger("pose6daug.learn.rollout")
 
 
 def rollout_seed(seed: int, k: int) -> int:
@@ -96,12 +82,6 @@ def run_rollouts(policy_dir, object_dir, seed: int, params: RolloutParams, out_p
     import pandas as pd
     import torch
 
-    from pose6daug.objects import load_object
-    from pose6daug.policy import load_checkpoint
-    from pose6daug.render import MultiCameraRenderer
-    from pose6daug.scene import CAMERAS, SceneParams, make_env
-    from pose6daug.video import write_preview
-
     torch.set_num_threads(1)  # one core per rollout job; results do not depend on the machine's core count
     model, ckpt = load_checkpoint(Path(policy_dir) / "checkpoint.pt")
     cfg = model.cfg
@@ -110,7 +90,7 @@ def run_rollouts(policy_dir, object_dir, seed: int, params: RolloutParams, out_p
         object_dir,
         seed=seed,
         horizon=params.horizon + 10,
-        scene=SceneParams.from_config(params.scene),
+        scene=SceneParams.from_dict(params.scene),
         control_freq=params.fps,
     )
     env.reset()

@@ -1,14 +1,10 @@
 """Process set-up for simulation and offscreen rendering on machines without a GPU.
 
-Two things must happen before MuJoCo renders anything:
-
-* ``MUJOCO_GL`` must name a backend that works here. :func:`configure_gl` keeps a user's choice, else probes EGL in a
-  child process (a failed EGL initialisation can leave the parent unusable) and falls back to OSMesa.
-* robosuite's numba functions must be compiled before the first OpenGL context exists.  Mesa's software rasteriser
-  (llvmpipe) and numba both drive LLVM; when numba compiles (a fresh virtual environment, a cold cache) after a
-  context was made, every later render of that process comes out wrong (cameras swapped, depth 1e23 or NaN,
-  segmentation all zero).  :func:`ensure_jit_warm` runs one step of a camera-less environment first, which compiles
-  every jitted function with the argument types the controllers use.  The renderer calls it itself.
+``MUJOCO_GL`` must name a backend that works here before MuJoCo is imported. :func:`configure_gl` keeps a user's
+choice, else probes EGL in a child process (a failed EGL initialisation can leave the parent unusable) and falls back
+to OSMesa.  It is called where rendering happens (``pose6daug.sim`` modules and the object library's drop test), never
+on ``import pose6daug``: planning the workflow renders nothing.  The other half of the set-up, compiling robosuite's
+jitted functions before any OpenGL context exists, is :mod:`pose6daug.sim.jit`.
 """
 
 from __future__ import annotations
@@ -25,7 +21,6 @@ _EGL_PROBE = (
     "r = mujoco.Renderer(m, 32, 32); r.update_scene(mujoco.MjData(m)); img = r.render(); r.close();"
     "raise SystemExit(0 if img[..., 0].max() > 50 else 1)"
 )
-_jit_warm = False
 
 
 def configure_gl() -> str:
@@ -52,27 +47,6 @@ def configure_gl() -> str:
 
 def numba_disabled() -> bool:
     return os.environ.get("NUMBA_DISABLE_JIT", "0") not in ("", "0")
-
-
-def ensure_jit_warm() -> None:
-    """Compile robosuite's jitted functions in this process, before any renderer exists (see module doc)."""
-    global _jit_warm
-    if _jit_warm or numba_disabled():
-        _jit_warm = True
-        return
-    from pose6daug.scene import make_env  # local import: scene imports robosuite
-
-    env = make_env(object_dir=None, seed=0, horizon=2)
-    env.reset()
-    env.step([0.0] * env.action_dim)
-    env.close()
-    _jit_warm = True
-
-
-def mark_jit_warm() -> None:
-    """Record that an environment has already stepped in this process (no renderer existed before)."""
-    global _jit_warm
-    _jit_warm = True
 
 
 def offline() -> None:

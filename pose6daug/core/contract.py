@@ -14,8 +14,12 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from pose6daug.geometry import check_rigid
-from pose6daug.io_utils import atomic_dir, load_npz, read_json, save_npz, write_json
+from pose6daug.core.geometry import check_rigid
+from pose6daug.core.io_utils import atomic_dir, load_npz, read_json, save_npz, write_json
+from pose6daug.core.video import write_preview
+
+# Labels of ``frames/<cam>.npz: seg`` (DESIGN.md section 3).
+LABEL_BACKGROUND, LABEL_ROBOT, LABEL_OBJECT, LABEL_FIXTURE = 0, 1, 2, 3
 
 MATRIX_COLUMNS = ("T_world_eef", "T_world_obj")
 VECTOR_COLUMNS = ("action", "joint_pos", "sim_state")
@@ -59,7 +63,6 @@ def write_episode_files(
 ) -> None:
     """Write the files of an episode into an existing (temporary) folder; ``object_mesh`` is copied in as
     ``object_mesh.glb``; the preview shows ``preview_views`` (default: the episode's views)."""
-    from pose6daug.video import write_preview
 
     folder = Path(folder)
     write_json(folder / "meta.json", ep.meta)

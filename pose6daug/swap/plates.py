@@ -13,7 +13,7 @@ Per camera ``{cam}.npz`` holds ``rgb (T,H,W,3)``, ``depth (T,H,W)``, ``seg (T,H,
 their source; inpainted ones the fixture label), ``hole (T,H,W)`` and ``method (T,H,W)`` (0 kept,
 1 temporal, 2 reprojection, 3 inpaint); ``plates.json`` the share of hole pixels each method filled.
 
-    python -m pose6daug.plates --episode results/episodes/ep000 --out results/plates/ep000
+    python -m pose6daug.swap.plates --episode results/episodes/ep000 --out results/plates/ep000
 """
 
 from __future__ import annotations
@@ -25,10 +25,11 @@ import time
 
 import numpy as np
 
-from pose6daug.geometry import inv_T
-from pose6daug.render import LABEL_FIXTURE, LABEL_OBJECT, LABEL_ROBOT
+from pose6daug.core.contract import LABEL_FIXTURE, LABEL_OBJECT, LABEL_ROBOT, load_episode
+from pose6daug.core.geometry import inv_T
+from pose6daug.core.io_utils import atomic_dir, save_npz, write_json
 
-log = logging.getLogger("pose6daug.plates")
+log = logging.getLogger("pose6daug.swap.plates")
 KEPT, TEMPORAL, REPROJECTION, INPAINT = 0, 1, 2, 3
 METHODS = {TEMPORAL: "temporal", REPROJECTION: "reprojection", INPAINT: "inpaint"}
 
@@ -158,7 +159,7 @@ def reprojection_sources(t: int, T: int, cams: list[str], cam: str, per_view: in
 
 
 def compute_plates(ep, dilate_px: int = 3, reprojection_frames: int = 4, max_depth_m: float = 10.0) -> dict:
-    """Plates of every camera of an episode (``pose6daug.episode_io.Episode`` with frames)."""
+    """Plates of every camera of an episode (``pose6daug.core.contract.Episode`` with frames)."""
     import cv2
 
     cams = ep.cameras
@@ -230,7 +231,6 @@ def compute_plates(ep, dilate_px: int = 3, reprojection_frames: int = 4, max_dep
 
 
 def write_plates(out_dir, result: dict, episode: str, params: dict, cpu_seconds: float | None = None) -> None:
-    from pose6daug.io_utils import atomic_dir, save_npz, write_json
 
     with atomic_dir(out_dir) as tmp:
         for c, arrays in result["plates"].items():
@@ -242,7 +242,6 @@ def write_plates(out_dir, result: dict, episode: str, params: dict, cpu_seconds:
 
 
 def main(argv=None) -> int:
-    from pose6daug.episode_io import load_episode
 
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--episode", required=True)

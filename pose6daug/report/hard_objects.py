@@ -6,7 +6,7 @@ training data shows it.  Each hard object is paired with the source episodes of 
 category``; an object whose category no source episode has falls back to every source episode, and says so), or
 with every source episode (``pairing: any``); ``per_object`` > 0 keeps the first that many.
 
-    python -m pose6daug.targets --rollouts results/rollouts/base --threshold 0.3 \\
+    python -m pose6daug.report.hard_objects --rollouts results/rollouts/base --threshold 0.3 \\
         --episodes '{"ep000": "can"}' --seen '["rs_can"]' --categories '{"rs_can": "can", ...}' \\
         --out results/hard/targets.json
 """
@@ -19,7 +19,10 @@ import logging
 import sys
 from pathlib import Path
 
-log = logging.getLogger("pose6daug.targets")
+from pose6daug.core.io_utils import write_json
+from pose6daug.report.tables import load_rollouts
+
+log = logging.getLogger("pose6daug.report.hard_objects")
 
 
 def hard_objects(
@@ -55,8 +58,6 @@ def pair_sources(
 
 
 def main(argv=None) -> int:
-    from pose6daug.io_utils import write_json
-    from pose6daug.metrics import load_rollouts
 
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--rollouts", required=True, help="the base policy's rollout folder ({seed}/{obj}/{rseed})")

@@ -16,41 +16,15 @@ sequentially, with PyAV (lerobot's per-item decoding seeks for every frame: 30x 
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict
 from pathlib import Path
 
 import numpy as np
 import torch
 from torch import nn
 
-
-@dataclass
-class PolicyConfig:
-    cameras: list[str] = field(default_factory=lambda: ["left", "right", "wrist"])
-    image_size: int = 64
-    d_model: int = 128
-    n_heads: int = 4
-    n_layers: int = 2
-    chunk: int = 16
-    flow_steps: int = 10
-    state_dim: int = 8
-    action_dim: int = 7
-    n_tasks: int = 8
-    # optimisation
-    steps: int = 1000
-    batch_size: int = 32
-    lr: float = 3e-4
-    weight_decay: float = 1e-4
-    warmup_steps: int = 50
-    shift_px: int = 4  # random-shift image augmentation during training (pixels at image_size; 0 = off)
-    seed: int = 0
-    threads: int = 1
-
-    @classmethod
-    def from_dict(cls, d: dict) -> "PolicyConfig":
-        from pose6daug.config import settings_from_dict
-
-        return settings_from_dict(cls, d, "training.params")
+import pose6daug
+from pose6daug.core.settings import PolicyConfig
 
 
 # --- data ------------------------------------------------------------------------------------------------------
@@ -272,7 +246,6 @@ def train(arrays: dict, cfg: PolicyConfig, init: dict | None = None, progress: b
 
 
 def save_checkpoint(path, model: GrootStylePolicy, stats: dict, losses: list, dataset: dict, extra: dict) -> None:
-    import pose6daug
 
     torch.save(
         {

@@ -13,12 +13,14 @@ from __future__ import annotations
 
 import os
 import xml.etree.ElementTree as ET
-from dataclasses import dataclass, field
 
 import numpy as np
 
-from pose6daug import runtime
-from pose6daug.geometry import T_from_pos_mat, inv_T, rot_z, transform_points
+from pose6daug.core import runtime
+from pose6daug.core.geometry import T_from_pos_mat, inv_T, rot_z, transform_points
+from pose6daug.core.settings import SceneParams
+from pose6daug.objects import load_object
+from pose6daug.objects.physics_check import load_xml_object
 
 runtime.configure_gl()
 
@@ -33,66 +35,6 @@ from scipy.spatial.transform import Rotation  # noqa: E402
 # Names of the recorded cameras and the MuJoCo cameras behind them.
 CAMERAS = {"left": "left", "right": "right", "wrist": "robot0_eye_in_hand"}
 TASK = "pick the object from the counter and place it inside the cabinet"
-
-
-@dataclass
-class SceneParams:
-    """Geometry of the Counter-to-Cabinet scene (metres, radians); every field has a config key."""
-
-    counter_size: tuple[float, float, float] = (0.8, 1.2, 0.05)
-    counter_height: float = 0.8
-    region_x: tuple[float, float] = (-0.24, -0.12)  # object placement region on the counter (world x, y)
-    region_y: tuple[float, float] = (-0.26, -0.08)
-    yaw_range: tuple[float, float] = (-np.pi, np.pi)
-    cabinet_open_x: float = -0.12  # world x of the open front
-    cabinet_y: float = 0.22
-    cabinet_inner: tuple[float, float, float] = (0.22, 0.30, 0.60)  # interior depth (x), width (y), height (z)
-    cabinet_wall: float = 0.015
-    success_tolerance_m: float = 0.01
-    gripper_far_m: float = 0.12
-    gripper_open_m: float = 0.05  # finger opening above which the gripper counts as open
-    camera_fovy_deg: float = 50.0
-    cameras: dict = field(
-        default_factory=lambda: {
-            "left": {"pos": (-0.70, 0.62, 1.45), "lookat": (-0.12, 0.04, 0.88)},
-            "right": {"pos": (-0.70, -0.62, 1.45), "lookat": (-0.12, -0.04, 0.88)},
-        }
-    )
-
-    @classmethod
-    def from_config(cls, scene_cfg: dict | None) -> "SceneParams":
-        p = cls()
-        for k, v in (scene_cfg or {}).items():
-            if not hasattr(p, k):
-                raise ValueError(f"scene: unknown key {k!r}")
-            setattr(p, k, tuple(v) if isinstance(v, list) else v)
-        return p
-
-    def supports(self) -> list[dict]:
-        return _supports(self)
-
-    @property
-    def interior_lo_hi(self) -> tuple[np.ndarray, np.ndarray]:
-        """Axis-aligned cabinet interior (world): lower and upper corners."""
-        d, w, h = self.cabinet_inner
-        z0 = self.counter_height + self.cabinet_wall
-        lo = np.array([self.cabinet_open_x, self.cabinet_y - w / 2, z0])
-        return lo, lo + np.array([d, w, h])
-
-
-def _supports(p: "SceneParams") -> list[dict]:
-    """Horizontal support surfaces (world): the counter top and the cabinet floor."""
-    cx, cy, _ = p.counter_size
-    lo, hi = p.interior_lo_hi
-    return [
-        {"name": "counter", "x": [-cx / 2, cx / 2], "y": [-cy / 2, cy / 2], "z": p.counter_height},
-        {
-            "name": "cabinet_floor",
-            "x": [float(lo[0]), float(hi[0])],
-            "y": [float(lo[1]), float(hi[1])],
-            "z": float(lo[2]),
-        },
-    ]
 
 
 def quat_wxyz_look_at(pos, lookat) -> np.ndarray:
@@ -198,9 +140,6 @@ class CounterToCabinet(ManipulationEnv):
             self.T_body_canon = np.eye(4)
             self.T_body_canon[2, 3] = -0.04  # BoxObject's body sits at its centre
         else:
-            from pose6daug.objects import load_object
-            from pose6daug.objects.physics_check import load_xml_object
-
             info = load_object(self.object_dir)
             self.obj = load_xml_object(info.mjcf, "obj")
             self.obj_dims = info.dims_m
@@ -212,7 +151,7 @@ class CounterToCabinet(ManipulationEnv):
         self.obj_body_id = self.sim.model.body_name2id(self.obj.root_body)
 
     def _setup_observables(self):
-        return super()._setup_observables()  # robot proprioception; images are rendered by pose6daug.render
+        return super()._setup_observables()  # robot proprioception; images are rendered by pose6daug.sim.render
 
     def _reset_internal(self):
         super()._reset_internal()

@@ -15,7 +15,7 @@ The MimicGen algorithm (Mandlekar et al., 2023) in the Counter-to-Cabinet scene:
 4. Keep the episode only if the task succeeds; a valid attempt is rendered by the simulator into a full
    source-style episode.  Every attempt writes ``attempt.json`` (success, CPU seconds, the perturbation).
 
-    python -m pose6daug.mimicgen --episode results/episodes/ep000 --poses results/poses/ep000 \
+    python -m pose6daug.baselines.mimicgen --episode results/episodes/ep000 --poses results/poses/ep000 \
         --target results/objects/jar_3 --attempt 0 --params '{...}' --out results/baselines/mimicgen/ep000/jar_3/0
 """
 
@@ -26,41 +26,31 @@ import json
 import logging
 import sys
 import time
-from dataclasses import asdict, dataclass
+from dataclasses import asdict
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 from scipy.spatial.transform import Rotation, Slerp
 
-from pose6daug.geometry import inv_T
+import pose6daug
+from pose6daug.core.contract import Episode, load_episode, write_episode_files
+from pose6daug.core.geometry import inv_T
+from pose6daug.core.io_utils import atomic_dir, write_json
+from pose6daug.core.settings import MimicGenParams, SceneParams
+from pose6daug.objects import load_object
+from pose6daug.sim import jit
+from pose6daug.sim.episode import frame_row, render_states
+from pose6daug.sim.scene import CAMERAS, make_env
+from pose6daug.swap.perturb import approach_xy, draw_perturbation, perturbation_rng, perturbation_rotation
+from pose6daug.swap.poses import load_poses
+from pose6daug.swap.writer import augmented_meta
 
-log = logging.getLogger("pose6daug.mimicgen")
+log = logging.getLogger("pose6daug.baselines.mimicgen")
 
 # robosuite's OSC_POSE maps inputs in [-1, 1] to these deltas (m, rad).
 OSC_POS_SCALE = 0.05
 OSC_ROT_SCALE = 0.5
-
-
-@dataclass
-class MimicGenParams:
-    """Config section ``baselines.mimicgen`` plus the perturbation ranges of section ``swap``."""
-
-    attempts: int = 32
-    interpolation_steps: int = 5  # at least; more when the move is longer than the speed limits allow
-    max_step_m: float = 0.03  # the source expert's speed limits, per control step
-    max_rot_rad: float = 0.15
-    action_noise: float = 0.05
-    settle_steps: int = 10
-    rotation_deg: float = 180.0
-    flip_prob: float = 0.0
-    shift_m: float = 0.02
-
-    @classmethod
-    def from_dict(cls, d: dict) -> "MimicGenParams":
-        from pose6daug.config import settings_from_dict
-
-        return settings_from_dict(cls, d, "baselines.mimicgen")
 
 
 def commanded_poses(T_world_eef: np.ndarray, actions: np.ndarray) -> np.ndarray:
@@ -118,7 +108,6 @@ def new_object_pose(
 ) -> tuple[np.ndarray, dict]:
     """The target's initial pose: the source's, perturbed in the canonical frame (same draw as the swap's),
     re-seated so the target rests where the source rested."""
-    from pose6daug.augment import draw_perturbation, perturbation_rotation
 
     yaw, flip, shift = draw_perturbation(rng, params, approach_xy)
     A = np.eye(4)
@@ -145,7 +134,6 @@ def generate_plan(src_traj: pd.DataFrame, T_world_obj_src: np.ndarray, onset: in
 
 def execute(env, segments, params: MimicGenParams, rng, horizon: int):
     """Run the transformed segments in physics; returns the per-frame table and success."""
-    from pose6daug.record import frame_row
 
     rows = []
     t = 0
@@ -172,21 +160,12 @@ def execute(env, segments, params: MimicGenParams, rng, horizon: int):
         last_goal = seg[-1]
     for _ in range(params.settle_steps):
         step(env.T_world_eef(), -1.0, "settle")
-    from pose6daug import runtime
 
-    runtime.mark_jit_warm()
+    jit.mark_jit_warm()
     return pd.DataFrame(rows), bool(env._check_success())
 
 
 def run_attempt(ep_dir, poses_dir, target_dir, attempt: int, params: MimicGenParams, out_dir) -> dict:
-    import pose6daug
-    from pose6daug.augment import approach_xy, augmented_meta, perturbation_rng
-    from pose6daug.episode_io import Episode, load_episode, write_episode_files
-    from pose6daug.io_utils import atomic_dir, write_json
-    from pose6daug.objects import load_object
-    from pose6daug.poses import load_poses
-    from pose6daug.record import render_states
-    from pose6daug.scene import CAMERAS, SceneParams, make_env
 
     t0 = time.process_time()
     ep = load_episode(ep_dir, frames=False)
@@ -200,7 +179,7 @@ def run_attempt(ep_dir, poses_dir, target_dir, attempt: int, params: MimicGenPar
     rng = perturbation_rng(attempt, ep.meta["episode"], target.id)
     T_new, perturbation = new_object_pose(T_obj_src[0], tgt_v, a_xy, params, rng)
 
-    scene = SceneParams.from_config(ep.meta.get("scene"))
+    scene = SceneParams.from_dict(ep.meta.get("scene"))
     env = make_env(target_dir, seed=attempt, horizon=10**6, scene=scene, control_freq=ep.meta["fps"])
     env.reset()
     src_states = np.stack(ep.trajectory["sim_state"].to_numpy())

@@ -10,7 +10,7 @@ A named dataset lists its sources: ``original`` (the source episodes) and the au
 attempts are left out); ``sources.json`` in the dataset folder lists every episode considered, in order, with the
 dataset episode index it became or the reason it was left out.
 
-    python -m pose6daug.dataset --name swap --repo-id pose6daug/swap --out results/datasets/swap \\
+    python -m pose6daug.learn.dataset --name swap --repo-id pose6daug/swap --out results/datasets/swap \\
         --episodes results/episodes/ep000 results/augmented/ep000/jar_3/0 ...
 """
 
@@ -27,7 +27,10 @@ from pathlib import Path
 
 import numpy as np
 
-log = logging.getLogger("pose6daug.dataset")
+from pose6daug.core.contract import load_episode
+from pose6daug.core.io_utils import read_json, write_json
+
+log = logging.getLogger("pose6daug.learn.dataset")
 
 STATE_NAMES = [f"joint_{i}" for i in range(1, 8)] + ["gripper_opening_m"]
 ACTION_NAMES = ["dx", "dy", "dz", "droll", "dpitch", "dyaw", "gripper"]
@@ -56,7 +59,6 @@ def episode_state(ep) -> np.ndarray:
 
 def validity(folder: Path) -> tuple[bool, str]:
     """Whether an episode folder is usable for training, and why not."""
-    from pose6daug.io_utils import read_json
 
     if (folder / "attempt.json").exists():
         rec = read_json(folder / "attempt.json")
@@ -72,8 +74,6 @@ def validity(folder: Path) -> tuple[bool, str]:
 def check_video_spans(root: Path, shown: Path) -> None:
     """Every episode's stretch of every video lasts exactly its frame count (a dropped frame shortens it)."""
     import pandas as pd
-
-    from pose6daug.io_utils import read_json
 
     info = read_json(root / "meta" / "info.json")
     fps = info["fps"]
@@ -92,9 +92,6 @@ def check_video_spans(root: Path, shown: Path) -> None:
 def build_dataset(episodes: list[str], repo_id: str, out_dir, name: str, method_of: dict | None = None) -> dict:
     """Write the LeRobot dataset of the valid ``episodes`` to ``out_dir`` (atomically); returns ``sources.json``."""
     from lerobot.datasets.lerobot_dataset import LeRobotDataset
-
-    from pose6daug.episode_io import load_episode
-    from pose6daug.io_utils import write_json
 
     out_dir = Path(out_dir)
     if out_dir.exists():
@@ -173,7 +170,6 @@ def build_dataset(episodes: list[str], repo_id: str, out_dir, name: str, method_
 def expand_manifests(entries: list[str], methods: dict) -> tuple[list[str], dict]:
     """Episode folders in order: a batch manifest (``results/augmented/{ep}/batch_{k}.json``) stands for the folders
     it lists, which inherit its method."""
-    from pose6daug.io_utils import read_json
 
     folders, out = [], dict(methods)
     for e in entries:

@@ -13,7 +13,7 @@ The per-frame error of the kinematic trajectory against the truth is reported in
 The poses stage also replays the recorded states once to store the gripper's finger-pad points per frame and the
 finger-closing axis, so that the swap needs no simulator.
 
-    python -m pose6daug.poses --episode results/episodes/ep000 --object-dir results/objects/rs_can \
+    python -m pose6daug.swap.poses --episode results/episodes/ep000 --object-dir results/objects/rs_can \
         --out results/poses/ep000
 """
 
@@ -26,9 +26,14 @@ import time
 
 import numpy as np
 
-from pose6daug.geometry import inv_T, rotation_angle_deg
+from pose6daug.core.contract import load_episode
+from pose6daug.core.geometry import check_rigid, inv_T, rotation_angle_deg
+from pose6daug.core.io_utils import atomic_dir, load_npz, write_json
+from pose6daug.core.settings import SceneParams
+from pose6daug.sim.gripper import closing_axis_eef, pad_points
+from pose6daug.sim.scene import make_env
 
-log = logging.getLogger("pose6daug.poses")
+log = logging.getLogger("pose6daug.swap.poses")
 
 
 def grasp_interval(gripper_closed: np.ndarray, opening_m: np.ndarray, settle_m: float = 5e-4) -> tuple[int, int]:
@@ -116,7 +121,7 @@ def pose_errors(T_est: np.ndarray, T_ref: np.ndarray) -> tuple[np.ndarray, np.nd
 
 
 def compute_poses(ep) -> dict:
-    """Both trajectories, the grasp interval and the errors of an episode (``pose6daug.episode_io.Episode``)."""
+    """Both trajectories, the grasp interval and the errors of an episode (``pose6daug.core.contract.Episode``)."""
     import trimesh
 
     traj = ep.trajectory
@@ -141,11 +146,8 @@ def compute_poses(ep) -> dict:
 def gripper_geometry(ep, object_dir) -> dict:
     """Finger-pad points per frame (world) and the finger-closing axis (eef frame), from the recorded simulator
     states replayed in the scene with the episode's object."""
-    from pose6daug.augment import pad_points
-    from pose6daug.expert import closing_axis_eef
-    from pose6daug.scene import SceneParams, make_env
 
-    env = make_env(object_dir, seed=0, scene=SceneParams.from_config(ep.meta.get("scene")))
+    env = make_env(object_dir, seed=0, scene=SceneParams.from_dict(ep.meta.get("scene")))
     env.reset()
     states = ep.vectors("sim_state")
     if states.shape[1] != env.sim.get_state().flatten().shape[0]:
@@ -177,7 +179,6 @@ def load_gripper(poses_dir, n_frames: int) -> tuple[np.ndarray, np.ndarray]:
 
 
 def write_poses(out_dir, poses: dict, episode: str, cpu_seconds: float | None = None) -> dict:
-    from pose6daug.io_utils import atomic_dir, write_json
 
     onset, release = (int(v) for v in poses["grasp"])
     grasped = slice(onset, release)
@@ -208,9 +209,6 @@ def load_poses(poses_dir, source: str = "kinematic") -> tuple[np.ndarray, tuple[
     """``T_world_obj (T, 4, 4)`` of the chosen source (``kinematic`` or ``sim``) and the grasp interval."""
     from pathlib import Path
 
-    from pose6daug.geometry import check_rigid
-    from pose6daug.io_utils import load_npz
-
     path = Path(poses_dir) / "poses.npz"
     key = {"kinematic": "T_world_obj_kinematic", "sim": "T_world_obj_sim"}.get(source)
     if key is None:
@@ -225,7 +223,6 @@ def load_poses(poses_dir, source: str = "kinematic") -> tuple[np.ndarray, tuple[
 
 
 def main(argv=None) -> int:
-    from pose6daug.episode_io import load_episode
 
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--episode", required=True, help="source episode folder")

@@ -3,7 +3,7 @@ render every camera from the recorded simulator states and write the episode fol
 
 Simulating first and rendering afterwards keeps rendering (the cost here) to the kept episodes only.
 
-    python -m pose6daug.record --spec '{"episode": "ep000", "object": "can_0", "seed": 0, ...}' \
+    python -m pose6daug.sim.episode --spec '{"episode": "ep000", "object": "can_0", "seed": 0, ...}' \
         --object-dir results/objects/can_0 --out results/episodes/ep000
 """
 
@@ -20,10 +20,16 @@ import numpy as np
 import pandas as pd
 
 import pose6daug
-from pose6daug import runtime
-from pose6daug.episode_io import CameraFrames, Episode, write_episode
+from pose6daug.core import runtime
+from pose6daug.core.contract import CameraFrames, Episode, write_episode
+from pose6daug.core.settings import SceneParams
+from pose6daug.objects import load_object
+from pose6daug.sim import jit
+from pose6daug.sim.expert import ScriptedExpert
+from pose6daug.sim.render import MultiCameraRenderer
+from pose6daug.sim.scene import CAMERAS, TASK, make_env
 
-log = logging.getLogger("pose6daug.record")
+log = logging.getLogger("pose6daug.sim.episode")
 
 
 def spec_hash(spec: dict) -> str:
@@ -63,7 +69,7 @@ def simulate(env, expert, horizon: int, settle_steps: int = 5) -> tuple[pd.DataF
         action = expert.act(env)
         rows.append(frame_row(env, t, expert.phase, action, state))
         env.step(action)
-    runtime.mark_jit_warm()  # the controllers' jitted functions have run: renderers may be made now
+    jit.mark_jit_warm()  # the controllers' jitted functions have run: renderers may be made now
     return pd.DataFrame(rows), bool(env._check_success())
 
 
@@ -77,7 +83,6 @@ def render_states(
     reflections: bool = False,
 ):
     """Render every camera at every recorded simulator state: frames and (K, T_cam_world) per camera."""
-    from pose6daug.render import MultiCameraRenderer
 
     model, data = env.sim.model._model, env.sim.data._data
     buf = {c: ([], [], []) for c in cameras}
@@ -98,16 +103,13 @@ def render_states(
 
 
 def record_episode(spec: dict, object_dir: str, out_dir: str) -> dict:
-    from pose6daug.expert import ScriptedExpert
-    from pose6daug.objects import load_object
-    from pose6daug.scene import CAMERAS, TASK, SceneParams, make_env
 
     info = load_object(object_dir)
     if info.id != spec["object"]:
         raise ValueError(
             f"{object_dir}/info.json: object id {info.id!r} does not match the episode's object {spec['object']!r}"
         )
-    scene = SceneParams.from_config(spec.get("scene"))
+    scene = SceneParams.from_dict(spec.get("scene"))
     render = spec["render"]
     cameras = {c: CAMERAS[c] for c in render["cameras"]}
     env = make_env(object_dir, seed=spec["seed"], horizon=spec["horizon"], scene=scene, control_freq=spec["fps"])

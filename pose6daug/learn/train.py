@@ -2,11 +2,11 @@
 
 Two regimes, as in the paper: from scratch on a dataset (e.g. original + augmented, Table 1), or continuing from a
 base checkpoint on another dataset (e.g. augmented episodes only, Table 2).  ``--policy groot_style`` trains
-:mod:`pose6daug.policy`; ``--policy lerobot:<type>`` trains one of lerobot's own policies through its training entry
+:mod:`pose6daug.learn.modeling_groot`; ``--policy lerobot:<type>`` trains one of lerobot's own policies through its training entry
 point (``lerobot-train``) on the same dataset.  The output folder holds ``checkpoint.pt`` (loads with
 ``weights_only=True``: config, normalisation, dataset, code version) and ``train.json`` (losses, CPU seconds).
 
-    python -m pose6daug.train --dataset results/datasets/swap --repo-id pose6daug/swap --seed 0 \\
+    python -m pose6daug.learn.train --dataset results/datasets/swap --repo-id pose6daug/swap --seed 0 \\
         --params '{...}' --out results/policies/swap/0 [--init results/policies/base/0]
 """
 
@@ -22,11 +22,14 @@ import sys
 import time
 from pathlib import Path
 
-log = logging.getLogger("pose6daug.train")
+from pose6daug.core.io_utils import atomic_dir, read_json, write_json
+from pose6daug.core.settings import PolicyConfig
+from pose6daug.learn.modeling_groot import load_arrays, load_checkpoint, save_checkpoint, train
+
+log = logging.getLogger("pose6daug.learn.train")
 
 
 def dataset_record(root: Path, repo_id: str) -> dict:
-    from pose6daug.io_utils import read_json
 
     src = read_json(root / "sources.json") if (root / "sources.json").exists() else {}
     return {
@@ -40,9 +43,6 @@ def dataset_record(root: Path, repo_id: str) -> dict:
 
 def train_groot_style(root: Path, repo_id: str, params: dict, seed: int, init_dir: Path | None, out: Path) -> dict:
     import numpy as np
-
-    from pose6daug.io_utils import atomic_dir, write_json
-    from pose6daug.policy import PolicyConfig, load_arrays, load_checkpoint, save_checkpoint, train
 
     cfg = PolicyConfig.from_dict({**params, "seed": seed})
     init = None
@@ -78,7 +78,6 @@ def train_groot_style(root: Path, repo_id: str, params: dict, seed: int, init_di
 
 def train_lerobot(root: Path, repo_id: str, policy_type: str, params: dict, seed: int, out: Path) -> dict:
     """Train one of lerobot's policies with ``lerobot-train`` (offline); ``params`` become ``--key=value``."""
-    from pose6daug.io_utils import atomic_dir, write_json
 
     tmp_out = out.parent / f".{out.name}.lerobot-{os.getpid()}"
     shutil.rmtree(tmp_out, ignore_errors=True)

@@ -9,14 +9,16 @@ from __future__ import annotations
 
 import numpy as np
 
-from pose6daug import runtime
-from pose6daug.geometry import T_cam_world_from_mujoco, intrinsics_from_fovy
+from pose6daug.core import runtime
+from pose6daug.core.geometry import T_cam_world_from_mujoco, intrinsics_from_fovy
 
 runtime.configure_gl()
 
 import mujoco  # noqa: E402
 
-LABEL_BACKGROUND, LABEL_ROBOT, LABEL_OBJECT, LABEL_FIXTURE = 0, 1, 2, 3
+from pose6daug.core.contract import LABEL_FIXTURE, LABEL_OBJECT, LABEL_ROBOT  # noqa: E402
+from pose6daug.sim.jit import ensure_jit_warm  # noqa: E402
+
 ROBOT_PREFIXES = ("robot0_", "gripper0_", "mount0_", "fixed_mount0_")
 FIXTURE_BODIES = ("table", "cabinet")
 
@@ -47,7 +49,7 @@ class MultiCameraRenderer:
         shadows: bool = True,
         reflections: bool = False,
     ):
-        runtime.ensure_jit_warm()  # see pose6daug.runtime: no numba compilation once a context exists
+        ensure_jit_warm()  # see pose6daug.sim.jit: no numba compilation once a context exists
         from mujoco.rendering.classic.gl_context import GLContext
 
         self.model, self.width, self.height = model, width, height

@@ -1,0 +1,238 @@
+"""Settings: one frozen pattern for every stage's parameters.
+
+Every stage takes its parameters as a dataclass built from one config section by :func:`settings_from_dict`, which
+refuses unknown keys (naming the section) and turns YAML lists into the tuples the fields declare.  Constraints that
+the schema cannot express are checked in each dataclass's ``__post_init__``, with an error that names the key.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import typing
+from dataclasses import dataclass, field
+from typing import ClassVar
+
+import numpy as np
+
+
+class ConfigError(ValueError):
+    pass
+
+
+def settings_from_dict(cls, d: dict, section: str):
+    """A settings dataclass from a config mapping; unknown keys fail, naming the section."""
+    unknown = set(d) - {f.name for f in dataclasses.fields(cls)}
+    if unknown:
+        raise ConfigError(
+            f"{section}: unknown keys {sorted(unknown)}; known: {sorted(f.name for f in dataclasses.fields(cls))}"
+        )
+    hints = typing.get_type_hints(cls)
+    kwargs = {}
+    for k, v in d.items():
+        if isinstance(v, list) and typing.get_origin(hints[k]) is tuple:
+            v = tuple(v)
+        kwargs[k] = v
+    try:
+        return cls(**kwargs)
+    except (TypeError, ValueError) as e:
+        raise ConfigError(f"{section}: {e}") from None
+
+
+class Settings:
+    """Base of the settings dataclasses: ``SECTION`` is the config section they are built from."""
+
+    SECTION: ClassVar[str] = ""
+
+    @classmethod
+    def from_dict(cls, d: dict | None):
+        return settings_from_dict(cls, dict(d or {}), cls.SECTION)
+
+
+def _check(ok: bool, section: str, key: str, msg: str, got) -> None:
+    if not ok:
+        raise ConfigError(f"{section}.{key}: {msg}. Got {got!r}")
+
+
+# --- scene.geometry --------------------------------------------------------------------------------------------
+@dataclass
+class SceneParams(Settings):
+    """Geometry of the Counter-to-Cabinet scene (metres, radians); every field has a config key."""
+
+    SECTION: ClassVar[str] = "scene.geometry"
+    counter_size: tuple[float, float, float] = (0.8, 1.2, 0.05)
+    counter_height: float = 0.8
+    region_x: tuple[float, float] = (-0.24, -0.12)  # object placement region on the counter (world x, y)
+    region_y: tuple[float, float] = (-0.26, -0.08)
+    yaw_range: tuple[float, float] = (-np.pi, np.pi)
+    cabinet_open_x: float = -0.12  # world x of the open front
+    cabinet_y: float = 0.22
+    cabinet_inner: tuple[float, float, float] = (0.22, 0.30, 0.60)  # interior depth (x), width (y), height (z)
+    cabinet_wall: float = 0.015
+    success_tolerance_m: float = 0.01
+    gripper_far_m: float = 0.12
+    gripper_open_m: float = 0.05  # finger opening above which the gripper counts as open
+    camera_fovy_deg: float = 50.0
+    cameras: dict = field(
+        default_factory=lambda: {
+            "left": {"pos": (-0.70, 0.62, 1.45), "lookat": (-0.12, 0.04, 0.88)},
+            "right": {"pos": (-0.70, -0.62, 1.45), "lookat": (-0.12, -0.04, 0.88)},
+        }
+    )
+
+    def __post_init__(self):
+        for key in ("region_x", "region_y", "yaw_range"):
+            lo, hi = getattr(self, key)
+            _check(lo <= hi, self.SECTION, key, "needs low <= high", [lo, hi])
+        for name, cam in self.cameras.items():
+            _check(
+                set(cam) == {"pos", "lookat"}, self.SECTION, f"cameras.{name}", "needs exactly pos and lookat", cam
+            )
+
+    def supports(self) -> list[dict]:
+        return _supports(self)
+
+    @property
+    def interior_lo_hi(self) -> tuple[np.ndarray, np.ndarray]:
+        """Axis-aligned cabinet interior (world): lower and upper corners."""
+        d, w, h = self.cabinet_inner
+        z0 = self.counter_height + self.cabinet_wall
+        lo = np.array([self.cabinet_open_x, self.cabinet_y - w / 2, z0])
+        return lo, lo + np.array([d, w, h])
+
+
+def _supports(p: "SceneParams") -> list[dict]:
+    """Horizontal support surfaces (world): the counter top and the cabinet floor."""
+    cx, cy, _ = p.counter_size
+    lo, hi = p.interior_lo_hi
+    return [
+        {"name": "counter", "x": [-cx / 2, cx / 2], "y": [-cy / 2, cy / 2], "z": p.counter_height},
+        {
+            "name": "cabinet_floor",
+            "x": [float(lo[0]), float(hi[0])],
+            "y": [float(lo[1]), float(hi[1])],
+            "z": float(lo[2]),
+        },
+    ]
+
+
+# --- swap ------------------------------------------------------------------------------------------------------
+@dataclass
+class SwapParams(Settings):
+    """Perturbation and grasp-compatibility settings (config section ``swap``)."""
+
+    SECTION: ClassVar[str] = "swap"
+    pose_source: str = "kinematic"
+    rotation_deg: float = 180.0  # yaw drawn uniformly in [-rotation_deg, rotation_deg]
+    flip_prob: float = 0.0
+    shift_m: float = 0.02  # along the horizontal part of the approach axis, uniformly in [-shift_m, shift_m]
+    rescale: bool = True
+    grasp_band_m: tuple[float, float] = (0.015, 0.04)  # target top above the fingertips
+    vertical_scale_bounds: tuple[float, float] = (0.5, 2.0)
+    width_tolerance_m: float = 0.004
+    width_scale_bounds: tuple[float, float] = (0.7, 1.3)
+    max_penetration_m: float = 0.004
+
+    def __post_init__(self):
+        _check(
+            self.pose_source in ("kinematic", "sim"),
+            self.SECTION,
+            "pose_source",
+            "must be 'kinematic' or 'sim'",
+            self.pose_source,
+        )
+        for key in ("grasp_band_m", "vertical_scale_bounds", "width_scale_bounds"):
+            lo, hi = getattr(self, key)
+            _check(lo <= hi, self.SECTION, key, "needs low <= high", [lo, hi])
+
+
+# --- baselines.mimicgen ----------------------------------------------------------------------------------------
+@dataclass
+class MimicGenParams(Settings):
+    """Config section ``baselines.mimicgen`` plus the perturbation ranges of section ``swap``."""
+
+    SECTION: ClassVar[str] = "baselines.mimicgen"
+    attempts: int = 32
+    interpolation_steps: int = 5  # at least; more when the move is longer than the speed limits allow
+    max_step_m: float = 0.03  # the source expert's speed limits, per control step
+    max_rot_rad: float = 0.15
+    action_noise: float = 0.05
+    settle_steps: int = 10
+    rotation_deg: float = 180.0
+    flip_prob: float = 0.0
+    shift_m: float = 0.02
+
+
+# --- quality ---------------------------------------------------------------------------------------------------
+@dataclass
+class QualityParams(Settings):
+    SECTION: ClassVar[str] = "quality"
+    frame_stride: int = 4
+    min_mask_px: int = 10
+    physics_replay: bool = True
+
+
+# --- training.params -------------------------------------------------------------------------------------------
+@dataclass
+class PolicyConfig(Settings):
+    SECTION: ClassVar[str] = "training.params"
+    cameras: list[str] = field(default_factory=lambda: ["left", "right", "wrist"])
+    image_size: int = 64
+    d_model: int = 128
+    n_heads: int = 4
+    n_layers: int = 2
+    chunk: int = 16
+    flow_steps: int = 10
+    state_dim: int = 8
+    action_dim: int = 7
+    n_tasks: int = 8
+    # optimisation
+    steps: int = 1000
+    batch_size: int = 32
+    lr: float = 3e-4
+    weight_decay: float = 1e-4
+    warmup_steps: int = 50
+    shift_px: int = 4  # random-shift image augmentation during training (pixels at image_size; 0 = off)
+    seed: int = 0
+    threads: int = 1
+
+    def __post_init__(self):
+        _check(
+            self.image_size % 16 == 0,
+            self.SECTION,
+            "image_size",
+            "must be a multiple of 16 (the image encoder halves it four times)",
+            self.image_size,
+        )
+        _check(
+            self.d_model % self.n_heads == 0,
+            self.SECTION,
+            "d_model",
+            f"must be a multiple of n_heads ({self.n_heads})",
+            self.d_model,
+        )
+        _check(
+            self.d_model % 2 == 0,
+            self.SECTION,
+            "d_model",
+            "must be even (sinusoidal time embedding)",
+            self.d_model,
+        )
+
+
+# --- evaluation.params -----------------------------------------------------------------------------------------
+@dataclass
+class RolloutParams(Settings):
+    SECTION: ClassVar[str] = "evaluation.params"
+    n: int = 2  # rollouts per job
+    horizon: int = 400
+    replan: int = 8  # actions executed per predicted chunk
+    width: int = 128
+    height: int = 128
+    videos: int = 1  # rollouts of the job kept as video
+    shadows: bool = True  # rendered as the episodes were (config section render)
+    reflections: bool = False
+    fps: int = 20  # control frequency (the episodes')
+    scene: dict = field(default_factory=dict)  # scene geometry overrides (the episodes')
+
+    def __post_init__(self):
+        _check(self.videos <= self.n, self.SECTION, "videos", f"must not exceed n ({self.n})", self.videos)

@@ -1,0 +1,187 @@
+"""Quality of one augmented episode, for every method (rule ``quality``).
+
+Per augmented episode (rule ``quality``: ``python -m pose6daug.quality.evaluate ...``), written to one JSON file:
+
+* **fidelity** against the simulator: the scene re-rendered by MuJoCo with the target at the episode's target pose
+  (``T_world_obj`` of its trajectory, the mesh of its ``object_mesh.glb``) and the robot at the recorded state;
+  target-mask IoU per view, PSNR and SSIM over the edited region (source object, augmented object and simulated
+  object) and over the whole frame.  MimicGen-style episodes are simulator renders: identical by construction.
+* **cross-view consistency**: the object's centre triangulated from the mask centroids of the two static
+  (exocentric) views, reprojected into the moving (wrist) view, against the mask centroid there (pixels); the same
+  for the simulator's render gives the floor of the measure (centroids of partly occluded masks are not centres).
+* **temporal consistency**: the frame-to-frame change inside the object region, augmented against simulated.
+* **physical plausibility**: gripper-object penetration over the trajectory (finger pads against the target mesh)
+  and a physics replay: the target inserted at the episode's initial pose, the source actions replayed open loop;
+  does the task still succeed?  (True by construction for MimicGen-style episodes, which were executed in physics.)
+* **cost**: the CPU seconds the method spent on this episode, and whether it is valid (kept for training).
+
+Metrics are computed on every ``frame_stride``-th frame (1: all).  Rule ``quality_report``
+(:mod:`pose6daug.quality.report`) turns the per-episode files into ``augmentation_quality.{md,csv}`` by method.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from pose6daug.core.contract import LABEL_OBJECT, load_episode
+from pose6daug.core.io_utils import read_json, write_json
+from pose6daug.core.settings import QualityParams
+from pose6daug.quality.measures import (
+    _summary,
+    cross_view_errors,
+    iou,
+    psnr,
+    ssim_map,
+    static_and_moving,
+    temporal_changes,
+)
+from pose6daug.quality.simulator import physics_replay, simulator_reference, target_env
+from pose6daug.sim.gripper import pad_points
+from pose6daug.swap.grasp import penetration_depths
+
+log = logging.getLogger("pose6daug.quality.evaluate")
+
+METHODS = {
+    "pose6daug": "Pose6DAug (3D swap)",
+    "mimicgen": "MimicGen-style (simulated)",
+    "edit2d": "per-view 2D editing (stands in for VACE)",
+}
+
+
+def _method_cost(aug_dir: Path, method: str) -> tuple[bool, float]:
+    """(valid, CPU seconds the method spent on this episode or attempt)."""
+
+    if method == "mimicgen":
+        rec = read_json(aug_dir / "attempt.json")
+        return bool(rec["valid"]), float(rec["cpu_seconds"]["total"])
+    qc = read_json(aug_dir / "qc.json")
+    rec = read_json(aug_dir / "augment.json")
+    return bool(qc["pass"]), float(rec["cpu_seconds"])
+
+
+def evaluate(aug_dir, source_dir, target_dir, method: str, params: QualityParams) -> dict:
+
+    if method not in METHODS:
+        raise ValueError(f"method must be one of {sorted(METHODS)}. Got {method!r}")
+    aug_dir, source_dir, target_dir = Path(aug_dir), Path(source_dir), Path(target_dir)
+    t0 = time.process_time()
+    valid, cost = _method_cost(aug_dir, method)
+    result = {"method": method, "episode": str(aug_dir), "valid": valid, "method_cpu_seconds": cost}
+    if not valid:
+        return result
+    ep = load_episode(aug_dir)
+    frames = np.arange(0, ep.n_frames, params.frame_stride)
+    static, moving = static_and_moving(ep.T_cam_world)
+    with tempfile.TemporaryDirectory() as tmp:
+        env, mesh = target_env(ep, aug_dir, target_dir, Path(tmp))
+        if method == "mimicgen":
+            ref = {c: (ep.frames[c].rgb[frames], None, ep.frames[c].seg[frames]) for c in ep.cameras}
+        else:
+            ref = simulator_reference(env, ep, frames)
+        if method == "edit2d":
+            pen = None  # no 3D object
+        else:
+            pen = penetration_depths(
+                pad_points(env, ep.vectors("sim_state")),
+                ep.matrices("T_world_obj"),
+                np.asarray(mesh.vertices),
+                np.asarray(mesh.faces),
+                np.arange(ep.n_frames),
+            )
+        if method == "mimicgen" or not params.physics_replay:
+            replay = {"success": True, "by_construction": True} if method == "mimicgen" else None
+        else:
+            replay = physics_replay(env, ep)
+        env.close()
+
+    per_view = {}
+    masks_aug, masks_ref = {}, {}
+    for c in ep.cameras:
+        rgb = ep.frames[c].rgb[frames]
+        m_aug = ep.frames[c].seg[frames] == LABEL_OBJECT
+        ref_rgb, _, ref_seg = ref[c]
+        m_ref = ref_seg == LABEL_OBJECT
+        src_seg = None
+        if method != "mimicgen":
+            with np.load(source_dir / "frames" / f"{c}.npz") as z:
+                src_seg = z["seg"][frames]
+        region = m_aug | m_ref | (src_seg == LABEL_OBJECT if src_seg is not None else False)
+        masks_aug[c], masks_ref[c] = m_aug, m_ref
+        ious = [iou(a, b) for a, b in zip(m_aug, m_ref)]
+        if method == "mimicgen":
+            view = {
+                "iou": 1.0,
+                "psnr_frame_db": None,
+                "psnr_region_db": None,
+                "ssim_frame": 1.0,
+                "ssim_region": 1.0,
+                "by_construction": True,
+            }
+        else:
+            ssim = [ssim_map(a, b) for a, b in zip(rgb, ref_rgb)]
+            total_union = np.logical_or(m_aug, m_ref).sum()
+            view = {
+                "iou": float(np.logical_and(m_aug, m_ref).sum() / total_union) if total_union else None,
+                "iou_per_frame": _summary(ious),
+                "psnr_frame_db": psnr(rgb, ref_rgb),
+                "psnr_region_db": psnr(rgb, ref_rgb, region),
+                "ssim_frame": float(np.mean(ssim)),
+                "ssim_region": float(np.mean(np.stack(ssim)[region])) if region.any() else None,
+            }
+        ca, cb = temporal_changes(rgb, ref_rgb, m_aug, m_ref)
+        view["temporal_change"] = {
+            "augmented": float(ca.mean()) if len(ca) else None,
+            "simulator": float(cb.mean()) if len(cb) else None,
+            "abs_error": float(np.abs(ca - cb).mean()) if len(ca) else None,
+        }
+        per_view[c] = view
+    cross = {}
+    if moving is not None and len(static) >= 2:
+        for name, masks in (("augmented", masks_aug), ("simulator", masks_ref)):
+            e = cross_view_errors(masks, ep.K, ep.T_cam_world, static[:2], moving, frames, params.min_mask_px)
+            cross[name] = _summary(e)
+        cross["views"] = {"static": static[:2], "moving": moving}
+    result.update(
+        {
+            "frame_stride": params.frame_stride,
+            "n_frames_evaluated": int(len(frames)),
+            "fidelity": per_view,
+            "cross_view_px": cross,
+            "penetration_m": None if pen is None else {"max": float(pen.max()), "mean": float(pen.mean())},
+            "physics_replay": replay,
+            "quality_cpu_seconds": time.process_time() - t0,
+        }
+    )
+    return result
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--episode", required=True, help="augmented episode (or MimicGen-style attempt) folder")
+    ap.add_argument("--method", required=True, choices=sorted(METHODS))
+    ap.add_argument("--source", required=True, help="the source episode folder")
+    ap.add_argument("--target", required=True, help="the target's library entry")
+    ap.add_argument("--shared", nargs="*", default=[], help="poses.json / plates.json of the stages it used")
+    ap.add_argument("--params", default="{}")
+    ap.add_argument("--out", required=True)
+    args = ap.parse_args(argv)
+    logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s %(levelname)s %(message)s")
+    params = QualityParams(**json.loads(args.params))
+    res = evaluate(args.episode, args.source, args.target, args.method, params)
+    res["source_episode"] = str(args.source)
+    res["shared_cpu_seconds"] = sum(float(read_json(p).get("cpu_seconds") or 0.0) for p in args.shared)
+    write_json(args.out, res)
+    log.info("%s: %s", args.out, json.dumps({k: res.get(k) for k in ("valid", "cross_view_px")}))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,160 @@
+"""The augmentation-quality table by method (rule ``quality_report``): quality, yield and cost.
+
+    python -m pose6daug.quality.report --inputs results/quality/*/*/*/*.json \
+        --out-prefix results/report/augmentation_quality
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import sys
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from pose6daug.core.io_utils import atomic_write_text, read_json
+from pose6daug.quality.evaluate import METHODS
+
+log = logging.getLogger("pose6daug.quality.report")
+
+
+# --- aggregate table -------------------------------------------------------------------------------------------
+def _shared_cpu(rows: list[dict]) -> dict:
+    """Per method: CPU seconds of the per-episode stages it depends on (poses; plates for the image methods),
+    counted once per source episode."""
+    once = {(r["method"], r["source_episode"]): r.get("shared_cpu_seconds") or 0.0 for r in rows}
+    per_method: dict[str, float] = {}
+    for (m, _), v in once.items():
+        per_method[m] = per_method.get(m, 0.0) + v
+    return per_method
+
+
+def _mean(vals):
+    vals = [v for v in vals if v is not None and np.isfinite(v)]
+    return float(np.mean(vals)) if vals else None
+
+
+def aggregate(rows: list[dict]) -> list[dict]:
+    shared = _shared_cpu(rows)
+    table = []
+    for m in METHODS:
+        rs = [r for r in rows if r["method"] == m]
+        if not rs:
+            continue
+        ok = [r for r in rs if r["valid"]]
+        cpu = sum(r["method_cpu_seconds"] for r in rs)
+        views = [v for r in ok for v in r["fidelity"].values()]
+        replays = [r["physics_replay"] for r in ok if r.get("physics_replay")]
+        table.append(
+            {
+                "method": m,
+                "description": METHODS[m],
+                "attempted": len(rs),
+                "valid": len(ok),
+                "yield": len(ok) / len(rs),
+                "cpu_s_per_valid": cpu / len(ok) if ok else None,
+                "cpu_s_per_valid_incl_shared": (cpu + shared.get(m, 0.0)) / len(ok) if ok else None,
+                "mask_iou": _mean([v["iou"] for v in views]),
+                "psnr_region_db": _mean([v["psnr_region_db"] for v in views]),
+                "psnr_frame_db": _mean([v["psnr_frame_db"] for v in views]),
+                "ssim_region": _mean([v["ssim_region"] for v in views]),
+                "ssim_frame": _mean([v["ssim_frame"] for v in views]),
+                "cross_view_px": _mean([r["cross_view_px"].get("augmented", {}).get("mean") for r in ok]),
+                "cross_view_px_simulator": _mean(
+                    [r["cross_view_px"].get("simulator", {}).get("mean") for r in ok]
+                ),
+                "temporal_abs_error": _mean([v["temporal_change"]["abs_error"] for v in views]),
+                "penetration_max_mm": _mean(
+                    [1000 * r["penetration_m"]["max"] for r in ok if r.get("penetration_m")]
+                ),
+                "replay_success": _mean([float(p["success"]) for p in replays]),
+                "by_construction": m == "mimicgen",
+            }
+        )
+    return table
+
+
+def _fmt(v, nd=2):
+    if v is None:
+        return "n/a"
+    if isinstance(v, bool):
+        return "yes" if v else "no"
+    if isinstance(v, float):
+        return f"{v:.{nd}f}"
+    return str(v)
+
+
+def write_report(rows: list[dict], out_prefix: Path) -> list[dict]:
+    table = aggregate(rows)
+    df = pd.DataFrame(table)
+    atomic_write_text(out_prefix.with_suffix(".csv"), df.to_csv(index=False))
+    cols = [
+        ("description", "method"),
+        ("valid", "valid"),
+        ("attempted", "attempted"),
+        ("yield", "yield"),
+        ("cpu_s_per_valid", "CPU s / valid"),
+        ("cpu_s_per_valid_incl_shared", "CPU s / valid (incl. shared)"),
+        ("mask_iou", "mask IoU"),
+        ("psnr_region_db", "PSNR region dB"),
+        ("psnr_frame_db", "PSNR frame dB"),
+        ("ssim_region", "SSIM region"),
+        ("ssim_frame", "SSIM frame"),
+        ("cross_view_px", "cross-view px"),
+        ("cross_view_px_simulator", "cross-view px (simulator)"),
+        ("temporal_abs_error", "temporal error"),
+        ("penetration_max_mm", "penetration mm"),
+        ("replay_success", "replay success"),
+    ]
+    lines = [
+        "# Augmentation quality by method",
+        "",
+        "| " + " | ".join(h for _, h in cols) + " |",
+        "|" + "---|" * len(cols),
+    ]
+    for r in table:
+        cells = []
+        for k, _ in cols:
+            v = r[k]
+            if (
+                r["by_construction"]
+                and r["valid"]
+                and k in ("mask_iou", "ssim_region", "ssim_frame", "replay_success")
+            ):
+                cells.append(f"{_fmt(v)} (by construction)")
+            elif r["by_construction"] and r["valid"] and k in ("psnr_region_db", "psnr_frame_db"):
+                cells.append("inf (by construction)")
+            else:
+                cells.append(_fmt(v))
+        lines.append("| " + " | ".join(cells) + " |")
+    lines += [
+        "",
+        "Fidelity (mask IoU, PSNR, SSIM) is measured against MuJoCo's render of the same scene with the target at",
+        "the episode's target pose and the robot at the recorded state; MimicGen-style episodes *are* such renders",
+        "(identical by construction) and were executed in physics (replay success by construction).  Cross-view:",
+        "reprojection error (px) in the wrist view of the object centre triangulated from the two exocentric masks;",
+        "the simulator column is the floor of the measure.  Temporal error: mean |change_augmented - change_sim| of",
+        "frame-to-frame change inside the object region (grey levels).  Penetration: deepest finger-pad point inside",
+        "the target mesh (a 2D edit has no 3D object: n/a).  CPU s / valid: the method's own jobs over valid",
+        "episodes; incl. shared adds the per-episode stages it needs (poses; plates for the image methods).",
+        f"The per-view 2D editing baseline stands in for VACE (a GPU video-editing model); {len(rows)} episodes.",
+    ]
+    atomic_write_text(out_prefix.with_suffix(".md"), "\n".join(lines) + "\n")
+    return table
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--inputs", nargs="+", required=True, help="per-episode quality files")
+    ap.add_argument("--out-prefix", required=True, help="writes <prefix>.md and <prefix>.csv")
+    args = ap.parse_args(argv)
+    logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s %(levelname)s %(message)s")
+    for row in write_report([read_json(p) for p in args.inputs], Path(args.out_prefix)):
+        log.info("%s", row)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,193 @@
+"""The swap (rule ``augment``, DESIGN.md section 4): one augmented episode per (source episode, target, seed).
+
+1. Pose: the source object's trajectory ``T_world_obj(t)`` (kinematic by default, or the simulator's) from
+   ``results/poses``.
+2. Perturbation, drawn from the seed in the source's canonical frame: rotation about z, a flip (upside down, with a
+   config probability), a shift along the horizontal part of the gripper's approach axis, and a vertical rescale
+   that brings the target's top into a band above the fingertips; always re-seated on z = 0.  The perturbation and
+   the scale are baked into the target mesh, so ``T_world_tgt(t) = T_world_obj(t)`` holds for that mesh.
+3. Grasp compatibility at grasp onset: the target's width across the finger-closing axis at fingertip height against
+   the source's (the gap the fingers closed to); a horizontal rescale within bounds, or rejection with a reason.
+   Gripper-object penetration over the whole trajectory, with the finger pads posed by the recorded robot state.
+4. Render the target in every camera (``pose6daug.swap.raycast``) and composite over the plate: the target shows where
+   it is nearer than the plate (whose robot pixels keep their depth), so the robot stays on top where it is in front.
+
+Rejected swaps are written too, with ``qc.json`` saying ``"pass": false`` and why.
+
+    python -m pose6daug.swap.augment --episode results/episodes/ep000 --poses results/poses/ep000 \
+        --plates results/plates/ep000 --target results/objects/jar_3 --seed 0 --params '{...}' \
+        --out results/augmented/ep000/jar_3/0
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import sys
+import time
+from dataclasses import asdict
+from pathlib import Path
+
+import numpy as np
+
+from pose6daug.core.contract import CameraFrames
+from pose6daug.core.io_utils import atomic_dir, read_json, write_json
+from pose6daug.core.settings import SwapParams
+from pose6daug.swap.composite import composite
+from pose6daug.swap.grasp import penetration_depths
+from pose6daug.swap.plan import load_plates, plan_target
+from pose6daug.swap.raycast import MeshRenderer
+from pose6daug.swap.writer import augmented_meta, write_augmented_files
+
+log = logging.getLogger("pose6daug.swap.augment")
+
+
+def augment_episode(ep_dir, poses_dir, plates_dir, target_dir, seed: int, params: SwapParams, out_dir) -> dict:
+    import trimesh
+
+    t0 = time.process_time()
+    plan = plan_target(ep_dir, poses_dir, target_dir, seed, params)
+    ep, target, grasp = plan.ep, plan.target, plan.grasp
+    onset, release, record = plan.onset, plan.release, plan.record
+    vertices, faces, src_mesh = plan.vertices, plan.faces, plan.src_mesh
+    T_world_tgt = plan.T_world_tgt  # the perturbation is baked into the target's vertices
+    plates = load_plates(plates_dir, ep)
+
+    # Penetration over the whole trajectory: descending around a too-wide target is caught as well as squeezing it.
+    frames_all = np.arange(ep.n_frames)
+    pen = penetration_depths(plan.pads_world, T_world_tgt, vertices, faces, frames_all)
+    src_v, src_f = np.asarray(src_mesh.vertices), np.asarray(src_mesh.faces)
+    pen_src = penetration_depths(
+        plan.pads_world, T_world_tgt, src_v, src_f, frames_all[:: max(1, ep.n_frames // 30)]
+    )
+    lowest0 = (vertices @ T_world_tgt[0][:3, :3].T + T_world_tgt[0][:3, 3])[:, 2].min()
+    support0 = min((s["z"] for s in ep.meta.get("supports", [])), key=lambda z: abs(z - lowest0), default=lowest0)
+    reasons = list(record.pop("reasons"))
+    if pen.max() > params.max_penetration_m + pen_src.max():
+        reasons.append(
+            f"penetration: finger pads {pen.max() * 1000:.1f} mm inside the target (source object: "
+            f"{pen_src.max() * 1000:.1f} mm)"
+        )
+
+    tgt_tm = trimesh.Trimesh(vertices, faces, visual=plan.visual, process=False)
+    renderer = MeshRenderer(tgt_tm)
+    H, W = ep.meta["image_size"]
+    frames = {}
+    for c in ep.cameras:
+        out_rgb = np.empty_like(ep.frames[c].rgb)
+        out_depth = np.empty_like(ep.frames[c].depth_m)
+        out_seg = np.empty_like(ep.frames[c].seg)
+        for t in range(ep.n_frames):
+            rgb, depth, mask = renderer.render(ep.K[c], ep.T_cam_world[c][t], T_world_tgt[t], H, W)
+            out_rgb[t], out_depth[t], out_seg[t] = composite(
+                plates[c]["rgb"][t], plates[c]["depth"][t], plates[c]["seg"][t], rgb, depth, mask
+            )
+        frames[c] = CameraFrames(out_rgb, out_depth, out_seg)
+
+    traj = ep.trajectory.copy()
+    traj["T_world_obj"] = list(T_world_tgt)
+    meta = augmented_meta(ep, target, vertices, seed, "pose6daug")
+    qc = {
+        "pass": not reasons,
+        "reasons": reasons,
+        "grasp": {
+            "onset": onset,
+            "release": release,
+            "fingertip_height_m": float(grasp.fingertip_canon[2]),
+            "source_width_m": grasp.source_width_m,
+            "target_width_m": record["target_width_m"],
+            "finger_opening_m": grasp.opening_m,
+        },
+        "penetration_m": {
+            "max": float(pen.max()),
+            "mean": float(pen.mean()),
+            "frame_of_max": int(pen.argmax()),
+            "source_max": float(pen_src.max()),
+            "per_frame": pen.round(5).tolist(),
+        },
+        "support_gap_m_at_t0": float(lowest0 - support0),
+    }
+    augment = {
+        "seed": seed,
+        "target": target.id,
+        "pose_source": params.pose_source,
+        "params": asdict(params),
+        "perturbation": record,
+        "T_world_tgt_equals_T_world_obj_with_baked_mesh": True,
+        "cpu_seconds": time.process_time() - t0,
+    }
+    with atomic_dir(out_dir) as tmp:
+        write_augmented_files(tmp, ep, meta, frames, traj, tgt_tm)
+        write_json(tmp / "augment.json", augment)
+        write_json(tmp / "qc.json", qc)
+    return {"qc": qc, "augment": augment}
+
+
+def augment_batch(
+    ep_dir, poses_dir, plates_dir, objects_root, jobs, params: SwapParams, out_root, manifest
+) -> dict:
+    """Several augmented episodes of one source episode in one job (``swap.per_job`` > 1): ``jobs`` lists
+    ``(target, seed)``; each episode goes to ``out_root/{target}/{seed}`` as the single-episode job writes it. A folder
+    already there from an earlier, interrupted run with the same settings is kept, not recomputed. The manifest
+    (written last, atomically) lists every folder and whether it passed."""
+
+    rows = []
+    for target, seed in jobs:
+        out = Path(out_root) / str(target) / str(seed)
+        done = out / "augment.json"
+        same = json.loads(json.dumps(asdict(params)))
+        if done.exists() and read_json(done).get("params") == same and (out / "qc.json").exists():
+            qc, reused = read_json(out / "qc.json"), True
+        else:
+            qc = augment_episode(ep_dir, poses_dir, plates_dir, Path(objects_root) / target, seed, params, out)[
+                "qc"
+            ]
+            reused = False
+        rows.append(
+            {"target": target, "seed": int(seed), "folder": str(out), "pass": qc["pass"], "reused": reused}
+        )
+        log.info("%s: %s%s", out, "PASS" if qc["pass"] else "REJECTED", " (kept from an earlier run)" * reused)
+    record = {"episode": str(ep_dir), "episodes": rows}
+    write_json(Path(manifest), record)
+    return record
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    for name in ("episode", "poses", "plates"):
+        ap.add_argument(f"--{name}", required=True)
+    ap.add_argument("--target", help="one augmented episode: the target's library entry (with --seed, --out)")
+    ap.add_argument("--seed", type=int)
+    ap.add_argument("--out")
+    ap.add_argument("--jobs", help="a batch: JSON [[target, seed], ...] (with --objects, --out-root, --manifest)")
+    ap.add_argument("--objects", help="the object library folder (batch)")
+    ap.add_argument("--out-root", help="results/augmented/{episode} (batch)")
+    ap.add_argument("--manifest", help="the batch's manifest (batch)")
+    ap.add_argument("--params", default="{}", help="swap parameters as JSON (config section swap)")
+    args = ap.parse_args(argv)
+    logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s %(levelname)s %(message)s")
+    params = SwapParams.from_dict(json.loads(args.params))
+    if args.jobs is not None:
+        if not (args.objects and args.out_root and args.manifest):
+            ap.error("--jobs needs --objects, --out-root and --manifest")
+        augment_batch(
+            args.episode, args.poses, args.plates, args.objects, json.loads(args.jobs), params, args.out_root,
+            args.manifest,
+        )  # fmt: skip
+        return 0
+    if args.target is None or args.seed is None or args.out is None:
+        ap.error("one augmented episode needs --target, --seed and --out (or a batch: --jobs)")
+    res = augment_episode(args.episode, args.poses, args.plates, args.target, args.seed, params, args.out)
+    log.info(
+        "%s: %s %s; perturbation %s",
+        args.out,
+        "PASS" if res["qc"]["pass"] else "REJECTED",
+        res["qc"]["reasons"],
+        res["augment"]["perturbation"],
+    )
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,123 @@
+"""Grasp compatibility (DESIGN.md section 4, step 3): the source grasp at onset, the target's width across the
+fingers at fingertip height, the vertical and horizontal rescale or the reasons for rejection, and gripper-object
+penetration along the trajectory."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from pose6daug.core.geometry import inv_T
+from pose6daug.core.settings import SwapParams
+from pose6daug.swap.perturb import approach_xy, draw_perturbation, perturbation_rotation, reseat
+
+
+def width_at_height(vertices: np.ndarray, faces: np.ndarray, z: float, axis_xy: np.ndarray) -> float:
+    """Extent (m) of the mesh's horizontal cross-section at height ``z`` along the horizontal unit ``axis_xy``."""
+    import trimesh
+
+    section = trimesh.Trimesh(vertices, faces, process=False).section(
+        plane_origin=[0, 0, z], plane_normal=[0, 0, 1]
+    )
+    if section is None:
+        return 0.0
+    proj = section.vertices[:, :2] @ axis_xy
+    return float(proj.max() - proj.min())
+
+
+@dataclass
+class GraspGeometry:
+    """The source grasp at onset, in the source's canonical frame."""
+
+    fingertip_canon: np.ndarray  # (3,) eef site position
+    closing_axis_canon: np.ndarray  # (3,) unit, finger-closing direction
+    approach_xy: np.ndarray  # (2,) unit horizontal part of the approach axis (zeros when vertical)
+    source_width_m: float
+    opening_m: float
+
+
+def grasp_geometry(
+    T_obj_onset, T_eef_onset, closing_axis_eef, src_vertices, src_faces, opening_m
+) -> GraspGeometry:
+    T_canon_eef = inv_T(T_obj_onset) @ T_eef_onset
+    tip = T_canon_eef[:3, 3]
+    closing = T_canon_eef[:3, :3] @ closing_axis_eef
+    a_xy = approach_xy(T_canon_eef)
+    c_xy = closing[:2] / max(np.linalg.norm(closing[:2]), 1e-9)
+    w = width_at_height(
+        src_vertices, src_faces, float(np.clip(tip[2], 1e-4, src_vertices[:, 2].max() - 1e-4)), c_xy
+    )
+    return GraspGeometry(tip, closing, a_xy, w, float(opening_m))
+
+
+def plan_swap(tgt_vertices, tgt_faces, grasp: GraspGeometry, params: SwapParams, rng) -> tuple[np.ndarray, dict]:
+    """Perturb and scale the target (canonical frame); returns its vertices and the record of what was done."""
+    yaw, flip, shift = draw_perturbation(rng, params, grasp.approach_xy)
+    v = reseat(tgt_vertices @ perturbation_rotation(yaw, flip).T)
+    v[:, :2] -= (v[:, :2].max(0) + v[:, :2].min(0)) / 2  # footprint centred on the canonical origin
+    v[:, :2] += shift * grasp.approach_xy
+    record = {
+        "yaw_rad": yaw,
+        "flip": flip,
+        "shift_m": shift,
+        "approach_xy": grasp.approach_xy.tolist(),
+        "scale_z": 1.0,
+        "scale_xy": 1.0,
+        "reasons": [],
+    }
+    gh = float(grasp.fingertip_canon[2])
+    height = float(v[:, 2].max())
+    lo, hi = params.grasp_band_m
+    if params.rescale and not (gh + lo <= height <= gh + hi):
+        s = (gh + lo) / height if height < gh + lo else (gh + hi) / height
+        if params.vertical_scale_bounds[0] <= s <= params.vertical_scale_bounds[1]:
+            v[:, 2] *= s
+            record["scale_z"] = s
+        else:
+            record["reasons"].append(
+                f"height: a vertical scale of {s:.2f} would be needed, outside the bounds "
+                f"{list(params.vertical_scale_bounds)}"
+            )
+    c_xy = grasp.closing_axis_canon[:2] / max(np.linalg.norm(grasp.closing_axis_canon[:2]), 1e-9)
+    z_tip = float(np.clip(gh, 1e-4, v[:, 2].max() - 1e-4))
+    w = width_at_height(v, tgt_faces, z_tip, c_xy)
+    record["target_width_m"] = w
+    record["source_width_m"] = grasp.source_width_m
+    if w <= 0:
+        record["reasons"].append("width: the target has no cross-section at fingertip height")
+    elif params.rescale and abs(w - grasp.source_width_m) > params.width_tolerance_m:
+        s = grasp.source_width_m / w
+        if params.width_scale_bounds[0] <= s <= params.width_scale_bounds[1]:
+            centre = np.array([0.0, 0.0]) + shift * grasp.approach_xy
+            v[:, :2] = (v[:, :2] - centre) * s + centre
+            record["scale_xy"] = s
+            record["target_width_m"] = w * s
+        else:
+            record["reasons"].append(
+                f"width: {w * 100:.1f} cm across the fingers against the {grasp.source_width_m * 100:.1f}"
+                f" cm they closed to; a scale of {s:.2f} is outside {list(params.width_scale_bounds)}"
+            )
+    elif abs(w - grasp.source_width_m) > params.width_tolerance_m:
+        record["reasons"].append(
+            f"width: {w * 100:.1f} cm across the fingers against {grasp.source_width_m * 100:.1f} cm "
+            "(rescaling disabled)"
+        )
+    return v, record
+
+
+def penetration_depths(pads_world: np.ndarray, T_world_tgt, vertices, faces, frames) -> np.ndarray:
+    """Deepest finger-pad point (``pads_world (T, P, 3)``, from :func:`pad_points`) inside the mesh at
+    ``T_world_tgt`` (m, 0 when none) at each of ``frames``."""
+    import open3d as o3d
+
+    t = o3d.t.geometry.TriangleMesh()
+    t.vertex.positions = o3d.core.Tensor(vertices.astype(np.float32))
+    t.triangle.indices = o3d.core.Tensor(faces.astype(np.int32))
+    scene = o3d.t.geometry.RaycastingScene()
+    scene.add_triangles(t)
+    frames = np.asarray(frames)
+    T = np.stack([inv_T(T_world_tgt[f]) for f in frames])
+    p_obj = np.einsum("tij,tpj->tpi", T[:, :3, :3], pads_world[frames]) + T[:, None, :3, 3]
+    sd = scene.compute_signed_distance(o3d.core.Tensor(p_obj.reshape(-1, 3).astype(np.float32))).numpy()
+    return np.maximum(0.0, -sd.reshape(len(frames), -1).min(1)).astype(np.float64)

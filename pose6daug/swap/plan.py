@@ -1,0 +1,94 @@
+"""Everything the swap decides before rendering, from the episode, its poses and the target: shared with the per-view
+2D editing baseline."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from pose6daug.core.contract import load_episode
+from pose6daug.core.io_utils import load_npz
+from pose6daug.core.settings import SwapParams
+from pose6daug.objects import load_object
+from pose6daug.objects.library import load_mesh_file
+from pose6daug.swap.grasp import GraspGeometry, grasp_geometry, plan_swap
+from pose6daug.swap.perturb import perturbation_rng
+from pose6daug.swap.poses import load_gripper, load_poses
+
+
+@dataclass
+class SwapPlan:
+    """Everything the swap decides before rendering (shared with the per-view 2D editing baseline)."""
+
+    ep: object  # pose6daug.core.contract.Episode
+    target: object  # pose6daug.objects.ObjectInfo
+    T_world_tgt: np.ndarray  # (T, 4, 4) pose of the baked target mesh
+    onset: int
+    release: int
+    grasp: GraspGeometry
+    vertices: np.ndarray  # baked target mesh (perturbed and scaled)
+    faces: np.ndarray
+    visual: object  # the target's trimesh visual (texture), valid for ``vertices``
+    record: dict
+    src_mesh: object
+    states: np.ndarray  # (T, n) source simulator states
+    pads_world: np.ndarray  # (T, P, 3) points on the finger pads
+
+
+def plan_target(ep_dir, poses_dir, target_dir, seed: int, params: SwapParams):
+    """Load a source episode and plan the target for ``seed`` (no simulator: the gripper geometry comes from
+    ``results/poses``)."""
+
+    ep = load_episode(ep_dir)
+    target = load_object(target_dir)
+    T_obj, (onset, release) = load_poses(poses_dir, params.pose_source)
+    if len(T_obj) != ep.n_frames:
+        raise ValueError(f"{poses_dir}/poses.npz: {len(T_obj)} poses for an episode of {ep.n_frames} frames")
+    pads, closing_axis = load_gripper(poses_dir, ep.n_frames)
+    src_mesh = load_mesh_file(Path(ep_dir) / "object_mesh.glb")
+    tgt_mesh = target.load_mesh()
+    states = np.stack(ep.trajectory["sim_state"].to_numpy())
+    grasp = grasp_geometry(
+        T_obj[onset],
+        ep.matrices("T_world_eef")[onset],
+        closing_axis,
+        np.asarray(src_mesh.vertices),
+        np.asarray(src_mesh.faces),
+        ep.trajectory["gripper_opening_m"].iloc[onset],
+    )
+    rng = perturbation_rng(seed, ep.meta["episode"], target.id)
+    vertices, record = plan_swap(np.asarray(tgt_mesh.vertices), np.asarray(tgt_mesh.faces), grasp, params, rng)
+    plan = SwapPlan(
+        ep,
+        target,
+        T_obj,
+        onset,
+        release,
+        grasp,
+        vertices,
+        np.asarray(tgt_mesh.faces),
+        tgt_mesh.visual,
+        record,
+        src_mesh,
+        states,
+        pads,
+    )
+    return plan
+
+
+def load_plates(plates_dir, ep) -> dict:
+
+    plates = {}
+    for c in ep.cameras:
+        path = Path(plates_dir) / f"{c}.npz"
+        if not path.exists():
+            raise FileNotFoundError(f"{path}: no plate for camera {c!r}")
+        plates[c] = load_npz(path, ("rgb", "depth", "seg"))
+        H, W = ep.meta["image_size"]
+        if plates[c]["rgb"].shape != (ep.n_frames, H, W, 3):
+            raise ValueError(
+                f"{path}: rgb of shape {plates[c]['rgb'].shape}; the episode has {ep.n_frames} frames of {H}x{W}"
+            )
+    return plates

@@ -22,27 +22,25 @@
 # Usage: snakemake -n (dry run) | snakemake --cores 2 | snakemake results/episodes/ep000 | snakemake --lint
 
 
-import os
-
-import yaml
+from pathlib import Path
 
 from snakemake.utils import min_version
+
+from pose6daug.core.settings import ConfigError
+from pose6daug.plan.config import workflow_config
 
 min_version("9.0")
 
 
-# config.yaml of the working directory, unless a preset is asked for (--config preset=test|paper).
-if "preset" not in config:
-    if os.path.exists("config.yaml"):
-        try:  # Snakemake's own message would not name the file or the line
-            yaml.safe_load(open("config.yaml"))
-        except yaml.YAMLError as e:
-            raise WorkflowError(f"config.yaml: not valid YAML ({e})")
-
-        configfile: "config.yaml"
-
-    elif not config:
-        raise WorkflowError("no config.yaml in the working directory: add one, or pass --configfile or --config preset=...")
+# config.yaml of the working directory, or a preset (--config preset=test|paper|...): validated against
+# workflow/schemas/config.schema.yaml, defaults filled in, every stage's settings checked; --config and --configfile
+# values override it key by key.
+try:
+    _config = workflow_config(config, workdir=Path.cwd(), presets=Path(workflow.basedir) / "workflow" / "presets")
+except ConfigError as e:
+    raise WorkflowError(str(e))
+config.clear()
+config.update(_config)
 
 
 onstart:
@@ -75,8 +73,8 @@ rule all:
         expand("results/episodes/{ep}", ep=EPISODES),
         expand("results/poses/{ep}", ep=EPISODES),
         expand("results/plates/{ep}", ep=EPISODES),
-        augmented_outputs(),
-        baseline_outputs(),
+        jobs.augmented_outputs(config),
+        jobs.baseline_outputs(config),
         rules.quality_report.output if config["quality"]["enabled"] else [],
         expand("results/datasets/{name}", name=config["datasets"]),
         expand(

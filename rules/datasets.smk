@@ -2,12 +2,12 @@ rule dataset:
     """A LeRobot v3.0 dataset written with lerobot's API from the valid episodes of its sources (config section
     datasets); sources.json records which episodes went in."""
     input:
-        episodes=lambda wc: dataset_sources(wc.name)[0],  # folders, or the manifests of the batches writing them
+        episodes=lambda wc: get_dataset_sources(wc.name)[0],  # folders, or the manifests of the batches writing them
     output:
         dataset=directory("results/datasets/{name}"),
     params:
-        entries=lambda wc: dataset_sources(wc.name)[1],
-        methods=lambda wc: json.dumps(dataset_sources(wc.name)[2], sort_keys=True),
+        entries=lambda wc: get_dataset_sources(wc.name)[1],
+        methods=lambda wc: json.dumps(get_dataset_sources(wc.name)[2], sort_keys=True),
     log:
         "results/logs/dataset/{name}.log",
     benchmark:

@@ -6,12 +6,7 @@ rule rollout:
     output:
         table="results/rollouts/{policy}/{tseed}/{obj}/{rseed}.parquet",
     params:
-        rollout=lambda wc: json.dumps(
-            {k: config["render"][k] for k in ("width", "height", "shadows", "reflections")}  # as the episodes saw it
-            | {"fps": config["scene"]["fps"], "scene": config["scene"]["geometry"]}
-            | config["evaluation"]["params"],
-            sort_keys=True,
-        ),
+        rollout=lambda wc: as_json(jobs.rollout_params(config)),
     log:
         "results/logs/rollout/{policy}/{tseed}/{obj}/{rseed}.log",
     benchmark:
@@ -36,20 +31,20 @@ checkpoint hard_objects:
             "results/rollouts/{policy}/{tseed}/{obj}/{rseed}.parquet",
             policy=config["evaluation"]["base_policy"],
             tseed=config["training"]["seeds"],
-            obj=eval_objects(),
+            obj=jobs.eval_objects(config),
             rseed=config["evaluation"]["seeds"],
         ),
     output:
         targets=HARD_TARGETS,
     params:
         rollouts=lambda wc: f"results/rollouts/{config['evaluation']['base_policy']}",
-        pool=lambda wc: json.dumps(eval_objects()),
+        pool=lambda wc: json.dumps(jobs.eval_objects(config)),
         threshold=config["evaluation"]["hard_threshold"],
         unseen=int(config["failure_driven"]["include_unseen"]),
         seen=lambda wc: json.dumps(
-            seen_objects(config["training"]["policies"][config["evaluation"]["base_policy"]]["dataset"])
+            jobs.seen_objects(config, config["training"]["policies"][config["evaluation"]["base_policy"]]["dataset"])
         ),
-        categories=lambda wc: json.dumps({o: OBJECTS[o]["category"] for o in eval_objects()}, sort_keys=True),
+        categories=lambda wc: json.dumps({o: OBJECTS[o]["category"] for o in jobs.eval_objects(config)}, sort_keys=True),
         episodes=lambda wc: json.dumps({e: OBJECTS[s["object"]]["category"] for e, s in EPISODES.items()}),
         pairing=config["failure_driven"]["pairing"],
         per_object=config["failure_driven"]["per_object"],
@@ -72,8 +67,8 @@ rule report:
     """The paper's tables for this benchmark (Table 1: failure episodes by method; Table 2: hard objects; appendix:
     all episodes, ID/OOD), mean and spread over training seeds, with plots."""
     input:
-        rollouts=rollout_outputs(),
-        hard=HARD_TARGETS if uses_failure_driven() else [],
+        rollouts=jobs.rollout_outputs(config),
+        hard=HARD_TARGETS if jobs.uses_failure_driven(config) else [],
     output:
         md="results/report/policies.md",
         table1=report(
@@ -96,7 +91,7 @@ rule report:
         ),
     params:
         base=config["evaluation"]["base_policy"] or "none",
-        policies=lambda wc: policy_meta(),
+        policies=lambda wc: as_json(jobs.policy_meta(config)),
         hard=lambda wc, input: f"--hard {input.hard}" if input.hard else "",
         threshold=config["evaluation"]["hard_threshold"],
     log:

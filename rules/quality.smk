@@ -10,7 +10,7 @@ rule quality:
     output:
         json="results/quality/{method}/{ep}/{target}/{seed}.json",
     params:
-        quality=lambda wc: json.dumps({k: v for k, v in config["quality"].items() if k != "enabled"}, sort_keys=True),
+        quality=lambda wc: as_json(jobs.quality_params(config)),
         shared=lambda wc, input: " ".join(f"{d}/{n}.json" for d, n in zip(input.shared, ("poses", "plates"))),
         folder=get_method_output,
     log:
@@ -32,7 +32,7 @@ rule quality:
 rule quality_report:
     """Aggregate table of augmentation quality by method."""
     input:
-        quality_outputs(),
+        jobs.quality_outputs(config),
     output:
         md="results/report/augmentation_quality.md",
         csv=report(

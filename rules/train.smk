@@ -9,7 +9,9 @@ rule train:
     params:
         repo_id=lambda wc: f"pose6daug/{config['training']['policies'][wc.policy]['dataset']}",
         kind=config["training"]["policy"],
-        params=lambda wc: json.dumps(config["training"]["params"], sort_keys=True),
+        params=lambda wc: as_json(
+            config["training"]["params"] if config["training"]["policy"] == "groot_style" else config["training"]["lerobot_args"]
+        ),
         init=lambda wc, input: f"--init {input.init[0]}" if input.init else "",
     log:
         "results/logs/train/{policy}/{tseed}.log",

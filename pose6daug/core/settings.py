@@ -42,10 +42,15 @@ class Settings:
     """Base of the settings dataclasses: ``SECTION`` is the config section they are built from."""
 
     SECTION: ClassVar[str] = ""
+    # Fields set from elsewhere (another section, the data, the rule), not keys of SECTION.
+    NOT_IN_SECTION: ClassVar[tuple[str, ...]] = ()
 
     @classmethod
     def from_dict(cls, d: dict | None):
         return settings_from_dict(cls, dict(d or {}), cls.SECTION)
+
+
+SETTINGS: list[type[Settings]] = []  # filled below: every settings dataclass, for checks and tests
 
 
 def _check(ok: bool, section: str, key: str, msg: str, got) -> None:
@@ -151,6 +156,7 @@ class MimicGenParams(Settings):
     """Config section ``baselines.mimicgen`` plus the perturbation ranges of section ``swap``."""
 
     SECTION: ClassVar[str] = "baselines.mimicgen"
+    NOT_IN_SECTION: ClassVar[tuple[str, ...]] = ("rotation_deg", "flip_prob", "shift_m")  # section swap's
     attempts: int = 32
     interpolation_steps: int = 5  # at least; more when the move is longer than the speed limits allow
     max_step_m: float = 0.03  # the source expert's speed limits, per control step
@@ -175,6 +181,7 @@ class QualityParams(Settings):
 @dataclass
 class PolicyConfig(Settings):
     SECTION: ClassVar[str] = "training.params"
+    NOT_IN_SECTION: ClassVar[tuple[str, ...]] = ("state_dim", "action_dim", "seed", "threads")
     cameras: list[str] = field(default_factory=lambda: ["left", "right", "wrist"])
     image_size: int = 64
     d_model: int = 128
@@ -223,6 +230,7 @@ class PolicyConfig(Settings):
 @dataclass
 class RolloutParams(Settings):
     SECTION: ClassVar[str] = "evaluation.params"
+    NOT_IN_SECTION: ClassVar[tuple[str, ...]] = ("fps", "scene")  # the episodes' (sections scene, render)
     n: int = 2  # rollouts per job
     horizon: int = 400
     replan: int = 8  # actions executed per predicted chunk
@@ -236,3 +244,6 @@ class RolloutParams(Settings):
 
     def __post_init__(self):
         _check(self.videos <= self.n, self.SECTION, "videos", f"must not exceed n ({self.n})", self.videos)
+
+
+SETTINGS += [SceneParams, SwapParams, MimicGenParams, QualityParams, PolicyConfig, RolloutParams]

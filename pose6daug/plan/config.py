@@ -12,8 +12,12 @@ from pathlib import Path
 import jsonschema
 import yaml
 
-from pose6daug.core.settings import ConfigError
+from pose6daug.core.methods import source_method
+from pose6daug.core.settings import (
+    ConfigError, MimicGenParams, PolicyConfig, QualityParams, RolloutParams, SceneParams, SwapParams,
+)
 from pose6daug.objects.library import library_specs
+from pose6daug.plan import jobs
 
 SCHEMA_PATH = Path(__file__).resolve().parents[2] / "workflow" / "schemas" / "config.schema.yaml"
 
@@ -47,7 +51,74 @@ def validate_config(config: dict, source: str = "config", schema: dict | None = 
             lines.append(f"{source}: {path}: {e.message}")
         raise ConfigError("invalid configuration:\n  " + "\n  ".join(lines))
     _check_references(config, source)
+    _check_settings(config, source)
     return config
+
+
+def _check_settings(config: dict, source: str) -> None:
+    """Build every stage's settings from its section now, so a bad value fails when the workflow is parsed, not
+    hours later in the job that reads it."""
+    try:
+        SceneParams.from_dict(config["scene"]["geometry"])
+        SwapParams.from_dict(jobs.swap_params(config))
+        MimicGenParams.from_dict(jobs.mimicgen_params(config))
+        QualityParams.from_dict(jobs.quality_params(config))
+        rollout = RolloutParams.from_dict({k: v for k, v in jobs.rollout_params(config).items()})
+        if config["training"]["policy"] == "groot_style":
+            policy = PolicyConfig.from_dict(config["training"]["params"])
+            if rollout.replan > policy.chunk:
+                raise ConfigError(
+                    f"evaluation.params.replan: at most training.params.chunk ({policy.chunk}). Got {rollout.replan}"
+                )
+    except ConfigError as e:
+        raise ConfigError(f"{source}: {e}") from None
+    for name, srcs in config["datasets"].items():
+        for src in srcs:
+            method, _ = source_method(src)
+            if method is not None and method.baseline and method.name not in config["baselines"]["methods"]:
+                raise ConfigError(
+                    f"{source}: datasets.{name}: source {src!r} needs {method.name!r} in baselines.methods"
+                )
+
+
+def merge(base: dict, over: dict) -> dict:
+    """``over`` merged into ``base`` key by key (nested mappings merged, everything else replaced), in place."""
+    for k, v in over.items():
+        if isinstance(v, dict) and isinstance(base.get(k), dict):
+            merge(base[k], v)
+        else:
+            base[k] = v
+    return base
+
+
+def _read_yaml(path: Path) -> dict:
+    try:
+        return yaml.safe_load(path.read_text()) or {}
+    except FileNotFoundError:
+        raise ConfigError(f"{path}: file not found") from None
+    except yaml.YAMLError as e:  # the message names the line
+        raise ConfigError(f"{path}: not valid YAML ({e})") from None
+
+
+def workflow_config(overrides: dict, workdir: str | Path, presets: str | Path) -> dict:
+    """The workflow's configuration: ``config.yaml`` of the working directory, or the preset named by
+    ``overrides["preset"]`` (``presets/<preset>.yaml``), with the other overrides (``--config``, ``--configfile``)
+    merged over it key by key; validated, defaults filled in."""
+    overrides = dict(overrides)
+    preset = overrides.pop("preset", None)
+    if preset is not None:
+        known = sorted(p.stem for p in Path(presets).glob("*.yaml"))
+        if str(preset) not in known:
+            raise ConfigError(f"config: preset: unknown preset {preset!r}; known: {', '.join(known)}")
+        path = Path(presets) / f"{preset}.yaml"
+    else:
+        path = Path(workdir) / "config.yaml"
+        if not path.exists() and not overrides:
+            raise ConfigError(
+                "no config.yaml in the working directory: add one, or pass --configfile or --config preset=..."
+            )
+    base = _read_yaml(path) if path.exists() else {}
+    return validate_config(merge(base, overrides), source="config")
 
 
 def _check_references(config: dict, source: str) -> None:
@@ -108,11 +179,4 @@ def _check_references(config: dict, source: str) -> None:
 
 
 def load_config(path: str | Path) -> dict:
-    path = Path(path)
-    try:
-        config = yaml.safe_load(path.read_text()) or {}
-    except FileNotFoundError:
-        raise ConfigError(f"{path}: file not found") from None
-    except yaml.YAMLError as e:
-        raise ConfigError(f"{path}: not valid YAML ({e})") from None
-    return validate_config(config, source=str(path))
+    return validate_config(_read_yaml(Path(path)), source=str(path))

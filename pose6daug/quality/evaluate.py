@@ -33,6 +33,7 @@ import numpy as np
 
 from pose6daug.core.contract import LABEL_OBJECT, load_episode
 from pose6daug.core.io_utils import read_json, write_json
+from pose6daug.core.methods import JOB_FILE, METHODS, get_method
 from pose6daug.core.settings import QualityParams
 from pose6daug.quality.measures import (
     _summary,
@@ -49,32 +50,23 @@ from pose6daug.swap.grasp import penetration_depths
 
 log = logging.getLogger("pose6daug.quality.evaluate")
 
-METHODS = {
-    "pose6daug": "Pose6DAug (3D swap)",
-    "mimicgen": "MimicGen-style (simulated)",
-    "edit2d": "per-view 2D editing (stands in for VACE)",
-}
-
-
-def _method_cost(aug_dir: Path, method: str) -> tuple[bool, float]:
-    """(valid, CPU seconds the method spent on this episode or attempt)."""
-
-    if method == "mimicgen":
-        rec = read_json(aug_dir / "attempt.json")
-        return bool(rec["valid"]), float(rec["cpu_seconds"]["total"])
-    qc = read_json(aug_dir / "qc.json")
-    rec = read_json(aug_dir / "augment.json")
-    return bool(qc["pass"]), float(rec["cpu_seconds"])
+def method_cost(aug_dir: Path) -> tuple[bool, float]:
+    """(valid, CPU seconds of the method's whole job for this episode or attempt, writing included): ``job.json``,
+    which every method writes last."""
+    path = aug_dir / JOB_FILE
+    rec = read_json(path)
+    for key, kind in (("valid", bool), ("cpu_seconds", (int, float))):
+        if not isinstance(rec.get(key), kind):
+            raise ValueError(f"{path}: field {key!r} missing or not {kind}")
+    return rec["valid"], float(rec["cpu_seconds"])
 
 
 def evaluate(aug_dir, source_dir, target_dir, method: str, params: QualityParams) -> dict:
-
-    if method not in METHODS:
-        raise ValueError(f"method must be one of {sorted(METHODS)}. Got {method!r}")
+    m = get_method(method)
     aug_dir, source_dir, target_dir = Path(aug_dir), Path(source_dir), Path(target_dir)
     t0 = time.process_time()
-    valid, cost = _method_cost(aug_dir, method)
-    result = {"method": method, "episode": str(aug_dir), "valid": valid, "method_cpu_seconds": cost}
+    valid, cost = method_cost(aug_dir)
+    result = {"method": m.name, "episode": str(aug_dir), "valid": valid, "method_cpu_seconds": cost}
     if not valid:
         return result
     ep = load_episode(aug_dir)
@@ -82,13 +74,12 @@ def evaluate(aug_dir, source_dir, target_dir, method: str, params: QualityParams
     static, moving = static_and_moving(ep.T_cam_world)
     with tempfile.TemporaryDirectory() as tmp:
         env, mesh = target_env(ep, aug_dir, target_dir, Path(tmp))
-        if method == "mimicgen":
+        if m.simulated:  # the episode is the simulator's render
             ref = {c: (ep.frames[c].rgb[frames], None, ep.frames[c].seg[frames]) for c in ep.cameras}
         else:
             ref = simulator_reference(env, ep, frames)
-        if method == "edit2d":
-            pen = None  # no 3D object
-        else:
+        pen = None  # a 2D edit has no 3D object
+        if m.object_3d:
             pen = penetration_depths(
                 pad_points(env, ep.vectors("sim_state")),
                 ep.matrices("T_world_obj"),
@@ -96,10 +87,10 @@ def evaluate(aug_dir, source_dir, target_dir, method: str, params: QualityParams
                 np.asarray(mesh.faces),
                 np.arange(ep.n_frames),
             )
-        if method == "mimicgen" or not params.physics_replay:
-            replay = {"success": True, "by_construction": True} if method == "mimicgen" else None
+        if m.simulated:
+            replay = {"success": True, "by_construction": True}  # it was executed in physics
         else:
-            replay = physics_replay(env, ep)
+            replay = physics_replay(env, ep) if params.physics_replay else None
         env.close()
 
     per_view = {}
@@ -110,13 +101,13 @@ def evaluate(aug_dir, source_dir, target_dir, method: str, params: QualityParams
         ref_rgb, _, ref_seg = ref[c]
         m_ref = ref_seg == LABEL_OBJECT
         src_seg = None
-        if method != "mimicgen":
+        if not m.simulated:
             with np.load(source_dir / "frames" / f"{c}.npz") as z:
                 src_seg = z["seg"][frames]
         region = m_aug | m_ref | (src_seg == LABEL_OBJECT if src_seg is not None else False)
         masks_aug[c], masks_ref[c] = m_aug, m_ref
         ious = [iou(a, b) for a, b in zip(m_aug, m_ref)]
-        if method == "mimicgen":
+        if m.simulated:
             view = {
                 "iou": 1.0,
                 "psnr_frame_db": None,
@@ -166,7 +157,7 @@ def evaluate(aug_dir, source_dir, target_dir, method: str, params: QualityParams
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--episode", required=True, help="augmented episode (or MimicGen-style attempt) folder")
-    ap.add_argument("--method", required=True, choices=sorted(METHODS))
+    ap.add_argument("--method", required=True, choices=list(METHODS))
     ap.add_argument("--source", required=True, help="the source episode folder")
     ap.add_argument("--target", required=True, help="the target's library entry")
     ap.add_argument("--shared", nargs="*", default=[], help="poses.json / plates.json of the stages it used")

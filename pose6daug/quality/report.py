@@ -15,7 +15,7 @@ import numpy as np
 import pandas as pd
 
 from pose6daug.core.io_utils import atomic_write_text, read_json
-from pose6daug.quality.evaluate import METHODS
+from pose6daug.core.methods import METHODS
 
 log = logging.getLogger("pose6daug.quality.report")
 
@@ -50,7 +50,7 @@ def aggregate(rows: list[dict]) -> list[dict]:
         table.append(
             {
                 "method": m,
-                "description": METHODS[m],
+                "description": METHODS[m].label,
                 "attempted": len(rs),
                 "valid": len(ok),
                 "yield": len(ok) / len(rs),
@@ -70,7 +70,7 @@ def aggregate(rows: list[dict]) -> list[dict]:
                     [1000 * r["penetration_m"]["max"] for r in ok if r.get("penetration_m")]
                 ),
                 "replay_success": _mean([float(p["success"]) for p in replays]),
-                "by_construction": m == "mimicgen",
+                "by_construction": METHODS[m].simulated,
             }
         )
     return table

@@ -31,7 +31,7 @@ from pose6daug.core.io_utils import atomic_dir, save_npz, write_json
 
 log = logging.getLogger("pose6daug.swap.plates")
 KEPT, TEMPORAL, REPROJECTION, INPAINT = 0, 1, 2, 3
-METHODS = {TEMPORAL: "temporal", REPROJECTION: "reprojection", INPAINT: "inpaint"}
+FILL_METHODS = {TEMPORAL: "temporal", REPROJECTION: "reprojection", INPAINT: "inpaint"}
 
 
 def hole_masks(seg: np.ndarray, dilate_px: int) -> np.ndarray:
@@ -218,7 +218,7 @@ def compute_plates(ep, dilate_px: int = 3, reprojection_frames: int = 4, max_dep
         n = max(int(hole.sum()), 1)
         stats[c] = {
             "hole_pixels": int(hole.sum()),
-            **{name: float((method == k).sum() / n) for k, name in METHODS.items()},
+            **{name: float((method == k).sum() / n) for k, name in FILL_METHODS.items()},
         }
         out[c] = {
             "rgb": rgbl[..., :3].copy(),

@@ -95,9 +95,37 @@ properties:
       geometry:
         type: object
         description: >-
-          Overrides of pose6daug.sim.scene.SceneParams (placement region, cabinet, success thresholds, cameras);
-          unknown keys fail when an episode is recorded.
+          Geometry of the Counter-to-Cabinet scene (pose6daug.core.settings.SceneParams; metres, radians).
+        additionalProperties: false
         default: {}
+        properties:
+          counter_size: {type: array, items: {type: number, exclusiveMinimum: 0, maximum: 10}, minItems: 3, maxItems: 3, default: [0.8, 1.2, 0.05], description: "Counter extent x, y, z (m)."}
+          counter_height: {type: number, minimum: 0.1, maximum: 3, default: 0.8, description: Height of the counter top (m).}
+          region_x: {type: array, items: {type: number, minimum: -5, maximum: 5}, minItems: 2, maxItems: 2, default: [-0.24, -0.12], description: "Object placement region, world x [low, high] (m)."}
+          region_y: {type: array, items: {type: number, minimum: -5, maximum: 5}, minItems: 2, maxItems: 2, default: [-0.26, -0.08], description: "Object placement region, world y [low, high] (m)."}
+          yaw_range: {type: array, items: {type: number, minimum: -6.3, maximum: 6.3}, minItems: 2, maxItems: 2, default: [-3.141592653589793, 3.141592653589793], description: "Object yaw at placement [low, high] (rad)."}
+          cabinet_open_x: {type: number, minimum: -5, maximum: 5, default: -0.12, description: World x of the cabinet's open front (m).}
+          cabinet_y: {type: number, minimum: -5, maximum: 5, default: 0.22, description: World y of the cabinet's centre (m).}
+          cabinet_inner: {type: array, items: {type: number, exclusiveMinimum: 0, maximum: 5}, minItems: 3, maxItems: 3, default: [0.22, 0.30, 0.60], description: "Cabinet interior depth (x), width (y), height (z) (m)."}
+          cabinet_wall: {type: number, exclusiveMinimum: 0, maximum: 0.2, default: 0.015, description: Cabinet wall thickness (m).}
+          success_tolerance_m: {type: number, minimum: 0, maximum: 0.2, default: 0.01, description: "Success: how far the object's box may stick out of the interior (m)."}
+          gripper_far_m: {type: number, minimum: 0, maximum: 1, default: 0.12, description: "Success: the gripper at least this far from the object (m)."}
+          gripper_open_m: {type: number, minimum: 0, maximum: 0.1, default: 0.05, description: Finger opening above which the gripper counts as open (m).}
+          camera_fovy_deg: {type: number, exclusiveMinimum: 0, maximum: 170, default: 50.0, description: Vertical field of view of the fixed cameras (degrees).}
+          cameras:
+            type: object
+            description: Fixed cameras by name, each looking from pos at lookat (world, m); the wrist camera is the robot's.
+            propertyNames: {pattern: "^[A-Za-z0-9_-]+$"}
+            additionalProperties:
+              type: object
+              additionalProperties: false
+              required: [pos, lookat]
+              properties:
+                pos: {type: array, items: {type: number}, minItems: 3, maxItems: 3, description: Camera position (m).}
+                lookat: {type: array, items: {type: number}, minItems: 3, maxItems: 3, description: Point it looks at (m).}
+            default:
+              left: {pos: [-0.70, 0.62, 1.45], lookat: [-0.12, 0.04, 0.88]}
+              right: {pos: [-0.70, -0.62, 1.45], lookat: [-0.12, -0.04, 0.88]}
   render:
     type: object
     description: Rendering of recorded episodes.
@@ -229,6 +257,8 @@ properties:
             maximum: 10000
             default: 32
             description: Attempts (fresh seeds) per (episode, target); the paper uses 32.
+          max_step_m: {type: number, exclusiveMinimum: 0, maximum: 1, default: 0.03, description: "Longest move per control step when interpolating between segments (m; the source expert's speed limit)."}
+          max_rot_rad: {type: number, exclusiveMinimum: 0, maximum: 3.2, default: 0.15, description: "Largest turn per control step when interpolating (rad)."}
           interpolation_steps:
             type: integer
             minimum: 0
@@ -323,10 +353,34 @@ properties:
           lerobot:groot is GR00T N1.5, which needs a GPU and its weights).
       params:
         type: object
+        description: >-
+          The groot_style policy (pose6daug.core.settings.PolicyConfig); state and action sizes come from the dataset,
+          the seed from training.seeds and the threads from the rule.
+        additionalProperties: false
+        default: {}
+        properties:
+          cameras: {type: array, items: {type: string, pattern: "^[A-Za-z0-9_-]+$"}, minItems: 1, uniqueItems: true, default: [left, right, wrist], description: Views the policy sees.}
+          image_size: {type: integer, minimum: 16, maximum: 512, default: 64, description: "Images are resized to this square size (pixels; a multiple of 16)."}
+          d_model: {type: integer, minimum: 8, maximum: 4096, default: 128, description: Transformer width (a multiple of n_heads).}
+          n_heads: {type: integer, minimum: 1, maximum: 64, default: 4, description: Attention heads.}
+          n_layers: {type: integer, minimum: 1, maximum: 48, default: 2, description: Transformer layers of the action head.}
+          chunk: {type: integer, minimum: 1, maximum: 256, default: 16, description: Actions predicted per chunk.}
+          flow_steps: {type: integer, minimum: 1, maximum: 1000, default: 10, description: Euler steps when sampling an action chunk.}
+          n_tasks: {type: integer, minimum: 1, maximum: 100000, default: 8, description: Size of the task-token table.}
+          steps: {type: integer, minimum: 1, maximum: 10000000, default: 1000, description: Optimisation steps.}
+          batch_size: {type: integer, minimum: 1, maximum: 65536, default: 32, description: Batch size.}
+          lr: {type: number, exclusiveMinimum: 0, maximum: 1, default: 0.0003, description: Peak learning rate (AdamW).}
+          weight_decay: {type: number, minimum: 0, maximum: 1, default: 0.0001, description: AdamW weight decay.}
+          warmup_steps: {type: integer, minimum: 0, maximum: 1000000, default: 50, description: Linear warm-up steps before the cosine decay.}
+          shift_px: {type: integer, minimum: 0, maximum: 64, default: 4, description: "Random-shift image augmentation (pixels at image_size; 0 = off)."}
+      lerobot_args:
+        type: object
         default: {}
         description: >-
-          For groot_style: fields of pose6daug.learn.modeling_groot.PolicyConfig (image_size, d_model, n_layers, chunk, steps,
-          batch_size, lr, ...). For lerobot:<type>: lerobot-train options without the leading dashes.
+          For policy lerobot:<type>: lerobot-train options without the leading dashes (e.g. policy.chunk_size: 20,
+          steps: 1000), passed as --key=value.
+        propertyNames: {pattern: "^[A-Za-z0-9_.]+$"}
+        additionalProperties: {type: [string, number, boolean, "null"]}
       seeds:
         type: array
         items: {type: integer, minimum: 0}
@@ -368,8 +422,20 @@ properties:
       hard_threshold: {type: number, minimum: 0, maximum: 1, default: 0.3, description: An object is hard when the base policy succeeds at most this often.}
       params:
         type: object
+        description: >-
+          Rollouts (pose6daug.core.settings.RolloutParams); images are rendered as the episodes were (section
+          render) unless width, height, shadows or reflections are set here, in the episodes' scene and at their fps.
+        additionalProperties: false
         default: {}
-        description: "Fields of pose6daug.learn.rollout.RolloutParams: n, horizon, replan, videos; width, height, shadows and reflections default to section render (what the episodes were rendered with)."
+        properties:
+          n: {type: integer, minimum: 1, maximum: 100000, default: 2, description: Rollouts per job.}
+          horizon: {type: integer, minimum: 1, maximum: 100000, default: 400, description: Most control steps of a rollout.}
+          replan: {type: integer, minimum: 1, maximum: 256, default: 8, description: Actions executed per predicted chunk (at most training.params.chunk).}
+          videos: {type: integer, minimum: 0, maximum: 100000, default: 1, description: Rollouts of each job kept as video (at most n).}
+          width: {type: integer, minimum: 16, maximum: 2048, description: Image width (pixels; default render.width).}
+          height: {type: integer, minimum: 16, maximum: 2048, description: Image height (pixels; default render.height).}
+          shadows: {type: boolean, description: Shadows (default render.shadows).}
+          reflections: {type: boolean, description: Reflections (default render.reflections).}
   episodes:
     type: object
     description: Source episodes by id; each names a library object and a scene seed.

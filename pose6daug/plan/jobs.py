@@ -1,0 +1,215 @@
+"""The workflow's job planning as pure functions of the validated configuration.
+
+``rules/common.smk`` wraps these in thin input functions; everything here is plain Python on dicts and lists, so it
+is tested without Snakemake (``tests/test_plan.py``).  Paths are relative to the working directory.
+"""
+
+from __future__ import annotations
+
+import json
+from functools import cache
+
+from pose6daug.core.methods import METHODS, Method, get_method, source_method
+
+HARD_TARGETS = "results/hard/targets.json"
+ROLLOUT = "results/rollouts/{policy}/{tseed}/{obj}/{rseed}.parquet"
+
+
+def _key(config: dict) -> str:
+    return json.dumps(config, sort_keys=True)
+
+
+# --- the swap's jobs -------------------------------------------------------------------------------------------
+def batches(config: dict) -> list[list[tuple[str, int]]]:
+    """``swap.per_job > 1``: per episode, the (target, seed) list cut into batches (empty: one job per episode)."""
+    per_job = config["swap"]["per_job"]
+    if per_job <= 1:
+        return []
+    pairs = [(t, s) for t in config["swap"]["targets"] for s in config["swap"]["seeds"]]
+    return [pairs[k : k + per_job] for k in range(0, len(pairs), per_job)]
+
+
+def batch_manifest(config: dict, ep: str, target: str, seed: int | str) -> str | None:
+    """The manifest of the batch job that writes (ep, target, seed), or None when no batch writes it."""
+    for k, batch in enumerate(batches(config)):
+        if (target, int(seed)) in batch:
+            return f"results/augmented/{ep}/batch_{k}.json"
+    return None
+
+
+def augmented_outputs(config: dict) -> list[str]:
+    """Every swap the config asks for: the episode folders, or the manifests of the batches that write them."""
+    if bs := batches(config):
+        return [f"results/augmented/{e}/batch_{k}.json" for e in config["episodes"] for k in range(len(bs))]
+    m = METHODS["pose6daug"]
+    return [m.folder(e, t, s) for e in config["episodes"] for t in config["swap"]["targets"] for s in config["swap"]["seeds"]]  # fmt: skip
+
+
+# --- every method's jobs ---------------------------------------------------------------------------------------
+def method_seeds(config: dict, method: Method, failure_driven: bool = False) -> list[int]:
+    """What ``{seed}`` ranges over for a method: augmentation seeds, or MimicGen-style attempt numbers."""
+    if method.seeds == "baselines.mimicgen.attempts":
+        return list(range(config["baselines"]["mimicgen"]["attempts"]))
+    return list(config["failure_driven"]["seeds"] if failure_driven else config["swap"]["seeds"])
+
+
+def enabled_methods(config: dict) -> list[Method]:
+    return [m for m in METHODS.values() if not m.baseline or m.name in config["baselines"]["methods"]]
+
+
+@cache
+def _method_jobs(key: str) -> tuple[tuple[str, str, str, int], ...]:
+    config = json.loads(key)
+    return tuple(
+        (m.name, e, t, s)
+        for m in enabled_methods(config)
+        for e in config["episodes"]
+        for t in config["swap"]["targets"]
+        for s in method_seeds(config, m)
+    )
+
+
+def method_jobs(config: dict) -> list[tuple[str, str, str, int]]:
+    """(method, episode, target, seed-or-attempt) of every augmented episode the config asks for."""
+    return list(_method_jobs(_key(config)))
+
+
+def method_input(config: dict, method: str, ep: str, target: str, seed: int | str) -> str:
+    """What a consumer of a method's episode folder depends on: the folder, or the batch manifest that writes it."""
+    m = get_method(method)
+    return (m.batched and batch_manifest(config, ep, target, seed)) or m.folder(ep, target, seed)
+
+
+def baseline_outputs(config: dict) -> list[str]:
+    return [METHODS[m].folder(e, t, s) for m, e, t, s in method_jobs(config) if METHODS[m].baseline]
+
+
+def quality_outputs(config: dict) -> list[str]:
+    if not config["quality"]["enabled"]:
+        return []
+    return [f"results/quality/{m}/{e}/{t}/{s}.json" for m, e, t, s in method_jobs(config)]
+
+
+def shared_stages(method: str, ep: str) -> list[str]:
+    """The per-episode stage outputs a method depends on (their CPU time counts toward its cost)."""
+    return [f"results/{stage}/{ep}" for stage in get_method(method).shared]
+
+
+def hard_method_jobs(config: dict, pairs: list[dict], method: str) -> list[tuple[str, str, str, int]]:
+    """(method, episode, target, seed-or-attempt) of the failure-driven pairs (``pairs`` from hard_objects)."""
+    m = get_method(method)
+    return [(m.name, p["episode"], p["target"], s) for p in pairs for s in method_seeds(config, m, True)]
+
+
+# --- datasets --------------------------------------------------------------------------------------------------
+def uses_failure_driven(config: dict) -> bool:
+    return any(source_method(src)[1] for srcs in config["datasets"].values() for src in srcs)
+
+
+def dataset_sources(config: dict, name: str, pairs: list[dict] | None = None) -> tuple[list[str], list[str], dict]:
+    """A named dataset's episodes, in order: (the files its job depends on, the entries it is given: episode folders
+    or batch manifests, which stand for every folder they list, and the method of each augmented entry).
+    ``pairs``: the failure-driven pairs, needed when the dataset has a ``hard_*`` source."""
+    deps, entries, methods = [], [], {}
+    for src in config["datasets"][name]:
+        method, hard = source_method(src)
+        if method is None:
+            deps += [f"results/episodes/{e}" for e in config["episodes"]]
+            entries += [f"results/episodes/{e}" for e in config["episodes"]]
+            continue
+        if hard and pairs is None:
+            raise ValueError(f"datasets.{name}: source {src!r} needs the failure-driven pairs")
+        jobs = hard_method_jobs(config, pairs, method.name) if hard else [j for j in method_jobs(config) if j[0] == method.name]
+        for m, e, t, s in jobs:
+            folder = method.folder(e, t, s)
+            manifest = batch_manifest(config, e, t, s) if method.batched else None
+            entry = manifest if manifest and not hard else folder  # a static source takes whole batches
+            if entry not in methods:
+                deps.append(manifest or folder)
+                entries.append(entry)
+                methods[entry] = m
+    return list(dict.fromkeys(deps)), entries, methods
+
+
+def seen_objects(config: dict, dataset: str) -> list[str]:
+    """Objects a dataset's episodes show (before any failure-driven source)."""
+    seen = []
+    for src in config["datasets"][dataset]:
+        method, hard = source_method(src)
+        if method is None:
+            seen += [e["object"] for e in config["episodes"].values()]
+        elif not hard:
+            seen += list(config["swap"]["targets"])
+    return sorted(set(seen))
+
+
+# --- training and evaluation -----------------------------------------------------------------------------------
+def policy_meta(config: dict) -> dict:
+    """policy -> {dataset, sources, init}, for the report."""
+    return {
+        p: {"dataset": s["dataset"], "sources": config["datasets"][s["dataset"]], "init": s.get("init")}
+        for p, s in config["training"]["policies"].items()
+    }
+
+
+def init_policy(config: dict, policy: str, tseed: int | str) -> list[str]:
+    """The policy a fine-tuning job continues from (same training seed), if any."""
+    init = config["training"]["policies"][policy].get("init")
+    return [f"results/policies/{init}/{tseed}"] if init else []
+
+
+def eval_objects(config: dict) -> list[str]:
+    """Objects rolled out: evaluation.objects, else the episodes' objects and the swap targets."""
+    if objs := config["evaluation"]["objects"]:
+        return list(objs)
+    return list(dict.fromkeys([e["object"] for e in config["episodes"].values()] + list(config["swap"]["targets"])))
+
+
+def rollout_outputs(config: dict, policies: list[str] | None = None) -> list[str]:
+    """Every rollout file the config asks for (of ``policies``, default all): exactly what the tables read."""
+    return [
+        ROLLOUT.format(policy=p, tseed=ts, obj=o, rseed=rs)
+        for p in (config["training"]["policies"] if policies is None else policies)
+        for ts in config["training"]["seeds"]
+        for o in eval_objects(config)
+        for rs in config["evaluation"]["seeds"]
+    ]
+
+
+# --- the slices of config each stage is given ------------------------------------------------------------------
+def episode_spec(config: dict, ep: str) -> dict:
+    """What the recorder reads for one source episode."""
+    spec, scene = config["episodes"][ep], config["scene"]
+    return {
+        "episode": ep,
+        "object": spec["object"],
+        "seed": spec["seed"],
+        "fps": scene["fps"],
+        "horizon": scene["horizon"],
+        "max_attempts": scene["max_attempts"],
+        "scene": scene["geometry"],
+        "render": config["render"],
+    }
+
+
+JOB_LIST_KEYS = ("targets", "seeds", "per_job")  # swap keys that plan jobs rather than set the swap
+
+
+def swap_params(config: dict) -> dict:
+    return {k: v for k, v in config["swap"].items() if k not in JOB_LIST_KEYS}
+
+
+def mimicgen_params(config: dict) -> dict:
+    """The MimicGen-style settings with the swap's perturbation ranges (both draw the same perturbation)."""
+    p = {k: v for k, v in config["baselines"]["mimicgen"].items() if k != "attempts"}
+    return p | {k: config["swap"][k] for k in ("rotation_deg", "flip_prob", "shift_m")}
+
+
+def quality_params(config: dict) -> dict:
+    return {k: v for k, v in config["quality"].items() if k != "enabled"}
+
+
+def rollout_params(config: dict) -> dict:
+    """Rollouts render as the episodes were rendered, in the episodes' scene, plus evaluation.params."""
+    render = {k: config["render"][k] for k in ("width", "height", "shadows", "reflections")}
+    return render | {"fps": config["scene"]["fps"], "scene": config["scene"]["geometry"]} | config["evaluation"]["params"]

@@ -1,0 +1,118 @@
+"""The workflow's planning, as pure Python: which jobs a configuration asks for, and where their outputs go."""
+
+from __future__ import annotations
+
+import copy
+
+import pytest
+import yaml
+
+from pose6daug.core.methods import DATASET_SOURCES, METHODS, get_method
+from pose6daug.plan import jobs
+from pose6daug.plan.config import ConfigError, load_schema, validate_config, workflow_config
+from tests.conftest import REPO, TEST_CONFIG
+
+PRESETS = REPO / "workflow" / "presets"
+
+
+def config(**over) -> dict:
+    base = {
+        "episodes": {"e0": {"object": "rs_can", "seed": 0}, "e1": {"object": "box_0", "seed": 1}},
+        "swap": {"targets": ["jar_0", "can_1"], "seeds": [0, 1, 2]},
+        "baselines": {"methods": ["mimicgen"], "mimicgen": {"attempts": 2}},
+        "datasets": {"original": ["original"], "swap": ["original", "pose6daug"]},
+    }
+    for k, v in over.items():
+        base[k] = {kk: vv for kk, vv in {**base.get(k, {}), **v}.items() if vv is not None}
+    return validate_config(base)
+
+
+def test_the_registry_and_the_schema_name_the_same_methods():
+    schema = load_schema()["properties"]
+    assert schema["baselines"]["properties"]["methods"]["items"]["enum"] == [m.name for m in METHODS.values() if m.baseline]
+    assert schema["datasets"]["additionalProperties"]["items"]["enum"] == DATASET_SOURCES
+    with pytest.raises(ValueError, match="known: pose6daug, mimicgen, edit2d"):
+        get_method("vace")
+
+
+def test_method_jobs_cover_every_pair_seed_and_attempt():
+    cfg = config()
+    found = jobs.method_jobs(cfg)
+    swaps = [j for j in found if j[0] == "pose6daug"]
+    mimic = [j for j in found if j[0] == "mimicgen"]
+    assert len(swaps) == 2 * 2 * 3 and len(mimic) == 2 * 2 * 2
+    assert not [j for j in found if j[0] == "edit2d"]  # not in baselines.methods
+    assert ("mimicgen", "e1", "can_1", 1) in mimic and ("pose6daug", "e0", "jar_0", 2) in swaps
+    assert jobs.baseline_outputs(cfg)[0] == "results/baselines/mimicgen/e0/jar_0/0"
+
+
+def test_batches_cut_the_pairs_in_order_and_every_swap_has_one_manifest():
+    cfg = config(swap={"per_job": 4})
+    bs = jobs.batches(cfg)
+    assert [len(b) for b in bs] == [4, 2] and sum(bs, []) == [(t, s) for t in ("jar_0", "can_1") for s in (0, 1, 2)]
+    assert jobs.batch_manifest(cfg, "e1", "can_1", 2) == "results/augmented/e1/batch_1.json"
+    assert jobs.augmented_outputs(cfg) == [f"results/augmented/{e}/batch_{k}.json" for e in ("e0", "e1") for k in (0, 1)]
+    assert jobs.method_input(cfg, "pose6daug", "e0", "jar_0", 0) == "results/augmented/e0/batch_0.json"
+    assert jobs.method_input(cfg, "mimicgen", "e0", "jar_0", 0) == "results/baselines/mimicgen/e0/jar_0/0"
+    assert jobs.batches(config()) == [] and jobs.batch_manifest(config(), "e0", "jar_0", 0) is None
+
+
+def test_dataset_sources_static_and_failure_driven():
+    cfg = config(
+        swap={"per_job": 4},
+        datasets={"mix": ["original", "pose6daug", "mimicgen"], "hard": ["hard_pose6daug"], "original": None},
+        evaluation={"base_policy": "b"},
+        training={"policies": {"b": {"dataset": "mix"}}},
+        failure_driven={"seeds": [5]},
+    )
+    deps, entries, methods = jobs.dataset_sources(cfg, "mix")
+    assert entries[:2] == ["results/episodes/e0", "results/episodes/e1"]
+    manifests = [e for e in entries if e.endswith(".json")]
+    assert manifests == [f"results/augmented/{e}/batch_{k}.json" for e in ("e0", "e1") for k in (0, 1)]
+    assert {methods[m] for m in manifests} == {"pose6daug"} and len(entries) == 2 + 4 + 8
+    assert deps == list(dict.fromkeys(deps))
+    with pytest.raises(ValueError, match="failure-driven pairs"):
+        jobs.dataset_sources(cfg, "hard")
+    pairs = [{"episode": "e1", "target": "jar_0"}]
+    deps, entries, methods = jobs.dataset_sources(cfg, "hard", pairs)
+    # a failure-driven source takes its own folders (seed 5 is no batch's), each depending on itself
+    assert entries == ["results/augmented/e1/jar_0/5"] and deps == entries and methods[entries[0]] == "pose6daug"
+    assert jobs.seen_objects(cfg, "mix") == ["box_0", "can_1", "jar_0", "rs_can"]
+    assert jobs.seen_objects(cfg, "hard") == []
+
+
+def test_rollout_outputs_are_exactly_the_configured_ones():
+    cfg = config(
+        training={"seeds": [0, 1], "policies": {"a": {"dataset": "original"}, "b": {"dataset": "original"}}},
+        evaluation={"objects": ["rs_can", "jar_0"], "seeds": [3]},
+    )
+    out = jobs.rollout_outputs(cfg)
+    assert len(out) == 2 * 2 * 2 and "results/rollouts/b/1/jar_0/3.parquet" in out
+    assert jobs.rollout_outputs(cfg, ["a"]) == [o for o in out if o.startswith("results/rollouts/a/")]
+    assert jobs.eval_objects(config()) == ["rs_can", "box_0", "jar_0", "can_1"]
+
+
+def test_stage_slices_carry_only_their_keys():
+    cfg = config()
+    assert set(jobs.swap_params(cfg)) & set(jobs.JOB_LIST_KEYS) == set()
+    assert {"rotation_deg", "flip_prob", "shift_m"} <= set(jobs.mimicgen_params(cfg))
+    assert "attempts" not in jobs.mimicgen_params(cfg) and "enabled" not in jobs.quality_params(cfg)
+    cfg["evaluation"]["params"]["width"] = 48
+    p = jobs.rollout_params(cfg)
+    assert p["width"] == 48 and p["height"] == cfg["render"]["height"] and p["fps"] == cfg["scene"]["fps"]
+
+
+def test_a_preset_merges_the_command_line_over_it(tmp_path):
+    cfg = workflow_config({"preset": "test", "render": {"width": 48}}, tmp_path, PRESETS)
+    want = yaml.safe_load((PRESETS / "test.yaml").read_text())
+    assert cfg["render"]["width"] == 48 and cfg["render"]["height"] == want["render"]["height"]
+    assert cfg["episodes"] == want["episodes"]
+    with pytest.raises(ConfigError, match="unknown preset 'nope'; known: .*test"):
+        workflow_config({"preset": "nope"}, tmp_path, PRESETS)
+    with pytest.raises(ConfigError, match="no config.yaml"):
+        workflow_config({}, tmp_path, PRESETS)
+    (tmp_path / "config.yaml").write_text(yaml.safe_dump(copy.deepcopy(TEST_CONFIG)))
+    assert workflow_config({}, tmp_path, PRESETS)["episodes"] == TEST_CONFIG["episodes"]
+    (tmp_path / "config.yaml").write_text("render: [unclosed\n")
+    with pytest.raises(ConfigError, match="config.yaml: not valid YAML"):
+        workflow_config({}, tmp_path, PRESETS)

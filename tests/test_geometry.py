@@ -49,3 +49,32 @@ def test_quaternion_orders_round_trip():
     np.testing.assert_allclose(quat_xyzw_from_wxyz(q_wxyz), q_xyzw)
     T = T_from_pos_quat_wxyz([0, 0, 0], q_wxyz)
     np.testing.assert_allclose(T[:3, :3], Rotation.from_quat(q_xyzw).as_matrix(), atol=1e-12)
+
+
+def test_look_at_points_the_optical_axis_at_the_target_with_up_up():
+    from pose6daug.core.geometry import T_world_cam_look_at, inv_T, project_points
+
+    eye, target = np.array([0.5, -0.4, 1.2]), np.array([0.0, 0.1, 0.8])
+    T_world_cam = T_world_cam_look_at(eye, target)
+    K = np.array([[100.0, 0, 50], [0, 100.0, 50], [0, 0, 1]])
+    uv, z = project_points(K, inv_T(T_world_cam), np.stack([target, target + [0, 0, 0.1]]))
+    assert np.allclose(uv[0], [50, 50]) and z[0] > 0  # the target at the principal point, in front
+    assert uv[1, 1] < uv[0, 1] and abs(uv[1, 0] - 50) < 1e-9  # world up is image up (v decreases)
+    R = T_world_cam[:3, :3]
+    assert np.allclose(R.T @ R, np.eye(3)) and np.isclose(np.linalg.det(R), 1.0)
+
+
+def test_gl_and_cv_camera_frames_convert_both_ways_and_quaternions_round_trip():
+    from scipy.spatial.transform import Rotation
+
+    from pose6daug.core.geometry import (
+        T_from_pos_quat_wxyz, T_world_camcv_from_gl, T_world_camgl_from_cv, quat_wxyz_from_matrix,
+    )
+
+    rng = np.random.default_rng(3)
+    R = Rotation.random(random_state=4).as_matrix()
+    T = T_from_pos_quat_wxyz(rng.normal(size=3), quat_wxyz_from_matrix(R))
+    assert np.allclose(T[:3, :3], R)
+    assert np.allclose(T_world_camgl_from_cv(T_world_camcv_from_gl(T)), T)
+    gl = T_world_camgl_from_cv(T)
+    assert np.allclose(gl[:3, 2], -T[:3, 2]) and np.allclose(gl[:3, 1], -T[:3, 1])  # GL looks down -z, y up

@@ -31,7 +31,7 @@ from typing import Protocol
 import numpy as np
 
 from pose6daug.core.contract import LABEL_OBJECT, LABEL_ROBOT, CameraFrames
-from pose6daug.core.geometry import intrinsics_from_fovy
+from pose6daug.core.geometry import T_world_cam_look_at, intrinsics_from_fovy, inv_T
 from pose6daug.core.io_utils import atomic_dir, write_json
 from pose6daug.core.settings import SwapParams
 from pose6daug.swap.plan import load_plates, plan_target
@@ -60,15 +60,7 @@ class PerViewEditor(Protocol):
 
 def look_at_cv(eye: np.ndarray, target: np.ndarray) -> np.ndarray:
     """``T_cam_world`` of an OpenCV camera at ``eye`` looking at ``target`` with world z up in the image."""
-    z = target - eye
-    z = z / np.linalg.norm(z)
-    x = np.cross(z, [0.0, 0.0, 1.0])
-    x = x / np.linalg.norm(x)
-    y = np.cross(z, x)
-    T_world_cam = np.eye(4)
-    T_world_cam[:3, :3] = np.stack([x, y, z], 1)
-    T_world_cam[:3, 3] = eye
-    return np.linalg.inv(T_world_cam)
+    return inv_T(T_world_cam_look_at(eye, target))
 
 
 def reference_image(mesh, size: int = REFERENCE_SIZE) -> np.ndarray:

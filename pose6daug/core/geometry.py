@@ -46,6 +46,11 @@ def quat_wxyz_from_xyzw(quat_xyzw: np.ndarray) -> np.ndarray:
     return np.concatenate([q[..., 3:], q[..., :3]], axis=-1)
 
 
+def quat_wxyz_from_matrix(R: np.ndarray) -> np.ndarray:
+    """Unit quaternion (w, x, y, z) of a rotation matrix (..., 3, 3)."""
+    return quat_wxyz_from_xyzw(Rotation.from_matrix(R).as_quat())
+
+
 def T_from_pos_quat_wxyz(pos: np.ndarray, quat_wxyz: np.ndarray) -> np.ndarray:
     R = Rotation.from_quat(quat_xyzw_from_wxyz(quat_wxyz)).as_matrix()
     return make_T(R, np.asarray(pos, dtype=np.float64))
@@ -68,6 +73,25 @@ def T_world_camcv_from_gl(T_world_camgl: np.ndarray) -> np.ndarray:
     return T
 
 
+def T_world_cam_look_at(eye: np.ndarray, target: np.ndarray, up=(0.0, 0.0, 1.0)) -> np.ndarray:
+    """Pose ``T_world_cam`` of an OpenCV camera at ``eye`` looking at ``target``, with ``up`` pointing up in the
+    image (the one look-at: MuJoCo cameras of the scene and the 2D baseline's reference view both use it)."""
+    eye = np.asarray(eye, dtype=np.float64)
+    z = np.asarray(target, dtype=np.float64) - eye
+    z /= np.linalg.norm(z)
+    x = np.cross(z, np.asarray(up, dtype=np.float64))
+    x /= np.linalg.norm(x)
+    return make_T(np.stack([x, np.cross(z, x), z], 1), eye)
+
+
+def T_world_camgl_from_cv(T_world_camcv: np.ndarray) -> np.ndarray:
+    """Pose of the MuJoCo/OpenGL camera frame from that of the OpenCV camera frame (inverse of
+    :func:`T_world_camcv_from_gl`)."""
+    T = np.array(T_world_camcv, dtype=np.float64, copy=True)
+    T[..., :3, :3] = T[..., :3, :3] @ R_CV_GL
+    return T
+
+
 def T_cam_world_from_mujoco(cam_xpos: np.ndarray, cam_xmat: np.ndarray) -> np.ndarray:
     """``T_cam_world`` (OpenCV) from MuJoCo's ``data.cam_xpos[i]`` and ``data.cam_xmat[i]``: the one conversion."""
     return inv_T(T_world_camcv_from_gl(T_from_pos_mat(cam_xpos, cam_xmat)))
@@ -84,9 +108,11 @@ def intrinsics_from_fovy(fovy_deg: float, width: int, height: int) -> np.ndarray
 
 
 def transform_points(T_b_a: np.ndarray, p_a: np.ndarray) -> np.ndarray:
-    """Apply ``T_b_a`` (4, 4) to points ``p_a`` (N, 3): returns ``p_b`` (N, 3)."""
+    """Apply ``T_b_a`` (4, 4) to points ``p_a`` (N, 3), or a stack of transforms (..., 4, 4) to a stack of point sets
+    (..., N, 3): returns ``p_b`` of the points' shape.  The one point transform of the package."""
     p_a = np.asarray(p_a, dtype=np.float64)
-    return p_a @ T_b_a[:3, :3].T + T_b_a[:3, 3]
+    T_b_a = np.asarray(T_b_a, dtype=np.float64)
+    return p_a @ np.swapaxes(T_b_a[..., :3, :3], -1, -2) + T_b_a[..., None, :3, 3]
 
 
 def project_points(K: np.ndarray, T_cam_world: np.ndarray, p_world: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from pose6daug.core.geometry import transform_points
+
 
 # --- metrics ---------------------------------------------------------------------------------------------------
 def iou(a: np.ndarray, b: np.ndarray) -> float | None:
@@ -46,7 +48,7 @@ def triangulate(Ps: list[np.ndarray], uvs: list[np.ndarray]) -> np.ndarray:
     return X[:3] / X[3]
 
 
-def cross_view_errors(masks: dict, K: dict, T_cw: dict, static: list[str], moving: str, frames, min_px: int):
+def cross_view_errors(masks: dict, K: dict, T_cam_world: dict, static: list[str], moving: str, frames, min_px: int):
     """Per frame: pixel distance in ``moving`` between the centre triangulated from ``static`` views' mask
     centroids and the mask centroid in ``moving`` (NaN where a mask is too small)."""
     out = np.full(len(frames), np.nan)
@@ -55,18 +57,18 @@ def cross_view_errors(masks: dict, K: dict, T_cw: dict, static: list[str], movin
         uv_m = mask_centroid(masks[moving][i], min_px)
         if uv_m is None or any(u is None for u in uvs):
             continue
-        Ps = [K[c] @ T_cw[c][t][:3] for c in static]
+        Ps = [K[c] @ T_cam_world[c][t][:3] for c in static]
         X = triangulate(Ps, uvs)
-        p = K[moving] @ (T_cw[moving][t][:3, :3] @ X + T_cw[moving][t][:3, 3])
+        p = K[moving] @ transform_points(T_cam_world[moving][t], X[None])[0]
         if p[2] <= 0:
             continue
         out[i] = float(np.linalg.norm(p[:2] / p[2] - uv_m))
     return out
 
 
-def static_and_moving(T_cw: dict) -> tuple[list[str], str | None]:
-    static = [c for c, T in T_cw.items() if np.allclose(T, T[0], atol=1e-9)]
-    moving = [c for c in T_cw if c not in static]
+def static_and_moving(T_cam_world: dict) -> tuple[list[str], str | None]:
+    static = [c for c, T in T_cam_world.items() if np.allclose(T, T[0], atol=1e-9)]
+    moving = [c for c in T_cam_world if c not in static]
     return static, (moving[0] if moving else None)
 
 

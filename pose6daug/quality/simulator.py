@@ -32,7 +32,7 @@ def simulator_reference(env, ep, frames):
     episode's ``T_world_obj`` at each of ``frames``."""
 
     states = ep.vectors("sim_state")
-    T_obj = ep.matrices("T_world_obj")
+    T_world_obj = ep.matrices("T_world_obj")
     H, W = ep.meta["image_size"]
     model, data = env.sim.model._model, env.sim.data._data
     cams = {c: ep.meta.get("mujoco_cameras", CAMERAS)[c] for c in ep.cameras}
@@ -40,7 +40,7 @@ def simulator_reference(env, ep, frames):
     with MultiCameraRenderer(model, cams, W, H) as r:
         for t in frames:
             env.sim.set_state_from_flattened(states[t])
-            env.set_object_pose(T_obj[t])
+            env.set_object_pose(T_world_obj[t])
             res = r.render(data)
             for c in cams:
                 for lst, arr in zip(out[c], res[c]):
@@ -52,14 +52,14 @@ def physics_replay(env, ep) -> dict:
     """Insert the target at the episode's initial pose, replay the recorded actions open loop."""
     states = ep.vectors("sim_state")
     actions = ep.vectors("action")
-    T_obj = ep.matrices("T_world_obj")
+    T_world_obj = ep.matrices("T_world_obj")
     env.sim.set_state_from_flattened(states[0])
-    env.set_object_pose(T_obj[0])
+    env.set_object_pose(T_world_obj[0])
     for a in actions:
         env.step(a)
     final = env.T_world_obj()
     return {
         "success": bool(env._check_success()),
         "object_in_cabinet": bool(env.object_in_cabinet()),
-        "final_position_error_m": float(np.linalg.norm(final[:3, 3] - T_obj[-1][:3, 3])),
+        "final_position_error_m": float(np.linalg.norm(final[:3, 3] - T_world_obj[-1][:3, 3])),
     }

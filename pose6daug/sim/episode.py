@@ -86,7 +86,7 @@ def render_states(
 
     model, data = env.sim.model._model, env.sim.data._data
     buf = {c: ([], [], []) for c in cameras}
-    T_cw = {c: [] for c in cameras}
+    T_cam_world = {c: [] for c in cameras}
     with MultiCameraRenderer(model, cameras, width, height, shadows=shadows, reflections=reflections) as r:
         K = r.intrinsics()
         for s in states:
@@ -97,9 +97,9 @@ def render_states(
             for c in cameras:
                 for lst, arr in zip(buf[c], out[c]):
                     lst.append(arr)
-                T_cw[c].append(ext[c])
+                T_cam_world[c].append(ext[c])
     frames = {c: CameraFrames(*(np.stack(lst) for lst in buf[c])) for c in cameras}
-    return frames, K, {c: np.stack(v) for c, v in T_cw.items()}
+    return frames, K, {c: np.stack(v) for c, v in T_cam_world.items()}
 
 
 def record_episode(spec: dict, object_dir: str, out_dir: str) -> dict:
@@ -138,7 +138,7 @@ def record_episode(spec: dict, object_dir: str, out_dir: str) -> dict:
         )
     sim_cpu = time.process_time() - t0
     t1 = time.process_time()
-    frames, K, T_cw = render_states(
+    frames, K, T_cam_world = render_states(
         env,
         np.stack(traj["sim_state"].to_numpy()),
         cameras,
@@ -179,7 +179,7 @@ def record_episode(spec: dict, object_dir: str, out_dir: str) -> dict:
         "cpu_seconds": {"simulate": sim_cpu, "render": render_cpu},
     }
     env.close()
-    write_episode(out_dir, Episode(None, meta, K, T_cw, frames, traj), info.mesh_path)
+    write_episode(out_dir, Episode(None, meta, K, T_cam_world, frames, traj), info.mesh_path)
     log.info(
         "wrote %s: %d frames, %d failed attempts, simulate %.1f s, render %.1f s CPU",
         out_dir,

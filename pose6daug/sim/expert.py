@@ -78,14 +78,14 @@ def _q7(env) -> float:
 
 def plan(env, params: ExpertParams) -> list[Waypoint]:
     p = env.scene
-    T_obj = env.T_world_obj()
+    T_world_obj = env.T_world_obj()
     H = float(env.obj_dims[2])
     table = p.counter_height
     gh = max(H - params.grasp_below_top_m, params.grasp_min_height_m)
     yaw = grasp_yaw(env)
     R = rot_z(yaw) @ R_TOP
     Rc = rot_z(carry_yaw(env, yaw)) @ R_TOP
-    xo, yo = T_obj[0, 3], T_obj[1, 3]
+    xo, yo = T_world_obj[0, 3], T_world_obj[1, 3]
     floor = p.interior_lo_hi[0][2]
     z_carry = floor + params.clearance_m + gh
     z_place = floor + 0.004 + gh

@@ -17,7 +17,9 @@ import xml.etree.ElementTree as ET
 import numpy as np
 
 from pose6daug.core import runtime
-from pose6daug.core.geometry import T_from_pos_mat, inv_T, rot_z, transform_points
+from pose6daug.core.geometry import (
+    T_from_pos_mat, T_world_cam_look_at, T_world_camgl_from_cv, inv_T, quat_wxyz_from_matrix, rot_z, transform_points,
+)
 from pose6daug.core.settings import SceneParams
 from pose6daug.objects import load_object
 from pose6daug.objects.physics_check import load_xml_object
@@ -30,7 +32,6 @@ from robosuite.environments.manipulation.manipulation_env import ManipulationEnv
 from robosuite.models.arenas import TableArena  # noqa: E402
 from robosuite.models.objects import BoxObject  # noqa: E402
 from robosuite.models.tasks import ManipulationTask  # noqa: E402
-from scipy.spatial.transform import Rotation  # noqa: E402
 
 # Names of the recorded cameras and the MuJoCo cameras behind them.
 CAMERAS = {"left": "left", "right": "right", "wrist": "robot0_eye_in_hand"}
@@ -39,13 +40,7 @@ TASK = "pick the object from the counter and place it inside the cabinet"
 
 def quat_wxyz_look_at(pos, lookat) -> np.ndarray:
     """Orientation of a MuJoCo camera (looks down -z, y up) at ``pos`` looking at ``lookat``."""
-    f = np.asarray(lookat, float) - np.asarray(pos, float)
-    f /= np.linalg.norm(f)
-    x = np.cross(f, [0.0, 0.0, 1.0])
-    x /= np.linalg.norm(x)
-    y = np.cross(-f, x)
-    q_xyzw = Rotation.from_matrix(np.stack([x, y, -f], 1)).as_quat()
-    return np.roll(q_xyzw, 1)
+    return quat_wxyz_from_matrix(T_world_camgl_from_cv(T_world_cam_look_at(pos, lookat))[:3, :3])
 
 
 def _cabinet_element(p: SceneParams) -> ET.Element:
@@ -169,8 +164,8 @@ class CounterToCabinet(ManipulationEnv):
     def set_object_pose(self, T_world_canon: np.ndarray) -> None:
         """Put the object's canonical frame at ``T_world_canon`` (at rest) and update the derived quantities."""
         T_world_body = T_world_canon @ inv_T(self.T_body_canon)
-        q_xyzw = Rotation.from_matrix(T_world_body[:3, :3]).as_quat()
-        self.sim.data.set_joint_qpos(self.obj.joints[0], np.concatenate([T_world_body[:3, 3], np.roll(q_xyzw, 1)]))
+        quat_wxyz = quat_wxyz_from_matrix(T_world_body[:3, :3])
+        self.sim.data.set_joint_qpos(self.obj.joints[0], np.concatenate([T_world_body[:3, 3], quat_wxyz]))
         self.sim.data.set_joint_qvel(self.obj.joints[0], np.zeros(6))
         self.sim.forward()
 

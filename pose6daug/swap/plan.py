@@ -43,15 +43,15 @@ def plan_target(ep_dir, poses_dir, target_dir, seed: int, params: SwapParams):
 
     ep = load_episode(ep_dir)
     target = load_object(target_dir)
-    T_obj, (onset, release) = load_poses(poses_dir, params.pose_source)
-    if len(T_obj) != ep.n_frames:
-        raise ValueError(f"{poses_dir}/poses.npz: {len(T_obj)} poses for an episode of {ep.n_frames} frames")
+    T_world_obj, (onset, release) = load_poses(poses_dir, params.pose_source)
+    if len(T_world_obj) != ep.n_frames:
+        raise ValueError(f"{poses_dir}/poses.npz: {len(T_world_obj)} poses for an episode of {ep.n_frames} frames")
     pads, closing_axis = load_gripper(poses_dir, ep.n_frames)
     src_mesh = load_mesh_file(Path(ep_dir) / "object_mesh.glb")
     tgt_mesh = target.load_mesh()
     states = np.stack(ep.trajectory["sim_state"].to_numpy())
     grasp = grasp_geometry(
-        T_obj[onset],
+        T_world_obj[onset],
         ep.matrices("T_world_eef")[onset],
         closing_axis,
         np.asarray(src_mesh.vertices),
@@ -63,7 +63,7 @@ def plan_target(ep_dir, poses_dir, target_dir, seed: int, params: SwapParams):
     plan = SwapPlan(
         ep,
         target,
-        T_obj,
+        T_world_obj,
         onset,
         release,
         grasp,

@@ -26,7 +26,7 @@ import time
 import numpy as np
 
 from pose6daug.core.contract import LABEL_FIXTURE, LABEL_OBJECT, LABEL_ROBOT, load_episode
-from pose6daug.core.geometry import inv_T
+from pose6daug.core.geometry import inv_T, transform_points
 from pose6daug.core.io_utils import atomic_dir, save_npz, write_json
 
 log = logging.getLogger("pose6daug.swap.plates")
@@ -97,7 +97,7 @@ def densify(cbuf: np.ndarray, zbuf: np.ndarray, iterations: int = 2) -> tuple[np
 def splat(points_world, colours, K, T_cam_world, h, w, densify_iterations: int = 2, box=None):
     """Z-buffered projection of world points with ``C`` uint8 channels each (colour, label) into one view:
     ``(channels (H, W, C), depth (H, W), hit (H, W))``; gaps are closed inside ``box`` (y0, y1, x0, x1) only."""
-    p = points_world @ T_cam_world[:3, :3].T + T_cam_world[:3, 3]
+    p = transform_points(T_cam_world, points_world)
     front = p[:, 2] > 1e-3
     p, colours = p[front], colours[front]
     u = np.rint(p[:, 0] / p[:, 2] * K[0, 0] + K[0, 2]).astype(np.int64)
@@ -122,8 +122,7 @@ def unproject(depth, K, T_cam_world, mask):
     v, u = np.nonzero(mask)
     z = depth[v, u].astype(np.float64)
     p_cam = np.stack([(u - K[0, 2]) / K[0, 0] * z, (v - K[1, 2]) / K[1, 1] * z, z], 1)
-    T = inv_T(T_cam_world)
-    return p_cam @ T[:3, :3].T + T[:3, 3]
+    return transform_points(inv_T(T_cam_world), p_cam)
 
 
 def support_depth_limit(K, T_cam_world, supports: list[dict], h: int, w: int) -> np.ndarray:
@@ -134,9 +133,9 @@ def support_depth_limit(K, T_cam_world, supports: list[dict], h: int, w: int) ->
     """
     v, u = np.mgrid[0:h, 0:w]
     d_cam = np.stack([(u - K[0, 2]) / K[0, 0], (v - K[1, 2]) / K[1, 1], np.ones((h, w))], -1)
-    T = inv_T(T_cam_world)
-    d = d_cam @ T[:3, :3].T  # world direction per unit camera depth
-    o = T[:3, 3]
+    T_world_cam = inv_T(T_cam_world)
+    d = d_cam @ T_world_cam[:3, :3].T  # world direction per unit camera depth (a direction: no translation)
+    o = T_world_cam[:3, 3]
     limit = np.full((h, w), np.inf)
     for s in supports:
         with np.errstate(divide="ignore", invalid="ignore"):

@@ -27,7 +27,7 @@ import time
 import numpy as np
 
 from pose6daug.core.contract import load_episode
-from pose6daug.core.geometry import check_rigid, inv_T, rotation_angle_deg
+from pose6daug.core.geometry import check_rigid, inv_T, rotation_angle_deg, transform_points
 from pose6daug.core.io_utils import atomic_dir, load_npz, write_json
 from pose6daug.core.settings import SceneParams
 from pose6daug.sim.gripper import closing_axis_eef, pad_points
@@ -77,7 +77,7 @@ def seat_on_support(
         c, s = np.cos(heading), np.sin(heading)
         T_world_obj[:3, :3] = [[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]
         T_world_obj[:3, 3] = base
-    p = vertices_obj @ T_world_obj[:3, :3].T + T_world_obj[:3, 3]
+    p = transform_points(T_world_obj, vertices_obj)
     lowest = p[:, 2].min()
     cx, cy = p[:, 0].mean(), p[:, 1].mean()
     under = [
@@ -125,17 +125,17 @@ def compute_poses(ep) -> dict:
     import trimesh
 
     traj = ep.trajectory
-    T_sim = ep.matrices("T_world_obj")
-    T_eef = ep.matrices("T_world_eef")
+    T_world_obj_sim = ep.matrices("T_world_obj")
+    T_world_eef = ep.matrices("T_world_eef")
     onset, release = grasp_interval(traj["gripper_closed"].to_numpy(), traj["gripper_opening_m"].to_numpy())
     mesh = trimesh.load(ep.dir / "object_mesh.glb", force="mesh", process=False)
-    T_kin, T_eef_obj = kinematic_trajectory(
-        T_eef, T_sim[0], onset, release, np.asarray(mesh.vertices), ep.meta.get("supports")
+    T_world_obj_kin, T_eef_obj = kinematic_trajectory(
+        T_world_eef, T_world_obj_sim[0], onset, release, np.asarray(mesh.vertices), ep.meta.get("supports")
     )
-    err_mm, err_deg = pose_errors(T_kin, T_sim)
+    err_mm, err_deg = pose_errors(T_world_obj_kin, T_world_obj_sim)
     return {
-        "T_world_obj_sim": T_sim,
-        "T_world_obj_kinematic": T_kin,
+        "T_world_obj_sim": T_world_obj_sim,
+        "T_world_obj_kinematic": T_world_obj_kin,
         "T_eef_obj": T_eef_obj,
         "grasp": np.array([onset, release]),
         "error_mm": err_mm,

@@ -78,8 +78,7 @@ def hard_pairs():
 def get_dataset_sources(name):
     """(dependencies, entries, method of each entry) of a named dataset; waits for the checkpoint only when the
     dataset has failure-driven sources."""
-    hard = any(src.startswith("hard_") for src in config["datasets"][name])
-    return jobs.dataset_sources(config, name, hard_pairs() if hard else None)
+    return jobs.dataset_sources(config, name, hard_pairs() if jobs.is_failure_driven(config, name) else None)
 
 
 def get_init(wildcards):

@@ -24,7 +24,7 @@ rule quality:
     conda:
         "../envs/sim.yaml"
     shell:
-        "python -m pose6daug.quality.evaluate --episode {params.folder} --method {wildcards.method}"
+        "python -m pose6daug.quality --episode {params.folder} --method {wildcards.method}"
         " --source {input.ep} --target {input.target} --shared {params.shared}"
         " --params {params.quality:q} --out {output.json} > {log} 2>&1"
 

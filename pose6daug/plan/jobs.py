@@ -22,19 +22,32 @@ def _key(config: dict) -> str:
 # --- the swap's jobs -------------------------------------------------------------------------------------------
 def batches(config: dict) -> list[list[tuple[str, int]]]:
     """``swap.per_job > 1``: per episode, the (target, seed) list cut into batches (empty: one job per episode)."""
-    per_job = config["swap"]["per_job"]
+    return [
+        list(b)
+        for b in _batches(
+            config["swap"]["per_job"], tuple(config["swap"]["targets"]), tuple(config["swap"]["seeds"])
+        )
+    ]
+
+
+@cache
+def _batches(per_job: int, targets: tuple, seeds: tuple) -> tuple[tuple[tuple[str, int], ...], ...]:
     if per_job <= 1:
-        return []
-    pairs = [(t, s) for t in config["swap"]["targets"] for s in config["swap"]["seeds"]]
-    return [pairs[k : k + per_job] for k in range(0, len(pairs), per_job)]
+        return ()
+    pairs = [(t, s) for t in targets for s in seeds]
+    return tuple(tuple(pairs[k : k + per_job]) for k in range(0, len(pairs), per_job))
+
+
+@cache
+def _batch_index(per_job: int, targets: tuple, seeds: tuple) -> dict[tuple[str, int], int]:
+    return {ts: k for k, b in enumerate(_batches(per_job, targets, seeds)) for ts in b}
 
 
 def batch_manifest(config: dict, ep: str, target: str, seed: int | str) -> str | None:
     """The manifest of the batch job that writes (ep, target, seed), or None when no batch writes it."""
-    for k, batch in enumerate(batches(config)):
-        if (target, int(seed)) in batch:
-            return f"results/augmented/{ep}/batch_{k}.json"
-    return None
+    swap = config["swap"]
+    k = _batch_index(swap["per_job"], tuple(swap["targets"]), tuple(swap["seeds"])).get((target, int(seed)))
+    return None if k is None else f"results/augmented/{ep}/batch_{k}.json"
 
 
 def augmented_outputs(config: dict) -> list[str]:
@@ -102,8 +115,13 @@ def hard_method_jobs(config: dict, pairs: list[dict], method: str) -> list[tuple
 
 
 # --- datasets --------------------------------------------------------------------------------------------------
+def is_failure_driven(config: dict, dataset: str) -> bool:
+    """Whether a dataset has failure-driven sources (and so waits for checkpoint hard_objects)."""
+    return any(source_method(src)[1] for src in config["datasets"][dataset])
+
+
 def uses_failure_driven(config: dict) -> bool:
-    return any(source_method(src)[1] for srcs in config["datasets"].values() for src in srcs)
+    return any(is_failure_driven(config, name) for name in config["datasets"])
 
 
 def dataset_sources(config: dict, name: str, pairs: list[dict] | None = None) -> tuple[list[str], list[str], dict]:
@@ -119,7 +137,11 @@ def dataset_sources(config: dict, name: str, pairs: list[dict] | None = None) ->
             continue
         if hard and pairs is None:
             raise ValueError(f"datasets.{name}: source {src!r} needs the failure-driven pairs")
-        jobs = hard_method_jobs(config, pairs, method.name) if hard else [j for j in method_jobs(config) if j[0] == method.name]
+        jobs = (
+            hard_method_jobs(config, pairs, method.name)
+            if hard
+            else [j for j in method_jobs(config) if j[0] == method.name]
+        )
         for m, e, t, s in jobs:
             folder = method.folder(e, t, s)
             manifest = batch_manifest(config, e, t, s) if method.batched else None
@@ -162,7 +184,9 @@ def eval_objects(config: dict) -> list[str]:
     """Objects rolled out: evaluation.objects, else the episodes' objects and the swap targets."""
     if objs := config["evaluation"]["objects"]:
         return list(objs)
-    return list(dict.fromkeys([e["object"] for e in config["episodes"].values()] + list(config["swap"]["targets"])))
+    return list(
+        dict.fromkeys([e["object"] for e in config["episodes"].values()] + list(config["swap"]["targets"]))
+    )
 
 
 def rollout_outputs(config: dict, policies: list[str] | None = None) -> list[str]:
@@ -212,4 +236,8 @@ def quality_params(config: dict) -> dict:
 def rollout_params(config: dict) -> dict:
     """Rollouts render as the episodes were rendered, in the episodes' scene, plus evaluation.params."""
     render = {k: config["render"][k] for k in ("width", "height", "shadows", "reflections")}
-    return render | {"fps": config["scene"]["fps"], "scene": config["scene"]["geometry"]} | config["evaluation"]["params"]
+    return (
+        render
+        | {"fps": config["scene"]["fps"], "scene": config["scene"]["geometry"]}
+        | config["evaluation"]["params"]
+    )

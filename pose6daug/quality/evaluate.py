@@ -1,6 +1,6 @@
 """Quality of one augmented episode, for every method (rule ``quality``).
 
-Per augmented episode (rule ``quality``: ``python -m pose6daug.quality.evaluate ...``), written to one JSON file:
+Per augmented episode (rule ``quality``: ``python -m pose6daug.quality ...``), written to one JSON file:
 
 * **fidelity** against the simulator: the scene re-rendered by MuJoCo with the target at the episode's target pose
   (``T_world_obj`` of its trajectory, the mesh of its ``object_mesh.glb``) and the robot at the recorded state;

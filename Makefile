@@ -14,31 +14,34 @@ export UV_PYTHON_DOWNLOADS := never
 # recompile its imports (about 4 s per job).
 export UV_COMPILE_BYTECODE := 1
 
-.PHONY: setup run test lint dry-run benchmark clean
+.PHONY: setup system run test lint dry-run benchmark clean
 
-setup: $(STAMP)
+setup: system $(STAMP)
 
-$(STAMP): pyproject.toml uv.lock scripts/setup_system.sh
-	bash scripts/setup_system.sh
+# Debian packages (scripts/setup_system.sh): checked on every make, quietly; installed when missing and run as root.
+system:
+	@bash scripts/setup_system.sh
+
+$(STAMP): pyproject.toml uv.lock
 	@test -n "$(PYTHON312)" || { echo "error: Python 3.12 not found (install python3.12 or set PYTHON312=/path/to/python3.12)"; exit 1; }
 	command -v uv >/dev/null 2>&1 || python3 -m pip install --quiet "uv==0.13.14"
 	uv sync --frozen --extra test --python "$(PYTHON312)"
 	touch $(STAMP)
 
 # PRESET=test|paper runs workflow/presets/<preset>.yaml instead of config.yaml.
-run: $(STAMP)
+run: setup
 	snakemake --cores $(CORES) $(if $(PRESET),--config preset=$(PRESET))
 
-dry-run: $(STAMP)
+dry-run: setup
 	snakemake -n
 
-lint: $(STAMP)
+lint: setup
 	snakemake --lint
 
-test: $(STAMP)
+test: setup
 	python -m pytest
 
-benchmark: $(STAMP)
+benchmark: setup
 	python benchmarks/bench_foundation.py
 
 clean:

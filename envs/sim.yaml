@@ -1,7 +1,7 @@
-# Simulation, object library and episode recording (rules objects, object_library, episode) for --sdm conda.
-# Pinned like pyproject.toml / uv.lock.  This env holds no lerobot, so robosuite's own requirements can stay:
-# robosuite 1.5.2 pins mink==0.0.5 (numpy < 2) and the GUI opencv-python; both are harmless here, as nothing in
-# these rules imports cv2 or lerobot.  The project package is imported from the working directory (python -m).
+# Simulation, object library and episodes (rules objects, object_library, episode, poses, mimicgen) for --sdm conda.
+# Pinned like pyproject.toml, with its overrides: robosuite 1.5.2 pins mink==0.0.5 (numpy < 2) and the GUI
+# opencv-python, so sim.post-deploy.sh installs robosuite without its requirements and the rest of them are listed
+# here.  The project package is imported from the working directory (python -m).
 name: pose6daug-sim
 channels:
   - conda-forge
@@ -10,8 +10,8 @@ dependencies:
   - python=3.12
   - pip
   - pip:
+      - numpy>=2.0,<2.3
       - mujoco==3.9.0
-      - robosuite==1.5.2
       - trimesh>=4.4,<5
       - scipy>=1.13
       - pandas>=2.2,<3
@@ -19,5 +19,10 @@ dependencies:
       - av>=12
       - h5py>=3.11
       - pillow>=10
-      - jsonschema>=4.22
-      - pyyaml>=6
+      # robosuite's requirements but mink and opencv-python (robosuite itself: sim.post-deploy.sh)
+      - numba>=0.49.1
+      - qpsolvers[quadprog]>=4.3.1
+      - pynput
+      - termcolor
+      - pytest
+      - tqdm

@@ -25,7 +25,7 @@ rule augment:
         mem_mb=3000,
         runtime=10,
     conda:
-        "../envs/sim.yaml"
+        "../envs/swap.yaml"
     shell:
         "python -m pose6daug.swap.augment --episode {input.ep} --poses {input.poses} --plates {input.plates}"
         " --target {input.target} --seed {wildcards.seed}"
@@ -55,7 +55,7 @@ rule augment_batch:
         mem_mb=3000,
         runtime=lambda wc: 10 * len(BATCHES[int(wc.batch)]),
     conda:
-        "../envs/sim.yaml"
+        "../envs/swap.yaml"
     shell:
         "python -m pose6daug.swap.augment --episode {input.ep} --poses {input.poses} --plates {input.plates}"
         " --jobs {params.jobs:q} --objects results/objects --out-root results/augmented/{wildcards.ep}"

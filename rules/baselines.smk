@@ -46,7 +46,7 @@ rule edit2d:
         mem_mb=3000,
         runtime=10,
     conda:
-        "../envs/sim.yaml"
+        "../envs/swap.yaml"
     shell:
         "python -m pose6daug.baselines.edit2d --episode {input.ep} --poses {input.poses} --plates {input.plates}"
         " --target {input.target} --seed {wildcards.seed}"

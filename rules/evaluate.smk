@@ -1,5 +1,6 @@
 rule rollout:
-    """Rollouts of one trained policy on one object (policy in the loop, RGB views only, RoboCasa's success rule)."""
+    """Rollouts of one trained policy on one object (policy in the loop, RGB views only, RoboCasa's success rule):
+    the GR00T-style checkpoint, or a lerobot:<type> policy loaded and run through lerobot's own API."""
     input:
         policy="results/policies/{policy}/{tseed}",
         obj="results/objects/{obj}",
@@ -16,7 +17,7 @@ rule rollout:
         mem_mb=3000,
         runtime=60,
     conda:
-        "../envs/sim.yaml"
+        "../envs/learn.yaml"
     shell:
         "python -m pose6daug.learn.rollout --policy {input.policy} --object {input.obj} --seed {wildcards.rseed}"
         " --params {params.rollout:q} --out {output.table} > {log} 2>&1"
@@ -27,17 +28,10 @@ checkpoint hard_objects:
     (success <= evaluation.hard_threshold, or never seen in training), each paired with source episodes of its
     category; datasets with hard_* sources augment for these pairs."""
     input:
-        lambda wc: expand(
-            "results/rollouts/{policy}/{tseed}/{obj}/{rseed}.parquet",
-            policy=config["evaluation"]["base_policy"],
-            tseed=config["training"]["seeds"],
-            obj=jobs.eval_objects(config),
-            rseed=config["evaluation"]["seeds"],
-        ),
+        rollouts=jobs.base_rollout_outputs(config),  # exactly the script reads: stale files in results/ never enter
     output:
         targets=HARD_TARGETS,
     params:
-        rollouts=lambda wc: f"results/rollouts/{config['evaluation']['base_policy']}",
         pool=lambda wc: json.dumps(jobs.eval_objects(config)),
         threshold=config["evaluation"]["hard_threshold"],
         unseen=int(config["failure_driven"]["include_unseen"]),
@@ -50,24 +44,28 @@ checkpoint hard_objects:
         per_object=config["failure_driven"]["per_object"],
     log:
         "results/logs/hard_objects.log",
+    benchmark:
+        "results/benchmarks/hard_objects.tsv"
     threads: 1
     resources:
         mem_mb=1000,
         runtime=5,
     conda:
-        "../envs/sim.yaml"
+        "../envs/report.yaml"
     shell:
-        "python -m pose6daug.report.hard_objects --rollouts {params.rollouts} --pool {params.pool:q} --threshold {params.threshold}"
-        " --include-unseen {params.unseen} --seen {params.seen:q} --categories {params.categories:q}"
-        " --episodes {params.episodes:q} --pairing {params.pairing} --per-object {params.per_object}"
-        " --out {output.targets} > {log} 2>&1"
+        # The rollout files reach the script through a pipe from the shell's printf builtin (no exec, so no
+        # argument-length limit): a large config has tens of thousands of them.
+        "printf '%s\\n' {input.rollouts:q} | python -m pose6daug.report.hard_objects --rollouts -"
+        " --pool {params.pool:q} --threshold {params.threshold:q} --include-unseen {params.unseen:q}"
+        " --seen {params.seen:q} --categories {params.categories:q} --episodes {params.episodes:q}"
+        " --pairing {params.pairing:q} --per-object {params.per_object:q} --out {output.targets} > {log} 2>&1"
 
 
 rule report:
     """The paper's tables for this benchmark (Table 1: failure episodes by method; Table 2: hard objects; appendix:
     all episodes, ID/OOD), mean and spread over training seeds, with plots."""
     input:
-        rollouts=jobs.rollout_outputs(config),
+        rollouts=jobs.rollout_outputs(config),  # exactly the script reads: stale files in results/ never enter
         hard=HARD_TARGETS if jobs.uses_failure_driven(config) else [],
     output:
         md="results/report/policies.md",
@@ -92,16 +90,20 @@ rule report:
     params:
         base=config["evaluation"]["base_policy"] or "none",
         policies=lambda wc: as_json(jobs.policy_meta(config)),
-        hard=lambda wc, input: f"--hard {input.hard}" if input.hard else "",
+        hard=lambda wc, input: ["--hard", input.hard] if input.hard else [],
         threshold=config["evaluation"]["hard_threshold"],
     log:
         "results/logs/report.log",
+    benchmark:
+        "results/benchmarks/report.tsv"
     threads: 1
     resources:
         mem_mb=1000,
         runtime=5,
     conda:
-        "../envs/sim.yaml"
+        "../envs/report.yaml"
     shell:
-        "python -m pose6daug.report --rollouts results/rollouts --base {params.base} --policies {params.policies:q}"
-        " {params.hard} --hard-threshold {params.threshold} --out-dir results/report > {log} 2>&1"
+        # the rollout files through a pipe, as in hard_objects
+        "printf '%s\\n' {input.rollouts:q} | python -m pose6daug.report --rollouts - --base {params.base:q}"
+        " --policies {params.policies:q} {params.hard:q} --hard-threshold {params.threshold:q} --out-dir results/report"
+        " > {log} 2>&1"

@@ -17,7 +17,7 @@ rule plates:
         mem_mb=4000,
         runtime=10,
     conda:
-        "../envs/sim.yaml"
+        "../envs/swap.yaml"
     shell:
         "python -m pose6daug.swap.plates --episode {input.ep} --out {output.plates}"
-        " --dilate-px {params.dilate_px} --reprojection-frames {params.reprojection_frames} > {log} 2>&1"
+        " --dilate-px {params.dilate_px:q} --reprojection-frames {params.reprojection_frames:q} > {log} 2>&1"

@@ -11,7 +11,7 @@ rule quality:
         json="results/quality/{method}/{ep}/{target}/{seed}.json",
     params:
         quality=lambda wc: as_json(jobs.quality_params(config)),
-        shared=lambda wc, input: " ".join(f"{d}/{n}.json" for d, n in zip(input.shared, ("poses", "plates"))),
+        shared=lambda wc, input: [f"{d}/{n}.json" for d, n in zip(input.shared, ("poses", "plates"))],
         folder=get_method_output,
     log:
         "results/logs/quality/{method}/{ep}/{target}/{seed}.log",
@@ -22,10 +22,10 @@ rule quality:
         mem_mb=4000,
         runtime=15,
     conda:
-        "../envs/sim.yaml"
+        "../envs/swap.yaml"
     shell:
-        "python -m pose6daug.quality --episode {params.folder} --method {wildcards.method}"
-        " --source {input.ep} --target {input.target} --shared {params.shared}"
+        "python -m pose6daug.quality --episode {params.folder:q} --method {wildcards.method}"
+        " --source {input.ep} --target {input.target} --shared {params.shared:q}"
         " --params {params.quality:q} --out {output.json} > {log} 2>&1"
 
 
@@ -42,12 +42,14 @@ rule quality_report:
         ),
     log:
         "results/logs/quality_report.log",
+    benchmark:
+        "results/benchmarks/quality_report.tsv"
     threads: 1
     resources:
         mem_mb=1000,
         runtime=5,
     conda:
-        "../envs/sim.yaml"
+        "../envs/report.yaml"
     shell:
-        "python -m pose6daug.quality.report --inputs {input} --out-prefix results/report/augmentation_quality"
+        "python -m pose6daug.quality.report --inputs {input:q} --out-prefix results/report/augmentation_quality"
         " > {log} 2>&1"

@@ -23,7 +23,7 @@ rule train:
         runtime=120,
         gpu=0,
     conda:
-        "../envs/sim.yaml"
+        "../envs/learn.yaml"
     shell:
         "python -m pose6daug.learn.train --dataset {input.dataset} --repo-id {params.repo_id} --policy {params.kind}"
         " --params {params.params:q} --seed {wildcards.tseed} {params.init} --threads {threads}"

@@ -16,6 +16,7 @@ import pandas as pd
 
 from pose6daug.core.geometry import check_rigid
 from pose6daug.core.io_utils import atomic_dir, load_npz, read_json, save_npz, write_json
+from pose6daug.core.settings import SceneParams
 from pose6daug.core.video import write_preview
 
 # Labels of ``frames/<cam>.npz: seg`` (DESIGN.md section 3).
@@ -59,10 +60,15 @@ class Episode:
 
 
 def write_episode_files(
-    folder: Path, ep: Episode, object_mesh: str | os.PathLike, preview_views: list[np.ndarray] | None = None
+    folder: Path,
+    ep: Episode,
+    object_mesh: str | os.PathLike,
+    preview_views: list[np.ndarray] | None = None,
+    preview: bool = True,
 ) -> None:
     """Write the files of an episode into an existing (temporary) folder; ``object_mesh`` is copied in as
-    ``object_mesh.glb``; the preview shows ``preview_views`` (default: the episode's views)."""
+    ``object_mesh.glb``; the preview shows ``preview_views`` (default: the episode's views; none if ``preview`` is
+    false).  Frames go through ``save_npz`` (lossless; what ``load_episode`` reads back is bit-identical)."""
 
     folder = Path(folder)
     write_json(folder / "meta.json", ep.meta)
@@ -80,8 +86,9 @@ def write_episode_files(
         table[col] = [np.asarray(m, np.float64).reshape(16).tolist() for m in table[col]]
     table.to_parquet(folder / "trajectory.parquet", index=False)
     shutil.copyfile(object_mesh, folder / "object_mesh.glb")
-    views = preview_views if preview_views is not None else [ep.frames[c].rgb for c in ep.cameras]
-    write_preview(folder / "preview.mp4", views, ep.meta["fps"])
+    if preview:
+        views = preview_views if preview_views is not None else [ep.frames[c].rgb for c in ep.cameras]
+        write_preview(folder / "preview.mp4", views, ep.meta["fps"])
 
 
 def write_episode(out_dir: str | os.PathLike, ep: Episode, object_mesh: str | os.PathLike) -> None:
@@ -94,15 +101,95 @@ def _fail(path: Path, msg: str):
     raise ValueError(f"{path}: {msg}")
 
 
+def _is_name(v) -> bool:
+    return isinstance(v, str) and v != ""
+
+
+def _is_number(v) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and bool(np.isfinite(v))
+
+
+def _is_interval(v) -> bool:
+    return isinstance(v, list) and len(v) == 2 and all(map(_is_number, v)) and v[0] <= v[1]
+
+
+def _is_support(s) -> bool:
+    return isinstance(s, dict) and _is_interval(s.get("x")) and _is_interval(s.get("y")) and _is_number(s.get("z"))
+
+
+# The fields of meta.json that some stage reads: what each must be and a check of (value, meta).
+META_FIELDS = {
+    "episode": ("a non-empty string", lambda v, m: _is_name(v)),
+    "task": ("a non-empty string", lambda v, m: _is_name(v)),
+    "object_id": ("a non-empty string", lambda v, m: _is_name(v)),
+    "fps": ("a positive number", lambda v, m: _is_number(v) and v > 0),
+    "cameras": (
+        "a non-empty list of distinct camera names",
+        lambda v, m: isinstance(v, list) and len(v) > 0 and all(map(_is_name, v)) and len(set(v)) == len(v),
+    ),
+    "image_size": (
+        "[height, width], two positive integers",
+        lambda v, m: isinstance(v, list) and len(v) == 2 and all(type(x) is int and x > 0 for x in v),
+    ),
+    "success": ("true or false", lambda v, m: isinstance(v, bool)),
+}
+# Fields read where present (a default otherwise).
+OPTIONAL_META_FIELDS = {
+    "scene": ("a mapping of scene.geometry settings", lambda v, m: isinstance(v, dict)),
+    "supports": (
+        "a list of support rectangles {'x': [lo, hi], 'y': [lo, hi], 'z': height} in metres",
+        lambda v, m: isinstance(v, list) and all(map(_is_support, v)),
+    ),
+    "mujoco_cameras": (
+        "a mapping from each of the episode's cameras to a MuJoCo camera name",
+        lambda v, m: isinstance(v, dict) and all(_is_name(v.get(c)) for c in m["cameras"]),
+    ),
+    "software": ("a mapping", lambda v, m: isinstance(v, dict)),
+}
+
+
+def _check_meta(path: Path, meta) -> None:
+    """Every field of ``meta.json`` that a stage reads is there (or optional) and of the right type."""
+    if not isinstance(meta, dict):
+        _fail(path, f"must hold a JSON object, got {type(meta).__name__}")
+    for key, (what, _) in META_FIELDS.items():
+        if key not in meta:
+            _fail(path, f"missing field {key!r} ({what})")
+    for key, (what, ok) in (META_FIELDS | OPTIONAL_META_FIELDS).items():
+        if key in meta and not ok(meta[key], meta):
+            _fail(path, f"field {key!r} must be {what}, got {meta[key]!r:.100}")
+    if "scene" in meta:
+        try:
+            SceneParams.from_dict(meta["scene"])
+        except ValueError as e:
+            _fail(path, f"field 'scene': {e}")
+
+
+def _check_columns(path: Path, traj: pd.DataFrame) -> None:
+    """The trajectory's vector and scalar columns: finite numbers, one vector length per column."""
+    for col in VECTOR_COLUMNS:
+        try:
+            v = np.stack(traj[col].to_numpy()).astype(np.float64)
+        except (ValueError, TypeError):
+            v = None
+        if v is None or v.ndim != 2 or not np.all(np.isfinite(v)):
+            _fail(path, f"column {col!r} must hold a list of finite floats per row, of one length")
+    opening = traj["gripper_opening_m"]
+    numeric = pd.api.types.is_numeric_dtype(opening) and not pd.api.types.is_bool_dtype(opening)
+    if not numeric or not np.all(np.isfinite(opening.to_numpy(np.float64))):
+        _fail(path, f"column 'gripper_opening_m' must hold finite floats (metres), got {opening.dtype}")
+    closed = traj["gripper_closed"]
+    if not (pd.api.types.is_numeric_dtype(closed) and closed.isin([0, 1]).all()):
+        _fail(path, f"column 'gripper_closed' must hold booleans (or 0/1), got {closed.dtype}")
+
+
 def load_episode(ep_dir: str | os.PathLike, frames: bool = True) -> Episode:
     """Load and validate an episode folder; ``frames=False`` skips the (large) image arrays."""
     ep_dir = Path(ep_dir)
     if not ep_dir.is_dir():
         raise FileNotFoundError(f"{ep_dir}: episode folder not found")
     meta = read_json(ep_dir / "meta.json")
-    for key in ("cameras", "image_size", "fps", "object_id", "task", "success"):
-        if key not in meta:
-            _fail(ep_dir / "meta.json", f"missing field {key!r}")
+    _check_meta(ep_dir / "meta.json", meta)
     traj_path = ep_dir / "trajectory.parquet"
     try:
         traj = pd.read_parquet(traj_path)
@@ -114,8 +201,14 @@ def load_episode(ep_dir: str | os.PathLike, frames: bool = True) -> Episode:
     if missing:
         _fail(traj_path, f"missing columns {missing}")
     T = len(traj)
+    if T == 0:
+        _fail(traj_path, "no rows")
+    _check_columns(traj_path, traj)
     for col in MATRIX_COLUMNS:
-        m = np.stack(traj[col].to_numpy())
+        try:
+            m = np.stack(traj[col].to_numpy()).astype(np.float64)
+        except (ValueError, TypeError):
+            _fail(traj_path, f"column {col!r} must hold 16 finite floats per row")
         if m.shape != (T, 16) or not np.all(np.isfinite(m)):
             _fail(traj_path, f"column {col!r} must hold 16 finite floats per row, got shape {m.shape}")
         check_rigid(m.reshape(T, 4, 4), f"{traj_path}: column {col!r}")

@@ -96,7 +96,9 @@ GRASPABLE_M = (0.01, 0.5)  # extent bounds of a library object, metres
 
 def _file_mesh(spec: dict) -> tuple[TexturedMesh, np.ndarray, dict]:
     """A user's mesh file (``objects.meshes``), validated: readable, triangles, finite, at most ``max_faces``,
-    a graspable size after ``scale``; its texture if it has one, else a uniform ``color``."""
+    a graspable size after ``scale``; its texture if it has one, else a uniform ``color``.  It need not be closed (a
+    cup without a lid, a scan with holes): MuJoCo collides with its convex hull (``object.xml``), and so do the
+    mass and the swap's penetration check (``pose6daug.swap.grasp.penetration_depths``)."""
     import hashlib
 
     path = Path(spec["file"])

@@ -93,7 +93,8 @@ def merge(base: dict, over: dict) -> dict:
 
 def _read_yaml(path: Path) -> dict:
     try:
-        return yaml.safe_load(path.read_text()) or {}
+        with open(path) as f:  # a stream, so the parser's messages name the file
+            return yaml.safe_load(f) or {}
     except FileNotFoundError:
         raise ConfigError(f"{path}: file not found") from None
     except yaml.YAMLError as e:  # the message names the line

@@ -107,17 +107,23 @@ def plan_swap(tgt_vertices, tgt_faces, grasp: GraspGeometry, params: SwapParams,
 
 
 def penetration_depths(pads_world: np.ndarray, T_world_tgt, vertices, faces, frames) -> np.ndarray:
-    """Deepest finger-pad point (``pads_world (T, P, 3)``, from :func:`pad_points`) inside the mesh at
-    ``T_world_tgt`` (m, 0 when none) at each of ``frames``."""
-    import open3d as o3d
+    """Deepest finger-pad point (``pads_world (T, P, 3)``, from :func:`pad_points`) inside the mesh's convex hull at
+    ``T_world_tgt`` (m, 0 when none) at each of ``frames``.
 
-    t = o3d.t.geometry.TriangleMesh()
-    t.vertex.positions = o3d.core.Tensor(vertices.astype(np.float32))
-    t.triangle.indices = o3d.core.Tensor(faces.astype(np.int32))
-    scene = o3d.t.geometry.RaycastingScene()
-    scene.add_triangles(t)
+    The hull is what MuJoCo collides a mesh geom with (the library's ``object.xml``), so this is the penetration the
+    simulator would resolve.  It is defined for any mesh: a signed distance to the surface itself needs a closed
+    one, and an open mesh (a cup without a lid, a scan with holes) gets its inside wrong.  A pad in a concave
+    region (a cup's opening, between a mug's handle and its body) is inside, as it is in the simulator.
+    """
+    from scipy.spatial import ConvexHull
+
+    hull = ConvexHull(np.asarray(vertices, float)[np.unique(faces)])
+    normals, offsets = hull.equations[:, :3], hull.equations[:, 3]  # unit outward normals: n . p + d <= 0 inside
     frames = np.asarray(frames)
-    T = np.stack([inv_T(T_world_tgt[f]) for f in frames])
-    p_obj = np.einsum("tij,tpj->tpi", T[:, :3, :3], pads_world[frames]) + T[:, None, :3, 3]
-    sd = scene.compute_signed_distance(o3d.core.Tensor(p_obj.reshape(-1, 3).astype(np.float32))).numpy()
-    return np.maximum(0.0, -sd.reshape(len(frames), -1).min(1)).astype(np.float64)
+    depths = np.zeros(len(frames))
+    for k, f in enumerate(frames):
+        T_tgt_world = inv_T(T_world_tgt[f])
+        p_tgt = pads_world[f] @ T_tgt_world[:3, :3].T + T_tgt_world[:3, 3]
+        # inside a convex polytope, a point's depth is its distance to the nearest facet plane
+        depths[k] = max(0.0, -(p_tgt @ normals.T + offsets).max(1).min())
+    return depths

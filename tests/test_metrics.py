@@ -1,5 +1,10 @@
 """Rollout metrics on hand-made outcome tables with known answers, and rollouts through the workflow."""
 
+import json
+import subprocess
+import sys
+from pathlib import Path
+
 import numpy as np
 import pandas as pd
 import pytest
@@ -30,6 +35,22 @@ NEW = {
     "c": ("ood", [0, 0, 0, 0]),
     "d": ("ood", [1, 1, 0, 0]),
 }
+
+
+def write_rollout(path: Path, outcomes: list[int], split: str = "id", seed: int = 0) -> Path:
+    """A rollout table as rule ``rollout`` writes it (pose6daug.learn.rollout), one row per outcome, at
+    ``.../{policy}/{train_seed}/{object}/{seed}.parquet``."""
+    obj = path.parent.name
+    rows = [
+        {"rollout": k, "seed": seed, "placement_seed": 1000 * seed + k, "object_id": obj, "object_category": "x",
+         "object_split": split, "success": bool(s), "steps": 10, "object_in_cabinet": bool(s), "grasped": bool(s),
+         "lifted": bool(s), "reached_cabinet": bool(s), "max_lift_m": 0.1 * s, "final_object_xyz": [0.0, 0.0, 0.8],
+         "cpu_seconds": 1.0, "policy": str(path.parents[2])}
+        for k, s in enumerate(outcomes)
+    ]  # fmt: skip
+    path.parent.mkdir(parents=True, exist_ok=True)
+    pd.DataFrame(rows).to_parquet(path, index=False)
+    return path
 
 
 def test_turnover_counts_never_succeeded_objects_that_now_succeed():
@@ -114,6 +135,28 @@ def test_tables_mean_and_spread_over_seeds():
     assert s.loc["base", "id_std"] == 0.0 and s.loc["base", "rollouts"] == 32
 
 
+def test_the_report_averages_id_success_over_the_id_objects(tmp_path):
+    """``id`` is the mean of the ID objects' success rates: not one object's rate, not the pooled rollouts'. Two ID
+    objects with different, non-zero rates and unequal rollout counts tell the three apart (through the script the
+    rule runs, on rollout tables as rule rollout writes them)."""
+    root = tmp_path / "results" / "rollouts" / "base" / "0"
+    files = [
+        write_rollout(root / "a" / "0.parquet", [1, 0, 0, 0]),  # 0.25
+        write_rollout(root / "b" / "0.parquet", [1, 1, 0]),  # 0.67
+        write_rollout(root / "c" / "0.parquet", [1, 0], split="ood"),  # 0.5
+    ]
+    out = tmp_path / "report"
+    cmd = [sys.executable, "-m", "pose6daug.report", "--rollouts", *map(str, files), "--base", "base"]
+    cmd += ["--policies", json.dumps({"base": POLICIES["base"]}), "--out-dir", str(out)]
+    proc = subprocess.run(cmd, capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    row = pd.read_csv(out / "appendix_all_episodes.csv").set_index("policy").loc["base"]
+    assert row["id_mean"] == pytest.approx((0.25 + 2 / 3) / 2)
+    assert row["id_mean"] != pytest.approx(0.25) and row["id_mean"] != pytest.approx(3 / 7)
+    assert row["ood_mean"] == 0.5 and row["average_mean"] == pytest.approx(((0.25 + 2 / 3) / 2 + 0.5) / 2)
+    assert row["rollouts"] == 9
+
+
 def test_progress_table_counts_each_stage_over_all_rollouts():
     stages = {  # (grasped, lifted, reached_cabinet, success) per rollout
         ("p", 0): [(1, 1, 1, 1), (1, 1, 0, 0), (1, 0, 0, 0), (0, 0, 0, 0)],
@@ -142,9 +185,13 @@ def test_workflow_rollouts_and_report(workflow_run):
     assert (wd / "rollouts" / "base" / "0" / "box_0" / "0_rollout0.mp4").stat().st_size > 0
     summary = pd.read_csv(wd / "report" / "appendix_all_episodes.csv").set_index("policy")
     assert set(summary.index) == {"base", "swap", "hard_ft"}
-    assert summary.loc["base", "id_mean"] == df["success"].mean()
+    base = pd.concat(pd.read_parquet(p) for p in sorted((wd / "rollouts" / "base" / "0").glob("*/*.parquet")))
+    # ID success averages the ID objects' rates (box_0 and rs_can), one training seed here
+    rates = base.groupby("object_id").agg(success=("success", "mean"), split=("object_split", "first"))
+    id_rates = rates.loc[rates["split"] == "id", "success"]
+    assert sorted(id_rates.index) == ["box_0", "rs_can"]
+    assert summary.loc["base", "id_mean"] == pytest.approx(id_rates.mean())
     progress = pd.read_csv(wd / "report" / "progress_all_episodes.csv").set_index("policy")
-    base = pd.concat(pd.read_parquet(p) for p in (wd / "rollouts" / "base" / "0").glob("*/*.parquet"))
     assert progress.loc["base", "grasped_mean"] == base["grasped"].mean()
     assert (base["lifted"] <= base["grasped"]).all() and (base["success"] <= base["reached_cabinet"]).all()
 

@@ -81,6 +81,54 @@ def test_dataset_sources_static_and_failure_driven():
     assert jobs.seen_objects(cfg, "hard") == []
 
 
+def test_each_entry_has_one_part_shared_by_every_dataset_that_lists_it():
+    """Datasets are assembled from parts, one per entry (episode folder or batch manifest), so an episode listed by
+    several datasets is encoded once; each part depends on what writes its entry, and the {part} wildcard accepts
+    exactly the parts planning makes."""
+    import re
+
+    cfg = config(
+        swap={"per_job": 4},
+        datasets={"mix": ["original", "pose6daug", "mimicgen"], "swap": ["original", "hard_pose6daug"],
+                  "hard": ["hard_pose6daug"], "original": ["original"]},
+        evaluation={"base_policy": "b"},
+        training={"policies": {"b": {"dataset": "original"}}},
+        failure_driven={"seeds": [0, 5]},
+    )  # fmt: skip
+    pairs = [{"episode": "e1", "target": "jar_0"}]
+    parts = {n: jobs.dataset_parts(cfg, n, pairs) for n in cfg["datasets"]}
+    for name, ps in parts.items():  # in the dataset's order, one part per entry, nothing twice
+        assert ps == [jobs.part_dir(e) for e in jobs.dataset_sources(cfg, name, pairs)[1]] and len(set(ps)) == len(ps)
+    originals = ["results/dataset_parts/episodes/e0", "results/dataset_parts/episodes/e1"]
+    assert parts["original"] == originals and parts["mix"][:2] == parts["swap"][:2] == originals
+    assert parts["swap"][2:] == parts["hard"] == [
+        "results/dataset_parts/augmented/e1/jar_0/0", "results/dataset_parts/augmented/e1/jar_0/5"
+    ]  # fmt: skip
+    assert "results/dataset_parts/augmented/e0/batch_1" in parts["mix"]
+    assert "results/dataset_parts/baselines/mimicgen/e1/can_1/1" in parts["mix"]
+    every = {p for ps in parts.values() for p in ps}
+    pattern = re.compile(jobs.PART_PATTERN)
+    for part in every:
+        wc = part.removeprefix(jobs.PARTS + "/")
+        assert pattern.fullmatch(wc), wc
+        dep, entry, method = jobs.part_source(cfg, wc)
+        assert jobs.part_dir(entry) == part
+    # a folder a batch writes depends on the batch's manifest; one outside every batch (seed 5) on itself
+    assert jobs.part_source(cfg, "augmented/e1/jar_0/0") == (
+        "results/augmented/e1/batch_0.json", "results/augmented/e1/jar_0/0", "pose6daug"
+    )  # fmt: skip
+    assert jobs.part_source(cfg, "augmented/e1/jar_0/5")[0] == "results/augmented/e1/jar_0/5"
+    assert jobs.part_source(cfg, "augmented/e0/batch_1") == (
+        "results/augmented/e0/batch_1.json", "results/augmented/e0/batch_1.json", "pose6daug"
+    )  # fmt: skip
+    assert jobs.part_source(cfg, "episodes/e0") == ("results/episodes/e0", "results/episodes/e0", "original")
+    assert jobs.part_source(cfg, "baselines/mimicgen/e0/jar_0/1")[2] == "mimicgen"
+    for bad in ("episodes/../x", "episodes/e0/extra", "augmented/e0/jar_0", "baselines/vace/e0/t/0", "x y"):
+        assert not pattern.fullmatch(bad), bad
+        with pytest.raises(ValueError, match="not a dataset part"):
+            jobs.part_source(cfg, bad)
+
+
 def test_rollout_outputs_are_exactly_the_configured_ones():
     cfg = config(
         training={"seeds": [0, 1], "policies": {"a": {"dataset": "original"}, "b": {"dataset": "original"}}},
@@ -89,6 +137,12 @@ def test_rollout_outputs_are_exactly_the_configured_ones():
     out = jobs.rollout_outputs(cfg)
     assert len(out) == 2 * 2 * 2 and "results/rollouts/b/1/jar_0/3.parquet" in out
     assert jobs.rollout_outputs(cfg, ["a"]) == [o for o in out if o.startswith("results/rollouts/a/")]
+    assert jobs.base_rollout_outputs(cfg) == []  # no base policy: the failure-driven choice reads nothing
+    cfg["evaluation"]["base_policy"] = "b"
+    assert jobs.base_rollout_outputs(cfg) == [o for o in out if o.startswith("results/rollouts/b/")]
+    # exactly the grid of policies x training seeds x evaluation objects x rollout seeds, nothing twice
+    grid = [[p, str(t), o, "3.parquet"] for p in ("a", "b") for t in (0, 1) for o in ("rs_can", "jar_0")]
+    assert sorted(o.split("/")[2:] for o in out) == sorted(grid)
     assert jobs.eval_objects(config()) == ["rs_can", "box_0", "jar_0", "can_1"]
 
 

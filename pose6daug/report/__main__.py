@@ -1,7 +1,11 @@
 """Rule ``report``: the paper's tables and plots from the rollouts (see :mod:`pose6daug.report.tables`).
 
-    python -m pose6daug.report --rollouts results/rollouts --base base --policies '{"base": {...}}' \\
-        --hard results/hard/targets.json --out-dir results/report
+    python -m pose6daug.report --rollouts results/rollouts/base/0/rs_can/0.parquet ... --base base \\
+        --policies '{"base": {...}}' --hard results/hard/targets.json --out-dir results/report
+
+Only the rollout tables given are read (``-``: their paths, one per line, from stdin), every one of a policy in
+``--policies``: rule ``report`` passes exactly the current config's, so stale tables in ``results/rollouts`` never
+enter.
 """
 
 from __future__ import annotations
@@ -22,6 +26,7 @@ from pose6daug.report.tables import (
     load_rollouts,
     per_object,
     progress_table,
+    rollout_paths,
     table1,
     table2,
 )
@@ -62,7 +67,12 @@ def _md(df: pd.DataFrame) -> str:
 def main(argv=None) -> int:
 
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--rollouts", required=True)
+    ap.add_argument(
+        "--rollouts",
+        nargs="+",
+        required=True,
+        help="rollout tables ({policy}/{train_seed}/{obj}/{seed}.parquet); '-' reads their paths from stdin",
+    )
     ap.add_argument("--base", required=True, help="the base policy's name")
     ap.add_argument("--policies", required=True, help="JSON: policy -> {dataset, sources, init}")
     ap.add_argument(
@@ -73,7 +83,11 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s %(levelname)s %(message)s")
     policies = json.loads(args.policies)
-    df = load_rollouts(Path(args.rollouts), policies=list(policies))
+    paths = rollout_paths(args.rollouts)
+    df = load_rollouts(paths)
+    if unknown := sorted(set(df["policy"]) - set(policies)):
+        raise ValueError(f"--rollouts: tables of policies {unknown} that --policies does not list")
+    log.info("%d rollout tables, %d rollouts", len(paths), len(df))
     out = Path(args.out_dir)
     appendix = appendix_table(df)
     progress = progress_table(df)

@@ -6,9 +6,13 @@ training data shows it.  Each hard object is paired with the source episodes of 
 category``; an object whose category no source episode has falls back to every source episode, and says so), or
 with every source episode (``pairing: any``); ``per_object`` > 0 keeps the first that many.
 
-    python -m pose6daug.report.hard_objects --rollouts results/rollouts/base --threshold 0.3 \\
-        --episodes '{"ep000": "can"}' --seen '["rs_can"]' --categories '{"rs_can": "can", ...}' \\
-        --out results/hard/targets.json
+    python -m pose6daug.report.hard_objects --rollouts results/rollouts/base/0/rs_can/0.parquet ... \\
+        --pool '["rs_can", ...]' --threshold 0.3 --episodes '{"ep000": "can"}' --seen '["rs_can"]' \\
+        --categories '{"rs_can": "can", ...}' --out results/hard/targets.json
+
+Only the rollout tables given are read (``-``: their paths, one per line, from stdin); they must be one policy's
+and cover the pool, every one of a pool object: the checkpoint passes exactly the base policy's tables of the
+current config, so stale tables in ``results/rollouts`` never enter the choice.
 """
 
 from __future__ import annotations
@@ -20,7 +24,7 @@ import sys
 from pathlib import Path
 
 from pose6daug.core.io_utils import write_json
-from pose6daug.report.tables import load_rollouts
+from pose6daug.report.tables import load_rollouts, rollout_paths
 
 log = logging.getLogger("pose6daug.report.hard_objects")
 
@@ -60,7 +64,12 @@ def pair_sources(
 def main(argv=None) -> int:
 
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--rollouts", required=True, help="the base policy's rollout folder ({seed}/{obj}/{rseed})")
+    ap.add_argument(
+        "--rollouts",
+        nargs="+",
+        required=True,
+        help="the base policy's rollout tables ({policy}/{train_seed}/{obj}/{seed}.parquet); '-': paths from stdin",
+    )
     ap.add_argument("--pool", required=True, help="JSON list of the object ids rolled out")
     ap.add_argument("--threshold", type=float, required=True)
     ap.add_argument("--include-unseen", type=int, default=1)
@@ -72,13 +81,15 @@ def main(argv=None) -> int:
     ap.add_argument("--out", required=True)
     args = ap.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s %(levelname)s %(message)s")
-    root = Path(args.rollouts)
-    df = load_rollouts(root.parent, policies=[root.name])
+    df = load_rollouts(rollout_paths(args.rollouts))
+    if len(policies := sorted(set(df["policy"]))) != 1:
+        raise ValueError(f"--rollouts: tables of several policies {policies}; give the base policy's only")
+    policy = policies[0]
     pool = json.loads(args.pool)
-    missing = sorted(set(pool) - set(df["object_id"]))
-    if missing:
-        raise FileNotFoundError(f"{root}: no rollouts of pool objects {missing}")
-    df = df[df["object_id"].isin(pool)]
+    if missing := sorted(set(pool) - set(df["object_id"])):
+        raise FileNotFoundError(f"--rollouts: no rollouts of pool objects {missing}")
+    if extra := sorted(set(df["object_id"]) - set(pool)):
+        raise ValueError(f"--rollouts: rollouts of objects {extra} that are not in --pool")
     rates = df.groupby("object_id")["success"].mean().reindex(pool).astype(float).to_dict()
     seen = set(json.loads(args.seen))
     hard = hard_objects(rates, seen, args.threshold, bool(args.include_unseen))
@@ -98,7 +109,7 @@ def main(argv=None) -> int:
     }
     write_json(
         Path(args.out),
-        {"policy": root.name, "threshold": args.threshold, "pairing": args.pairing, "objects": objects,
+        {"policy": policy, "threshold": args.threshold, "pairing": args.pairing, "objects": objects,
          "hard": list(hard), "pairs": pairs},
     )  # fmt: skip
     log.info("hard objects: %s; %d (episode, target) pairs", list(hard), len(pairs))

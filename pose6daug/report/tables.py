@@ -10,13 +10,14 @@ success on the rollouts the base policy failed), **Table 2** (hard objects: base
 recovery per object), **appendix** (all episodes, ID / OOD / average, every policy), and **task progress** (share
 of rollouts that grasped, lifted, reached the cabinet, succeeded: where success is rare, how far policies get).
 
-    python -m pose6daug.report --rollouts results/rollouts --base base --policies '{"base": {...}}' \\
-        --hard results/hard/targets.json --out-dir results/report
+    python -m pose6daug.report --rollouts results/rollouts/base/0/rs_can/0.parquet ... --base base \\
+        --policies '{"base": {...}}' --hard results/hard/targets.json --out-dir results/report
 """
 
 from __future__ import annotations
 
 import logging
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -138,18 +139,34 @@ def table2(df: pd.DataFrame, base_policy: str, hard: list[str], policies: dict[s
     return out.sort_values("object_id", key=lambda s: s.map(order)).reset_index(drop=True)
 
 
-def load_rollouts(root: Path, policies: list[str] | None = None) -> pd.DataFrame:
-    """Every ``{policy}/{train_seed}/{object}/{seed}.parquet`` under ``root`` (of ``policies``, if given)."""
+def load_rollouts(paths: list[str | Path]) -> pd.DataFrame:
+    """Exactly the rollout tables ``paths`` (each ``.../{policy}/{train_seed}/{object}/{seed}.parquet``), nothing
+    else: the workflow passes the files of the current config, so a stale table left in ``results/rollouts`` (an
+    object, seed or policy no longer configured) never enters a table."""
+    paths = [Path(p) for p in dict.fromkeys(map(str, paths))]
+    if not paths:
+        raise ValueError("no rollout tables given")
+    missing = [str(p) for p in paths if not p.is_file()]
+    if missing:
+        raise FileNotFoundError(f"rollout tables missing: {missing[:5]}{' ...' if len(missing) > 5 else ''}")
     frames = []
-    for p in sorted(Path(root).glob("*/*/*/*.parquet")):
-        if policies is not None and p.parts[-4] not in policies:
-            continue
+    for p in paths:
+        if len(p.parts) < 4 or not p.parts[-3].isdigit() or p.suffix != ".parquet":
+            raise ValueError(f"{p}: not a rollout table ({{policy}}/{{train_seed}}/{{object}}/{{seed}}.parquet)")
         d = pd.read_parquet(p)
         d["policy"], d["train_seed"] = p.parts[-4], int(p.parts[-3])
         frames.append(d)
-    if not frames:
-        raise FileNotFoundError(
-            f"{root}: no rollout tables ({{policy}}/{{train_seed}}/{{object}}/{{seed}}.parquet)"
-        )
     return pd.concat(frames, ignore_index=True)
 
+
+def rollout_paths(args: list[str], stdin=None) -> list[str]:
+    """The rollout tables named on a command line: file paths, and ``-`` for a list read from stdin (one path per
+    line), which is how the rules pass thousands of them (a pipe from the shell's ``printf`` builtin has no
+    argument-length limit)."""
+    out = []
+    for a in args:
+        if a == "-":
+            out += [line.strip() for line in (stdin or sys.stdin).read().splitlines() if line.strip()]
+        else:
+            out.append(a)
+    return out

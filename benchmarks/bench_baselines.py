@@ -1,10 +1,11 @@
 """Cost, yield and quality of the swap against the baselines on the same (episode, target) pairs.
 
 Runs (or reuses) the workflow up to ``results/report/augmentation_quality.md`` and prints, per method: attempts,
-valid episodes, yield, seconds per valid episode (measured two ways: the CPU time each job records for its own
-work, all threads; and each job's wall time from Snakemake's benchmark files, process start and imports included;
-Snakemake's sampled ``cpu_time`` misses the end of short jobs, so it is not used), the
-swap's advantage over the MimicGen-style baseline (target: at least 5x cheaper), and the quality table.
+valid episodes, yield, seconds per valid episode (measured two ways: the CPU time each job records in its
+``job.json``, all threads, from the start of the episode's work to its last file, so writing is included; and each
+job's wall time from Snakemake's benchmark files, process start and imports included; Snakemake's sampled
+``cpu_time`` misses the end of short jobs, so it is not used), the swap's valid episodes per core-hour, its
+advantage over the MimicGen-style baseline per valid episode (target: at least 5x cheaper), and the quality table.
 
     python benchmarks/bench_baselines.py                    # the default config (config.yaml)
     python benchmarks/bench_baselines.py --configfile my.yaml --cores 8
@@ -22,6 +23,7 @@ import pandas as pd
 
 REPO = Path(__file__).resolve().parent.parent
 RULE_OF = {"pose6daug": "augment", "mimicgen": "mimicgen", "edit2d": "edit2d"}
+FOLDER_OF = {"pose6daug": "augmented", "mimicgen": "baselines/mimicgen", "edit2d": "baselines/edit2d"}
 
 
 def job_wall(results: Path, method: str, ep: str, target: str, seed: str) -> float | None:
@@ -29,6 +31,14 @@ def job_wall(results: Path, method: str, ep: str, target: str, seed: str) -> flo
     if not tsv.exists():
         return None
     return float(pd.read_csv(tsv, sep="\t")["s"].iloc[-1])
+
+
+def shared_cpu(results: Path, method: str, ep: str) -> float:
+    """CPU seconds of the per-episode stages a method needs (poses; plates for the image methods)."""
+    files = [results / "poses" / ep / "poses.json"] + (
+        [] if method == "mimicgen" else [results / "plates" / ep / "plates.json"]
+    )
+    return sum(float(json.loads(f.read_text()).get("cpu_seconds") or 0.0) for f in files if f.exists())
 
 
 def shared_wall(results: Path, method: str, ep: str) -> float:
@@ -56,22 +66,23 @@ def main(argv=None) -> int:
         subprocess.run(cmd, cwd=args.workdir, check=True)
     results = Path(args.workdir) / "results"
     rows = []
-    for path in sorted((results / "quality").glob("*/*/*/*.json")):
-        q = json.loads(path.read_text())
-        method, ep, target, seed = path.relative_to(results / "quality").with_suffix("").parts
-        rows.append(
-            {
-                "method": method,
-                "episode": ep,
-                "target": target,
-                "seed": seed,
-                "valid": q["valid"],
-                "job_cpu_s": q["method_cpu_seconds"],
-                "wall_s": job_wall(results, method, ep, target, seed),
-                "shared_wall_s": shared_wall(results, method, ep),
-                "shared_job_cpu_s": q.get("shared_cpu_seconds") or 0.0,
-            }
-        )
+    for method, folder in FOLDER_OF.items():
+        for path in sorted((results / folder).glob("*/*/*/job.json")):
+            job = json.loads(path.read_text())
+            ep, target, seed = path.parent.relative_to(results / folder).parts
+            rows.append(
+                {
+                    "method": method,
+                    "episode": ep,
+                    "target": target,
+                    "seed": seed,
+                    "valid": bool(job["valid"]),
+                    "job_cpu_s": float(job["cpu_seconds"]),
+                    "wall_s": job_wall(results, method, ep, target, seed),
+                    "shared_wall_s": shared_wall(results, method, ep),
+                    "shared_job_cpu_s": shared_cpu(results, method, ep),
+                }
+            )
     df = pd.DataFrame(rows)
     pairs = {m: set(map(tuple, g[["episode", "target"]].values)) for m, g in df.groupby("method")}
     common = set.intersection(*pairs.values())
@@ -99,6 +110,12 @@ def main(argv=None) -> int:
     table = pd.DataFrame(summary).T
     with pd.option_context("display.width", 200, "display.max_columns", 20, "display.precision", 2):
         print(table)
+    if "pose6daug" in summary:
+        swap = summary["pose6daug"]
+        print(
+            f"swap: {3600 / swap['job_cpu_s_per_valid']:.0f} valid episodes per core-hour (job.json CPU, writing "
+            f"included; goal 2000), {3600 / swap['job_cpu_s_per_valid_incl_shared']:.0f} with poses and plates"
+        )
     if "pose6daug" in summary and "mimicgen" in summary:
         for k in (
             "job_cpu_s_per_valid",

@@ -1,103 +1,111 @@
-"""Swap benchmark: composited view-frames per second per core, and where the time goes.
+"""Swap benchmark: the CPU seconds of one whole swap job (one augmented episode, writing included) and where they go.
 
     taskset -c 0 python benchmarks/bench_swap.py [--episode results/episodes/ep000] [--target results/objects/jar_3]
+        [--repeat 3] [--plates]
 
-(``taskset`` pins it to one core: open3d's ray casting is multi-threaded.)
+(``taskset`` pins it to one core: open3d casts rays on every core, and ``time.process_time`` counts them all.)
 
-Needs a finished default run (episode, poses, plates).  Times on one core: ray casting (open3d), shading (texture
-lookup and lighting), compositing, and the plate cost per episode.
+Needs an episode with its poses and plates (a default run: ``results/poses/{ep}``, ``results/plates/{ep}`` beside
+the episode).  Runs ``augment_episode`` ``--repeat`` times into a temporary folder and prints, per run, the CPU
+seconds of loading (episode and plan, plates), rendering (ray casting with shading, compositing), writing (frames,
+preview, the rest) and the whole call, the job's own figure (``job.json``), and augmented episodes per core-hour;
+``--plates`` adds the plate cost per episode (shared by every target and seed of the episode).
 """
 
 from __future__ import annotations
 
 import argparse
+import functools
+import json
 import os
+import tempfile
 import time
 from pathlib import Path
 
-import numpy as np
-
 os.environ.setdefault("OMP_NUM_THREADS", "1")
+
+# (module, attribute, label): each is timed, CPU seconds, wherever it is called from; indented labels are parts of
+# the one above.
+TIMED = [
+    ("pose6daug.swap.augment", "plan_target", "load episode, plan"),
+    ("pose6daug.swap.augment", "load_plates", "load plates"),
+    ("pose6daug.swap.augment", "render_composite", "render + composite"),
+    ("pose6daug.swap.raycast", "MeshRenderer.render", "  ray cast + shading"),
+    ("pose6daug.swap.augment", "composite", "  composite"),
+    ("pose6daug.swap.augment", "write_augmented_files", "write"),
+    ("pose6daug.core.contract", "save_npz", "  frames (.npz)"),
+    ("pose6daug.core.contract", "write_preview", "  preview.mp4"),
+]
+
+
+def _timed(acc: dict, label: str, f):
+    @functools.wraps(f)
+    def run(*a, **k):
+        t0 = time.process_time()
+        try:
+            return f(*a, **k)
+        finally:
+            acc[label] = acc.get(label, 0.0) + time.process_time() - t0
+
+    return run
+
+
+def instrument(acc: dict) -> None:
+    import importlib
+
+    for module, attr, label in TIMED:
+        owner = importlib.import_module(module)
+        *path, name = attr.split(".")
+        for p in path:
+            owner = getattr(owner, p)
+        if hasattr(owner, name):
+            setattr(owner, name, _timed(acc, label, getattr(owner, name)))
 
 
 def main() -> None:
-    import trimesh
-
-    from pose6daug.core.contract import load_episode
-    from pose6daug.swap.composite import composite
-    from pose6daug.swap.plates import compute_plates
-    from pose6daug.swap.poses import load_poses
-    from pose6daug.swap.raycast import MeshRenderer
+    import pose6daug  # before mujoco
+    from pose6daug.core.settings import SwapParams
+    from pose6daug.swap.augment import augment_episode
 
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--episode", default="results/episodes/ep000")
     ap.add_argument("--target", default="results/objects/jar_3")
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--plates", action="store_true", help="also time the plates of the episode")
     args = ap.parse_args()
     ep_dir = Path(args.episode)
-    ep = load_episode(ep_dir)
-    name = ep_dir.name
-    T_obj, _ = load_poses(ep_dir.parent.parent / "poses" / name)
-    plates = {c: dict(np.load(ep_dir.parent.parent / "plates" / name / f"{c}.npz")) for c in ep.cameras}
-    mesh = trimesh.load(Path(args.target) / "mesh.glb", force="mesh", process=False)
-    r = MeshRenderer(mesh)
-    H, W = ep.meta["image_size"]
-    n = 0
-    t_cast = t_comp = 0.0
-    t0 = time.perf_counter()
-    for c in ep.cameras:
-        for t in range(ep.n_frames):
-            a = time.perf_counter()
-            rgb, depth, mask = r.render(ep.K[c], ep.T_cam_world[c][t], T_obj[t], H, W)
-            b = time.perf_counter()
-            composite(plates[c]["rgb"][t], plates[c]["depth"][t], plates[c]["seg"][t], rgb, depth, mask)
-            t_comp += time.perf_counter() - b
-            t_cast += b - a
-            n += 1
-    total = time.perf_counter() - t0
-    # Ray casting alone (the same rays, no shading) to split the render time.
-    import open3d as o3d
+    results = ep_dir.parent.parent
+    poses, plates = results / "poses" / ep_dir.name, results / "plates" / ep_dir.name
+    print(f"{ep_dir} -> {Path(args.target).name}, seed {args.seed}; {len(os.sched_getaffinity(0))} core(s)")
+    print(f"(pose6daug from {Path(pose6daug.__file__).parent})")
+    import open3d  # noqa: F401  (imports are the process's cost, not the episode's)
+    import trimesh  # noqa: F401
 
-    from pose6daug.core.geometry import inv_T
+    acc: dict = {}
+    instrument(acc)
+    for run in range(args.repeat):
+        acc.clear()
+        with tempfile.TemporaryDirectory() as tmp:
+            t0 = time.process_time()
+            res = augment_episode(ep_dir, poses, plates, args.target, args.seed, SwapParams(), Path(tmp) / "out")
+            total = time.process_time() - t0
+            job = Path(tmp) / "out" / "job.json"
+            job_s = f"{json.loads(job.read_text())['cpu_seconds']:.2f} s" if job.exists() else "-"
+        top = sum(v for k, v in acc.items() if not k.startswith(" "))
+        print(f"run {run}: whole call {total:.2f} CPU s (job.json {job_s}), valid {res['qc']['pass']}")
+        for k, v in acc.items():
+            print(f"    {k:24s} {v:5.2f}")
+        print(f"    {'other (QC, meta, JSON)':24s} {total - top:5.2f}")
+        print(f"    -> {3600 / total:.0f} augmented episodes per core-hour")
+    if args.plates:
+        from pose6daug.core.contract import load_episode
+        from pose6daug.swap.plates import compute_plates
 
-    v, u = np.mgrid[0:H, 0:W]
-    t_ray = 0.0
-    for t in range(0, ep.n_frames, 4):
-        d_cam = np.stack([u, v, np.ones_like(u)], -1).reshape(-1, 3) @ np.linalg.inv(ep.K["left"]).T
-        T_oc = inv_T(ep.T_cam_world["left"][t] @ T_obj[t])
-        rays = np.concatenate([np.broadcast_to(T_oc[:3, 3], d_cam.shape), d_cam @ T_oc[:3, :3].T], 1)
-        a = time.perf_counter()
-        r.scene.cast_rays(o3d.core.Tensor(rays.astype(np.float32)))
-        t_ray += time.perf_counter() - a
-    t_ray /= len(range(0, ep.n_frames, 4))
-    # Writing: compressed frames of all views and the side-by-side preview.
-    import tempfile
-
-    from pose6daug.core.video import write_preview
-
-    with tempfile.TemporaryDirectory() as tmp:
-        a = time.perf_counter()
-        for c in ep.cameras:
-            f = ep.frames[c]
-            np.savez_compressed(Path(tmp) / f"{c}.npz", rgb=f.rgb, depth=f.depth_m, seg=f.seg)
-        t_npz = time.perf_counter() - a
-        a = time.perf_counter()
-        write_preview(Path(tmp) / "p.mp4", [ep.frames[c].rgb for c in ep.cameras] * 2, ep.meta["fps"])
-        t_mp4 = time.perf_counter() - a
-    t1 = time.perf_counter()
-    compute_plates(ep)
-    t_plates = time.perf_counter() - t1
-    print(f"{n} view-frames at {W}x{H}, {len(os.sched_getaffinity(0))} core(s) available")
-    print(
-        f"  render (ray cast + shading): {t_cast / n * 1000:6.2f} ms per view-frame, of which the open3d ray cast "
-        f"{t_ray * 1000:.2f} ms"
-    )
-    print(f"  composite:                   {t_comp / n * 1000:6.2f} ms per view-frame")
-    print(f"  swap, plates excluded:       {n / total:7.1f} view-frames/s")
-    print(f"  writing one augmented episode: frames {t_npz:.1f} s (compressed npz), preview {t_mp4:.1f} s")
-    print(
-        f"  plates: {t_plates:.1f} s per episode; swap with plates amortised over 1 target: "
-        f"{n / (total + t_plates):7.1f} view-frames/s, over 10 targets: {n / (total + t_plates / 10):7.1f}"
-    )
+        ep = load_episode(ep_dir)
+        t0 = time.process_time()
+        compute_plates(ep)
+        print(f"plates: {time.process_time() - t0:.1f} CPU s per episode (shared by its targets and seeds)")
 
 
 if __name__ == "__main__":

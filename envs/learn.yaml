@@ -14,6 +14,7 @@ dependencies:
       - torchvision==0.26.*
       - lerobot[dataset,training]==0.6.1
       - numpy>=2.0,<2.3
+      - isal>=1.7
       - mujoco==3.9.0
       - opencv-python-headless>=4.10,<4.14
       - trimesh>=4.4,<5

@@ -8,6 +8,7 @@ dependencies:
   - pip
   - pip:
       - numpy>=2.0,<2.3
+      - isal>=1.7
       - pandas>=2.2,<3
       - pyarrow>=17
       - matplotlib>=3.8

@@ -11,6 +11,7 @@ dependencies:
   - pip
   - pip:
       - numpy>=2.0,<2.3
+      - isal>=1.7
       - mujoco==3.9.0
       - trimesh>=4.4,<5
       - scipy>=1.13

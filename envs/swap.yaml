@@ -11,6 +11,7 @@ dependencies:
   - pip
   - pip:
       - numpy>=2.0,<2.3
+      - isal>=1.7
       - mujoco==3.9.0
       - opencv-python-headless>=4.10,<4.14
       - open3d-cpu==0.20.*

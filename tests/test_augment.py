@@ -107,6 +107,7 @@ def test_swap_follows_the_gripper_rigidly_and_is_deterministic(workflow_run, tmp
     for c in aug.cameras:
         np.testing.assert_array_equal(rerun.frames[c].rgb, aug.frames[c].rgb)
         np.testing.assert_array_equal(rerun.frames[c].seg, aug.frames[c].seg)
+        assert rerun.frames[c].depth_m.tobytes() == aug.frames[c].depth_m.tobytes()
 
 
 def test_schema_defaults_and_swap_params_agree():

@@ -75,3 +75,54 @@ def test_dag_benchmark_config_is_the_workflows_shape(tmp_path):
     # objects (3 targets + 4 episode objects, of which some shared), library, 3 stages per episode, the dataset,
     # all; then 24 swap jobs, or 4 batch jobs
     assert jobs_seed - jobs_ep == 24 - 4 and peak > 0
+
+
+def test_batch_resume_recomputes_an_episode_whose_inputs_changed(workflow_run, tmp_path):
+    """A folder is kept only if it was made from the same episode, poses, plates and target (by content)."""
+    import shutil
+
+    import trimesh
+
+    wd = workflow_run["dir"] / "results"
+    params = SwapParams.from_dict(
+        {k: v for k, v in TEST_CONFIG["swap"].items() if k not in ("targets", "seeds", "per_job")}
+    )
+    ep = wd / "episodes" / "t000"
+    poses, plates, objects = tmp_path / "poses", tmp_path / "plates", tmp_path / "obj"
+    shutil.copytree(wd / "poses" / "t000", poses)
+    shutil.copytree(wd / "plates" / "t000", plates)
+    shutil.copytree(wd / "objects" / "rs_can", objects / "rs_can")
+    out, manifest = tmp_path / "aug", tmp_path / "batch_0.json"
+
+    def run():
+        rec = augment_batch(ep, poses, plates, objects, [("rs_can", 0)], params, out, manifest)
+        return rec["episodes"][0]["reused"]
+
+    def rewrite(path, change=None):
+        arrays = dict(np.load(path))
+        if change:
+            change(arrays)
+        with open(path, "wb") as f:
+            np.savez(f, **arrays)
+
+    def higher(a):
+        a["T_world_obj_kinematic"][:, 2, 3] += 0.001
+
+    def flip_a_bit(a):
+        a["rgb"][0, 0, 0, 0] ^= 1
+
+    assert not run()
+    # the same contents written again (new mtimes): kept
+    rewrite(poses / "poses.npz")
+    assert run()
+    # poses 1 mm higher: recomputed, then kept
+    rewrite(poses / "poses.npz", higher)
+    assert not run() and run()
+    # one plate pixel changed: recomputed
+    rewrite(plates / "left.npz", flip_a_bit)
+    assert not run()
+    # the target's mesh 1% larger: recomputed
+    mesh = trimesh.load(objects / "rs_can" / "mesh.glb", force="mesh", process=False)
+    mesh.apply_scale(1.01)
+    mesh.export(objects / "rs_can" / "mesh.glb")
+    assert not run() and run()

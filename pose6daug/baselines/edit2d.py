@@ -32,7 +32,7 @@ import numpy as np
 
 from pose6daug.core.contract import LABEL_OBJECT, LABEL_ROBOT, CameraFrames
 from pose6daug.core.geometry import T_world_cam_look_at, intrinsics_from_fovy, inv_T
-from pose6daug.core.io_utils import atomic_dir, write_json
+from pose6daug.core.io_utils import atomic_dir, write_job, write_json
 from pose6daug.core.settings import SwapParams
 from pose6daug.swap.plan import load_plates, plan_target
 from pose6daug.swap.raycast import MeshRenderer
@@ -150,13 +150,14 @@ def edit_episode(
         "target": plan.target.id,
         "reference_view": {"elevation_deg": REFERENCE_ELEVATION_DEG, "fovy_deg": REFERENCE_FOVY_DEG},
         "intended_target": plan.record,
-        "cpu_seconds": time.process_time() - t0,
+        "cpu_seconds": time.process_time() - t0,  # before writing; job.json's figure includes it
     }
     with atomic_dir(out_dir) as tmp:
-        write_augmented_files(tmp, ep, meta, frames, traj, tgt_tm)
+        write_augmented_files(tmp, ep, meta, frames, traj, tgt_tm, preview=params.preview)
         Image.fromarray(reference).save(tmp / "reference.png")
         write_json(tmp / "augment.json", record)
         write_json(tmp / "qc.json", {"pass": True, "reasons": [], "note": "a 2D editor makes no 3D checks"})
+        record["job"] = write_job(tmp, "edit2d", True, t0)
     return record
 
 
@@ -171,7 +172,7 @@ def main(argv=None) -> int:
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s %(levelname)s %(message)s")
     params = SwapParams.from_dict(json.loads(args.params))
     rec = edit_episode(args.episode, args.poses, args.plates, args.target, args.seed, params, args.out)
-    log.info("%s: edited in %.1f s CPU", args.out, rec["cpu_seconds"])
+    log.info("%s: edited in %.1f s CPU, writing included", args.out, rec["job"]["cpu_seconds"])
     return 0
 
 

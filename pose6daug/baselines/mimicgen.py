@@ -36,7 +36,7 @@ from scipy.spatial.transform import Rotation, Slerp
 import pose6daug
 from pose6daug.core.contract import Episode, load_episode, write_episode_files
 from pose6daug.core.geometry import inv_T
-from pose6daug.core.io_utils import atomic_dir, write_json
+from pose6daug.core.io_utils import atomic_dir, write_job, write_json
 from pose6daug.core.settings import MimicGenParams, SceneParams
 from pose6daug.objects import load_object
 from pose6daug.sim import jit
@@ -231,6 +231,8 @@ def run_attempt(ep_dir, poses_dir, target_dir, attempt: int, params: MimicGenPar
             ).to_parquet(tmp / "failed_trajectory.parquet", index=False)
         record["cpu_seconds"]["total"] = time.process_time() - t0
         write_json(tmp / "attempt.json", record)
+        reasons = [] if success else ["the task did not succeed in physics"]
+        write_job(tmp, "mimicgen", success, t0, reasons)
     env.close()
     return record
 

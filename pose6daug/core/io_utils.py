@@ -1,16 +1,25 @@
-"""Atomic outputs: a job that dies leaves no file or folder that looks complete."""
+"""Atomic outputs (a job that dies leaves no file or folder that looks complete), fast lossless ``.npz`` frames,
+the per-episode job record and content fingerprints of input folders."""
 
 from __future__ import annotations
 
 import contextlib
+import hashlib
 import json
 import os
 import shutil
 import tempfile
+import time
 import zipfile
+import zlib
 from pathlib import Path
 
 import numpy as np
+
+try:  # ISA-L's deflate: the same streams as zlib's (any zip reader, np.load included), several times faster
+    from isal import isal_zlib as _deflate
+except ImportError:  # pragma: no cover - an environment without isal writes the same files with zlib, slower
+    _deflate = zlib
 
 
 @contextlib.contextmanager
@@ -54,28 +63,94 @@ def read_json(path: str | os.PathLike) -> dict:
         raise ValueError(f"{path}: not valid JSON ({e})") from None
 
 
+def write_job(folder: str | os.PathLike, method: str, valid: bool, t0: float, reasons=()) -> dict:
+    """``job.json``, the last file of every method's atomic output folder: the method, whether the episode is valid
+    and why not, and the CPU seconds (``time.process_time()``) from ``t0``, the start of this episode's work, to
+    now, so everything written before it is charged."""
+    record = {
+        "method": method,
+        "valid": bool(valid),
+        "cpu_seconds": time.process_time() - t0,
+        "reasons": [str(r) for r in reasons],
+    }
+    write_json(Path(folder) / "job.json", record)
+    return record
+
+
+def folder_fingerprint(folder: str | os.PathLike) -> str:
+    """A content fingerprint of the files under ``folder`` (dot-files left out): an ``.npz`` by its members' CRC-32
+    and sizes, read from the zip directory without inflating anything, every other file by its SHA-256; a few
+    milliseconds for an episode folder.  Equal fingerprints: the same names and (but for a CRC-32 collision) the
+    same contents."""
+    folder = Path(folder)
+    h = hashlib.sha256()
+    for p in sorted(folder.rglob("*")):
+        rel = p.relative_to(folder)
+        if not p.is_file() or any(part.startswith(".") for part in rel.parts):
+            continue
+        h.update(f"{rel.as_posix()}\0".encode())
+        if p.suffix == ".npz" and zipfile.is_zipfile(p):
+            with zipfile.ZipFile(p) as zf:
+                h.update("".join(f"{i.filename}:{i.CRC}:{i.file_size};" for i in zf.infolist()).encode())
+        else:
+            with open(p, "rb") as f:
+                h.update(hashlib.file_digest(f, "sha256").digest())
+    return h.hexdigest()
+
+
+def _time_major(arr: np.ndarray) -> bool:
+    """Float frames ``(T, H, W)`` that mostly repeat from one frame to the next (a fixed camera's depth): stored
+    time-fastest (Fortran order), where deflate's 32 KB window sees the repeats; about 5x smaller, and faster."""
+    if arr.ndim != 3 or arr.dtype.kind != "f" or len(arr) < 2:
+        return False
+    t = np.arange(0, len(arr) - 1, max(1, (len(arr) - 1) // 16))
+    return bool(np.mean(arr[t + 1] == arr[t]) >= 0.5)
+
+
 def save_npz(path: str | os.PathLike, compresslevel: int = 1, **arrays: np.ndarray) -> None:
-    """``np.savez_compressed`` with a chosen zlib level (numpy's is fixed at 6): level 1 writes frames about 2x
-    faster for 7% more bytes.  ``np.load`` reads the file as any ``.npz``."""
-    with zipfile.ZipFile(path, "w", compression=zipfile.ZIP_DEFLATED, compresslevel=compresslevel) as zf:
+    """A compressed ``.npz`` that ``np.load`` reads as any other (each array a deflated ``.npy``), written with
+    ISA-L's deflate (``compresslevel`` 0-3; zlib's level 1 is about 4x slower for the same size), lossless.  Float
+    frames that mostly repeat over time are stored in Fortran order (see ``_time_major``); ``load_npz`` returns
+    C-ordered arrays."""
+    with zipfile.ZipFile(path, "w", compression=zipfile.ZIP_DEFLATED) as zf:
         for name, arr in arrays.items():
+            arr = np.asarray(arr)
+            if _time_major(arr):
+                arr = np.asfortranarray(arr)
+            if arr.dtype.hasobject:
+                raise ValueError(f"{path}: array {name!r} holds Python objects")
             with zf.open(f"{name}.npy", "w", force_zip64=True) as f:
-                np.lib.format.write_array(f, np.asanyarray(arr), allow_pickle=False)
+                # zipfile deflates through this attribute (CPython's _ZipWriteFile); were it renamed, zlib would
+                # write the same format
+                f._compressor = _deflate.compressobj(min(compresslevel, 3), zlib.DEFLATED, -15)
+                header = np.lib.format.header_data_from_array_1_0(arr)
+                np.lib.format.write_array_header_1_0(f, header)
+                data = np.ascontiguousarray(arr.T if header["fortran_order"] else arr)  # no copy when contiguous
+                f.write(np.ravel(data).view(np.uint8))
 
 
 def load_npz(path: str | os.PathLike, keys: list[str] | tuple[str, ...] | None = None) -> dict[str, np.ndarray]:
-    """The arrays of an ``.npz`` (all, or ``keys``), never unpickling anything; an error names the file and the
-    problem: not found, not readable as ``.npz`` (corrupt, truncated), or an array missing."""
+    """The arrays of an ``.npz`` (all, or ``keys``; C-ordered), never unpickling anything, inflated with ISA-L
+    (about 2x faster than zlib); an error names the file and the problem: not found, not readable as ``.npz``
+    (corrupt, truncated), or an array missing."""
     path = Path(path)
     if not path.exists():
         raise FileNotFoundError(f"{path}: file not found")
     try:
-        with np.load(path, allow_pickle=False) as z:
-            missing = [k for k in (keys or ()) if k not in z.files]
+        with zipfile.ZipFile(path) as zf:
+            members = {n.removesuffix(".npy"): zf.getinfo(n) for n in zf.namelist()}
+            missing = [k for k in (keys or ()) if k not in members]
             if missing:
-                raise KeyError(f"{path}: missing arrays {missing} (has {sorted(z.files)})")
-            return {k: z[k] for k in (keys or z.files)}
+                raise KeyError(f"{path}: missing arrays {missing} (has {sorted(members)})")
+            out = {}
+            for k in keys or members:
+                with zf.open(members[k]) as f:
+                    if members[k].compress_type == zipfile.ZIP_DEFLATED:
+                        f._decompressor = _deflate.decompressobj(-15)  # as in save_npz: zlib's if renamed
+                    arr = np.lib.format.read_array(f, allow_pickle=False)
+                    out[k] = arr if arr.flags.c_contiguous else arr.copy(order="C")
+            return out
     except KeyError as e:
         raise ValueError(e.args[0]) from None
-    except (zipfile.BadZipFile, OSError, ValueError, EOFError) as e:
+    except (zipfile.BadZipFile, OSError, ValueError, EOFError, zlib.error, _deflate.error) as e:
         raise ValueError(f"{path}: cannot be read as .npz ({type(e).__name__}: {e})") from None

@@ -136,6 +136,7 @@ class SwapParams(Settings):
     width_tolerance_m: float = 0.004
     width_scale_bounds: tuple[float, float] = (0.7, 1.3)
     max_penetration_m: float = 0.004
+    preview: bool = True  # write preview.mp4 (original and augmented views side by side), ~0.3 CPU s per episode
 
     def __post_init__(self):
         _check(

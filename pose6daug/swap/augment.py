@@ -32,7 +32,7 @@ from pathlib import Path
 import numpy as np
 
 from pose6daug.core.contract import CameraFrames
-from pose6daug.core.io_utils import atomic_dir, read_json, write_json
+from pose6daug.core.io_utils import atomic_dir, folder_fingerprint, read_json, write_job, write_json
 from pose6daug.core.settings import SwapParams
 from pose6daug.swap.composite import composite
 from pose6daug.swap.grasp import penetration_depths
@@ -43,10 +43,54 @@ from pose6daug.swap.writer import augmented_meta, write_augmented_files
 log = logging.getLogger("pose6daug.swap.augment")
 
 
+def input_fingerprints(ep_dir, poses_dir, plates_dir, target_dir) -> dict:
+    """What an augmented episode is made from, by content (``folder_fingerprint``): a folder kept on resume must
+    have been made from inputs with these fingerprints."""
+    folders = {"episode": ep_dir, "poses": poses_dir, "plates": plates_dir, "target": target_dir}
+    return {k: folder_fingerprint(v) for k, v in folders.items()}
+
+
+def pixel_box(K, T_cam_obj, corners, height: int, width: int):
+    """``(v0, v1, u0, u1)``: the pixels whose centres can see the box ``corners`` (object frame), a one-pixel margin
+    included; ``None`` when none can, the whole image when a corner is not in front of the camera."""
+    p = corners @ T_cam_obj[:3, :3].T + T_cam_obj[:3, 3]
+    if (p[:, 2] <= 1e-6).any():
+        return 0, height, 0, width
+    uv = (p @ K.T)[:, :2] / p[:, 2:]
+    u0, v0 = np.maximum(np.floor(uv.min(0)).astype(int) - 1, 0)
+    u1, v1 = np.minimum(np.ceil(uv.max(0)).astype(int) + 2, (width, height))
+    return (v0, v1, u0, u1) if u0 < u1 and v0 < v1 else None
+
+
+def render_composite(renderer, K, T_cam_world, T_world_tgt, corners, plate: dict):
+    """The target rendered into one camera and composited over its plate, frame by frame.  Rays are cast only
+    inside the target's projected bounding box (a shifted principal point renders that crop); outside it the
+    plate shows, as the whole-image composite would give.  The plate's arrays are overwritten."""
+    rgb = plate["rgb"].astype(np.uint8, copy=False)
+    depth = plate["depth"].astype(np.float32, copy=False)
+    seg = plate["seg"].astype(np.uint8, copy=False)
+    H, W = rgb.shape[1:3]
+    for t in range(len(rgb)):
+        T_cam_obj = T_cam_world[t] @ T_world_tgt[t]
+        box = pixel_box(K, T_cam_obj, corners, H, W)
+        if box is None:
+            continue
+        v0, v1, u0, u1 = box
+        K_box = K.copy()
+        K_box[:2, 2] -= (u0, v0)
+        r_rgb, r_depth, r_mask = renderer.render(K_box, T_cam_world[t], T_world_tgt[t], v1 - v0, u1 - u0)
+        crop = (slice(v0, v1), slice(u0, u1))
+        rgb[t][crop], depth[t][crop], seg[t][crop] = composite(
+            rgb[t][crop], depth[t][crop], seg[t][crop], r_rgb, r_depth, r_mask
+        )
+    return CameraFrames(rgb, depth, seg)
+
+
 def augment_episode(ep_dir, poses_dir, plates_dir, target_dir, seed: int, params: SwapParams, out_dir) -> dict:
     import trimesh
 
     t0 = time.process_time()
+    inputs = input_fingerprints(ep_dir, poses_dir, plates_dir, target_dir)
     plan = plan_target(ep_dir, poses_dir, target_dir, seed, params)
     ep, target, grasp = plan.ep, plan.target, plan.grasp
     onset, release, record = plan.onset, plan.release, plan.record
@@ -72,18 +116,11 @@ def augment_episode(ep_dir, poses_dir, plates_dir, target_dir, seed: int, params
 
     tgt_tm = trimesh.Trimesh(vertices, faces, visual=plan.visual, process=False)
     renderer = MeshRenderer(tgt_tm)
-    H, W = ep.meta["image_size"]
-    frames = {}
-    for c in ep.cameras:
-        out_rgb = np.empty_like(ep.frames[c].rgb)
-        out_depth = np.empty_like(ep.frames[c].depth_m)
-        out_seg = np.empty_like(ep.frames[c].seg)
-        for t in range(ep.n_frames):
-            rgb, depth, mask = renderer.render(ep.K[c], ep.T_cam_world[c][t], T_world_tgt[t], H, W)
-            out_rgb[t], out_depth[t], out_seg[t] = composite(
-                plates[c]["rgb"][t], plates[c]["depth"][t], plates[c]["seg"][t], rgb, depth, mask
-            )
-        frames[c] = CameraFrames(out_rgb, out_depth, out_seg)
+    corners = np.array(np.meshgrid(*zip(vertices.min(0), vertices.max(0)))).reshape(3, -1).T
+    frames = {
+        c: render_composite(renderer, ep.K[c], ep.T_cam_world[c], T_world_tgt, corners, plates[c])
+        for c in ep.cameras
+    }
 
     traj = ep.trajectory.copy()
     traj["T_world_obj"] = list(T_world_tgt)
@@ -115,13 +152,15 @@ def augment_episode(ep_dir, poses_dir, plates_dir, target_dir, seed: int, params
         "params": asdict(params),
         "perturbation": record,
         "T_world_tgt_equals_T_world_obj_with_baked_mesh": True,
-        "cpu_seconds": time.process_time() - t0,
+        "inputs": inputs,
+        "cpu_seconds": time.process_time() - t0,  # before writing; job.json's figure includes it
     }
     with atomic_dir(out_dir) as tmp:
-        write_augmented_files(tmp, ep, meta, frames, traj, tgt_tm)
+        write_augmented_files(tmp, ep, meta, frames, traj, tgt_tm, preview=params.preview)
         write_json(tmp / "augment.json", augment)
         write_json(tmp / "qc.json", qc)
-    return {"qc": qc, "augment": augment}
+        job = write_job(tmp, "pose6daug", qc["pass"], t0, reasons)
+    return {"qc": qc, "augment": augment, "job": job}
 
 
 def augment_batch(
@@ -129,15 +168,18 @@ def augment_batch(
 ) -> dict:
     """Several augmented episodes of one source episode in one job (``swap.per_job`` > 1): ``jobs`` lists
     ``(target, seed)``; each episode goes to ``out_root/{target}/{seed}`` as the single-episode job writes it. A folder
-    already there from an earlier, interrupted run with the same settings is kept, not recomputed. The manifest
-    (written last, atomically) lists every folder and whether it passed."""
+    already there from an earlier, interrupted run with the same settings, made from the same inputs (episode,
+    poses, plates and target, by content: ``input_fingerprints``), is kept, not recomputed. The manifest (written
+    last, atomically) lists every folder and whether it passed."""
 
     rows = []
+    same = json.loads(json.dumps(asdict(params)))
     for target, seed in jobs:
         out = Path(out_root) / str(target) / str(seed)
         done = out / "augment.json"
-        same = json.loads(json.dumps(asdict(params)))
-        if done.exists() and read_json(done).get("params") == same and (out / "qc.json").exists():
+        inputs = input_fingerprints(ep_dir, poses_dir, plates_dir, Path(objects_root) / target)
+        kept = read_json(done) if done.exists() and (out / "qc.json").exists() else {}
+        if kept.get("params") == same and kept.get("inputs") == inputs:
             qc, reused = read_json(out / "qc.json"), True
         else:
             qc = augment_episode(ep_dir, poses_dir, plates_dir, Path(objects_root) / target, seed, params, out)[

@@ -27,15 +27,20 @@ def augmented_meta(ep, target, vertices, seed: int, method: str) -> dict:
     return meta
 
 
-def write_augmented_files(tmp: Path, ep, meta: dict, frames: dict, traj, target_mesh) -> None:
+def write_augmented_files(
+    tmp: Path, ep, meta: dict, frames: dict, traj, target_mesh, preview: bool = True
+) -> None:
     """The episode files of an augmented episode (source layout, the target mesh as ``object_mesh.glb``), a
-    preview of original and augmented views side by side, and the contact sheet, into the folder ``tmp``."""
+    preview of original and augmented views side by side (unless ``preview`` is false), and the contact sheet,
+    into the folder ``tmp``."""
 
     glb = tmp / ".target.glb"
     target_mesh.export(glb)
     original = {c: ep.frames[c].rgb for c in ep.cameras}
     augmented = {c: frames[c].rgb for c in ep.cameras}
-    views = list(original.values()) + list(augmented.values())
-    write_episode_files(tmp, Episode(None, meta, ep.K, ep.T_cam_world, frames, traj), glb, preview_views=views)
+    views = list(original.values()) + list(augmented.values()) if preview else None
+    episode = Episode(None, meta, ep.K, ep.T_cam_world, frames, traj)
+    write_episode_files(tmp, episode, glb, preview_views=views, preview=preview)
     glb.unlink()
-    contact_sheet(original, augmented, ep.cameras).save(tmp / "contact_sheet.png")
+    # zlib level 1: a quarter of the default's CPU for 10% more bytes
+    contact_sheet(original, augmented, ep.cameras).save(tmp / "contact_sheet.png", compress_level=1)

@@ -229,6 +229,7 @@ properties:
         maxItems: 2
         default: [0.7, 1.3]
       max_penetration_m: {type: number, minimum: 0, maximum: 0.05, default: 0.004, description: Finger-pad penetration beyond the source's that rejects a swap (m).}
+      preview: {type: boolean, default: true, description: "Write preview.mp4 of each augmented episode (original and augmented views side by side; about 0.3 CPU s each)."}
   baselines:
     type: object
     description: >-

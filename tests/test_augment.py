@@ -11,7 +11,7 @@ from pose6daug.core.settings import SwapParams
 from pose6daug.swap.augment import augment_episode
 from pose6daug.swap.grasp import GraspGeometry, plan_swap
 from pose6daug.swap.perturb import perturbation_rng
-from pose6daug.swap.poses import load_poses
+from pose6daug.swap.pose_files import load_poses
 
 
 def _grasp(width=0.05, tip_z=0.08):

@@ -9,7 +9,7 @@ from pose6daug.baselines.mimicgen import execute, generate_plan, subtask_bounds,
 from pose6daug.core.contract import LABEL_OBJECT, LABEL_ROBOT, load_episode
 from pose6daug.core.geometry import inv_T, rot_z
 from pose6daug.core.settings import MimicGenParams
-from pose6daug.swap.poses import load_poses
+from pose6daug.swap.pose_files import load_poses
 
 
 def _shifted(T, d):

@@ -6,7 +6,8 @@ import trimesh
 
 from pose6daug.core.contract import load_episode
 from pose6daug.core.geometry import inv_T, make_T, rot_z
-from pose6daug.swap.poses import grasp_interval, kinematic_trajectory, load_poses, seat_on_support
+from pose6daug.swap.pose_files import load_poses
+from pose6daug.swap.poses import grasp_interval, kinematic_trajectory, seat_on_support
 
 
 def test_grasp_interval_waits_for_the_fingers_to_stop():

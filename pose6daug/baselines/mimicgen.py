@@ -43,7 +43,7 @@ from pose6daug.sim import jit
 from pose6daug.sim.episode import frame_row, render_states
 from pose6daug.sim.scene import CAMERAS, make_env
 from pose6daug.swap.perturb import approach_xy, draw_perturbation, perturbation_rng, perturbation_rotation
-from pose6daug.swap.poses import load_poses
+from pose6daug.swap.pose_files import load_poses
 from pose6daug.swap.writer import augmented_meta
 
 log = logging.getLogger("pose6daug.baselines.mimicgen")

@@ -15,7 +15,7 @@ from pose6daug.objects import load_object
 from pose6daug.objects.library import load_mesh_file
 from pose6daug.swap.grasp import GraspGeometry, grasp_geometry, plan_swap
 from pose6daug.swap.perturb import perturbation_rng
-from pose6daug.swap.poses import load_gripper, load_poses
+from pose6daug.swap.pose_files import load_gripper, load_poses
 
 
 @dataclass

@@ -1,0 +1,67 @@
+"""The files of the poses stage (``results/poses/{ep}/``): ``poses.npz`` and ``poses.json``, written and read
+without a simulator (the swap and the baselines read them)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from pose6daug.core.geometry import check_rigid
+from pose6daug.core.io_utils import atomic_dir, load_npz, write_json
+
+def load_gripper(poses_dir, n_frames: int) -> tuple[np.ndarray, np.ndarray]:
+    """``(pads_world (T, P, 3), closing_axis_eef (3,))`` written by the poses stage."""
+    from pathlib import Path
+
+    path = Path(poses_dir) / "poses.npz"
+    with np.load(path) as z:
+        for key in ("pads_world", "closing_axis_eef"):
+            if key not in z:
+                raise ValueError(f"{path}: missing array {key!r} (written by the poses rule; re-run it)")
+        pads, axis = z["pads_world"].astype(np.float64), z["closing_axis_eef"]
+    if pads.shape[0] != n_frames or not np.all(np.isfinite(pads)):
+        raise ValueError(f"{path}: 'pads_world' must hold finite points for {n_frames} frames, got {pads.shape}")
+    return pads, axis
+
+
+def write_poses(out_dir, poses: dict, episode: str, cpu_seconds: float | None = None) -> dict:
+
+    onset, release = (int(v) for v in poses["grasp"])
+    grasped = slice(onset, release)
+    summary = {
+        "episode": episode,
+        "grasp_onset": onset,
+        "release": release,
+        "n_frames": len(poses["error_mm"]),
+        "error_mm": {
+            "mean": float(poses["error_mm"].mean()),
+            "max": float(poses["error_mm"].max()),
+            "grasped_max": float(poses["error_mm"][grasped].max()),
+        },
+        "error_deg": {
+            "mean": float(poses["error_deg"].mean()),
+            "max": float(poses["error_deg"].max()),
+            "grasped_max": float(poses["error_deg"][grasped].max()),
+        },
+        "cpu_seconds": cpu_seconds,
+    }
+    with atomic_dir(out_dir) as tmp:
+        np.savez(tmp / "poses.npz", **poses)
+        write_json(tmp / "poses.json", summary)
+    return summary
+
+
+def load_poses(poses_dir, source: str = "kinematic") -> tuple[np.ndarray, tuple[int, int]]:
+    """``T_world_obj (T, 4, 4)`` of the chosen source (``kinematic`` or ``sim``) and the grasp interval."""
+    from pathlib import Path
+
+    path = Path(poses_dir) / "poses.npz"
+    key = {"kinematic": "T_world_obj_kinematic", "sim": "T_world_obj_sim"}.get(source)
+    if key is None:
+        raise ValueError(f"pose source must be 'kinematic' or 'sim'. Got {source!r}")
+    z = load_npz(path, [key, "grasp"])
+    T = z[key]
+    check_rigid(T, f"{path}: array {key!r}")
+    onset, release = (int(v) for v in z["grasp"])
+    if not 0 <= onset <= release <= len(T):
+        raise ValueError(f"{path}: grasp interval {onset}-{release} outside the {len(T)} frames")
+    return T, (onset, release)

@@ -1,31 +1,35 @@
+from pose6daug.core.methods import DATASET_SOURCES, HARD_PREFIX
+
+
 def get_part_source(wildcards):
-    """(dependency, entry, method) of one dataset part (pose6daug.plan.jobs.part_source)."""
-    return jobs.part_source(config, wildcards.part)
+    """(dependencies, entries, method of each entry) of one dataset source; a failure-driven source waits for the
+    checkpoint."""
+    src = wildcards.source
+    return jobs.source_entries(config, src, hard_pairs() if src.startswith(HARD_PREFIX) else None)
 
 
 def get_dataset_parts(wildcards):
-    """A named dataset's parts, in order; waits for the checkpoint only when it has failure-driven sources."""
+    """A named dataset's parts, one per source, in order (checked against the failure-driven pairs once known)."""
     name = wildcards.name
     return jobs.dataset_parts(config, name, hard_pairs() if jobs.is_failure_driven(config, name) else None)
 
 
 rule dataset_part:
-    """One source entry (an episode folder, or a batch manifest standing for the folders it lists) as a small
-    LeRobot dataset of its valid episodes, encoded once for every dataset that lists it; sources.json records
-    which episodes went in and why the others did not."""
+    """One dataset source (the source episodes, or one method's episodes, static or for the failure-driven pairs)
+    as a LeRobot dataset of its valid episodes, encoded once for every dataset that lists the source; sources.json
+    records which episodes went in and why the others did not."""
     input:
-        source=lambda wc: get_part_source(wc)[0],  # the folder, or the manifest of the batch writing it
+        entries=lambda wc: get_part_source(wc)[0],  # folders, or the manifests of the batches writing them
     output:
-        part=directory("results/dataset_parts/{part}"),
+        part=directory("results/dataset_parts/{source}"),
     wildcard_constraints:
-        part=jobs.PART_PATTERN,
+        source="|".join(DATASET_SOURCES),
     params:
-        entry=lambda wc: get_part_source(wc)[1],
-        method=lambda wc: get_part_source(wc)[2],
+        entries=lambda wc: get_part_source(wc)[1],
     log:
-        "results/logs/dataset_part/{part}.log",
+        "results/logs/dataset_part/{source}.log",
     benchmark:
-        "results/benchmarks/dataset_part/{part}.tsv"
+        "results/benchmarks/dataset_part/{source}.tsv"
     threads: 1
     resources:
         mem_mb=4000,
@@ -33,14 +37,14 @@ rule dataset_part:
     conda:
         "../envs/learn.yaml"
     shell:
-        "python -m pose6daug.learn.dataset part --entry {params.entry:q} --method {params.method:q}"
-        " --out {output.part:q} > {log:q} 2>&1"
+        # the entries through a pipe from the shell's printf builtin (no argument-length limit), as in hard_objects
+        "printf '%s\\n' {params.entries:q} | python -m pose6daug.learn.dataset part --source {wildcards.source}"
+        " --out {output.part:q} --entries - > {log} 2>&1"
 
 
 rule dataset:
-    """A LeRobot v3.0 dataset assembled from its parts in the planned order (config section datasets) with
-    lerobot's aggregate_datasets: encoded video is copied, not re-encoded; sources.json records which episodes
-    went in."""
+    """A LeRobot v3.0 dataset assembled from its sources' parts in order (config section datasets) with lerobot's
+    aggregate_datasets: the encoded video is copied, not re-encoded; sources.json records which episodes went in."""
     input:
         parts=get_dataset_parts,
     output:
@@ -57,4 +61,4 @@ rule dataset:
         "../envs/learn.yaml"
     shell:
         "python -m pose6daug.learn.dataset assemble --name {wildcards.name} --repo-id pose6daug/{wildcards.name}"
-        " --out {output.dataset} --parts {input.parts} > {log} 2>&1"
+        " --out {output.dataset:q} --parts {input.parts:q} > {log} 2>&1"

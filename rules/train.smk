@@ -12,7 +12,7 @@ rule train:
         params=lambda wc: as_json(
             config["training"]["params"] if config["training"]["policy"] == "groot_style" else config["training"]["lerobot_args"]
         ),
-        init=lambda wc, input: f"--init {input.init[0]}" if input.init else "",
+        init=lambda wc, input: ["--init", input.init[0]] if input.init else [],  # words, each quoted
     log:
         "results/logs/train/{policy}/{tseed}.log",
     benchmark:
@@ -25,6 +25,6 @@ rule train:
     conda:
         "../envs/learn.yaml"
     shell:
-        "python -m pose6daug.learn.train --dataset {input.dataset} --repo-id {params.repo_id} --policy {params.kind}"
-        " --params {params.params:q} --seed {wildcards.tseed} {params.init} --threads {threads}"
+        "python -m pose6daug.learn.train --dataset {input.dataset} --repo-id {params.repo_id:q} --policy {params.kind:q}"
+        " --params {params.params:q} --seed {wildcards.tseed} {params.init:q} --threads {threads}"
         " --out {output.policy} > {log} 2>&1"

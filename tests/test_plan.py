@@ -81,52 +81,38 @@ def test_dataset_sources_static_and_failure_driven():
     assert jobs.seen_objects(cfg, "hard") == []
 
 
-def test_each_entry_has_one_part_shared_by_every_dataset_that_lists_it():
-    """Datasets are assembled from parts, one per entry (episode folder or batch manifest), so an episode listed by
-    several datasets is encoded once; each part depends on what writes its entry, and the {part} wildcard accepts
-    exactly the parts planning makes."""
-    import re
-
+def test_each_source_is_one_part_shared_by_every_dataset_that_lists_it():
+    """Datasets are assembled from one part per source, so a source several datasets list (``original`` in all of
+    config.yaml's) is encoded once; the parts hold exactly the dataset's episodes, in its order."""
     cfg = config(
         swap={"per_job": 4},
         datasets={"mix": ["original", "pose6daug", "mimicgen"], "swap": ["original", "hard_pose6daug"],
                   "hard": ["hard_pose6daug"], "original": ["original"]},
         evaluation={"base_policy": "b"},
         training={"policies": {"b": {"dataset": "original"}}},
-        failure_driven={"seeds": [0, 5]},
+        failure_driven={"seeds": [5]},
     )  # fmt: skip
     pairs = [{"episode": "e1", "target": "jar_0"}]
     parts = {n: jobs.dataset_parts(cfg, n, pairs) for n in cfg["datasets"]}
-    for name, ps in parts.items():  # in the dataset's order, one part per entry, nothing twice
-        assert ps == [jobs.part_dir(e) for e in jobs.dataset_sources(cfg, name, pairs)[1]] and len(set(ps)) == len(ps)
-    originals = ["results/dataset_parts/episodes/e0", "results/dataset_parts/episodes/e1"]
-    assert parts["original"] == originals and parts["mix"][:2] == parts["swap"][:2] == originals
-    assert parts["swap"][2:] == parts["hard"] == [
-        "results/dataset_parts/augmented/e1/jar_0/0", "results/dataset_parts/augmented/e1/jar_0/5"
-    ]  # fmt: skip
-    assert "results/dataset_parts/augmented/e0/batch_1" in parts["mix"]
-    assert "results/dataset_parts/baselines/mimicgen/e1/can_1/1" in parts["mix"]
-    every = {p for ps in parts.values() for p in ps}
-    pattern = re.compile(jobs.PART_PATTERN)
-    for part in every:
-        wc = part.removeprefix(jobs.PARTS + "/")
-        assert pattern.fullmatch(wc), wc
-        dep, entry, method = jobs.part_source(cfg, wc)
-        assert jobs.part_dir(entry) == part
-    # a folder a batch writes depends on the batch's manifest; one outside every batch (seed 5) on itself
-    assert jobs.part_source(cfg, "augmented/e1/jar_0/0") == (
-        "results/augmented/e1/batch_0.json", "results/augmented/e1/jar_0/0", "pose6daug"
-    )  # fmt: skip
-    assert jobs.part_source(cfg, "augmented/e1/jar_0/5")[0] == "results/augmented/e1/jar_0/5"
-    assert jobs.part_source(cfg, "augmented/e0/batch_1") == (
-        "results/augmented/e0/batch_1.json", "results/augmented/e0/batch_1.json", "pose6daug"
-    )  # fmt: skip
-    assert jobs.part_source(cfg, "episodes/e0") == ("results/episodes/e0", "results/episodes/e0", "original")
-    assert jobs.part_source(cfg, "baselines/mimicgen/e0/jar_0/1")[2] == "mimicgen"
-    for bad in ("episodes/../x", "episodes/e0/extra", "augmented/e0/jar_0", "baselines/vace/e0/t/0", "x y"):
-        assert not pattern.fullmatch(bad), bad
-        with pytest.raises(ValueError, match="not a dataset part"):
-            jobs.part_source(cfg, bad)
+    assert parts["original"] == ["results/dataset_parts/original"]
+    assert parts["swap"] == ["results/dataset_parts/original", "results/dataset_parts/hard_pose6daug"]
+    assert parts["hard"] == ["results/dataset_parts/hard_pose6daug"] and len(parts["mix"]) == 3
+    assert jobs.dataset_parts(cfg, "swap") == parts["swap"]  # planned before the checkpoint has run
+    for name in cfg["datasets"]:  # the parts' entries, one after the other, are the dataset's
+        srcs = [jobs.source_entries(cfg, src, pairs) for src in cfg["datasets"][name]]
+        assert sum((s[1] for s in srcs), []) == jobs.dataset_sources(cfg, name, pairs)[1]
+    deps, entries, methods = jobs.source_entries(cfg, "original")
+    assert deps == entries == ["results/episodes/e0", "results/episodes/e1"] and methods == {}
+    deps, entries, methods = jobs.source_entries(cfg, "pose6daug")
+    assert entries == deps == [f"results/augmented/{e}/batch_{k}.json" for e in ("e0", "e1") for k in (0, 1)]
+    with pytest.raises(ValueError, match="'hard_pose6daug' needs the failure-driven pairs"):
+        jobs.source_entries(cfg, "hard_pose6daug")
+    # a dataset whose sources share an episode would hold it twice: refused once the pairs are known
+    cfg = config(datasets={"both": ["pose6daug", "hard_pose6daug"]}, evaluation={"base_policy": "b"},
+                 training={"policies": {"b": {"dataset": "original"}}}, failure_driven={"seeds": [0]})  # fmt: skip
+    with pytest.raises(ValueError, match=r"datasets.both: sources 'pose6daug' and 'hard_pose6daug' both hold "
+                                         r"results/augmented/e1/jar_0/0 \(1 shared\)"):  # fmt: skip
+        jobs.dataset_parts(cfg, "both", pairs)
 
 
 def test_rollout_outputs_are_exactly_the_configured_ones():

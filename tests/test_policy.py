@@ -100,8 +100,9 @@ def test_workflow_checkpoints_record_config_dataset_and_init(workflow_run, tmp_p
         load_checkpoint(tmp_path / "bad.pt")
 
 
-def test_lerobot_policy_route_trains_through_lerobot_train(workflow_run, tmp_path):
-    """``policy: lerobot:<type>``: one of lerobot's own policies trained through its entry point, offline."""
+@pytest.fixture(scope="module")
+def act_policy(workflow_run, tmp_path_factory):
+    """``policy: lerobot:act``: lerobot's ACT trained for two steps through ``lerobot-train`` on the test dataset."""
     from pose6daug.learn.train import main
 
     root = workflow_run["dir"] / "results" / "datasets" / "original"
@@ -110,40 +111,121 @@ def test_lerobot_policy_route_trains_through_lerobot_train(workflow_run, tmp_pat
         "policy.n_encoder_layers": 1, "policy.n_decoder_layers": 1, "policy.chunk_size": 5,
         "policy.n_action_steps": 5, "steps": 2, "batch_size": 2, "num_workers": 0, "save_freq": 2,
     }  # fmt: skip
-    out = tmp_path / "act"
+    out = tmp_path_factory.mktemp("act") / "act"
     args = ["--dataset", str(root), "--repo-id", "pose6daug/original", "--policy", "lerobot:act"]
     assert main(args + ["--params", json.dumps(params), "--out", str(out)]) == 0
-    rec = json.loads((out / "train.json").read_text())
+    return out
+
+
+def test_lerobot_policy_route_trains_through_lerobot_train(act_policy):
+    """``policy: lerobot:<type>``: one of lerobot's own policies trained through its entry point, offline."""
+    from pose6daug.learn.lerobot_policy import pretrained_dir
+
+    rec = json.loads((act_policy / "train.json").read_text())
     assert rec["policy"] == "lerobot:act" and rec["dataset"]["repo_id"] == "pose6daug/original"
-    assert list((out / "lerobot").rglob("model.safetensors")), "lerobot-train saved no checkpoint"
+    assert (pretrained_dir(act_policy) / "model.safetensors").exists(), "lerobot-train saved no checkpoint"
 
 
-def test_rollout_observes_what_training_saw(workflow_run, arrays):
-    """Put the rollout env in the recorded episode's first state: the policy's images and state through the rollout
-    path equal the dataset's first frame as training loads it (video codec aside).  A camera order, flip, colour
-    order, resize or state layout that differs between the two would break it."""
-    from pose6daug.core.contract import load_episode
+def test_lerobot_fine_tuning_continues_from_the_init_policys_checkpoint(act_policy, tmp_path, monkeypatch):
+    """``init`` with a lerobot policy: lerobot-train is pointed at the init policy's saved pretrained_model."""
+    from pathlib import Path
+
+    import pose6daug.learn.train as train
+
+    seen = {}
+    monkeypatch.setattr(train, "train_lerobot", lambda root, repo, kind, params, seed, out: seen.update(params) or {"wall_seconds": 0})  # fmt: skip
+    args = ["--dataset", "d", "--repo-id", "x/y", "--policy", "lerobot:act", "--init", str(act_policy)]
+    assert train.main(args + ["--params", "{}", "--out", str(tmp_path / "ft")]) == 0
+    path = Path(seen["policy.pretrained_path"])
+    assert (path / "config.json").exists() and (path / "model.safetensors").exists(), path
+
+
+def test_lerobot_args_the_workflow_sets_itself_are_refused():
+    from pose6daug.learn.lerobot_policy import check_lerobot_args
+
+    check_lerobot_args({"policy.chunk_size": 20, "steps": 1000, "policy.device": "cuda", "batch_size": 8})
+    for key in ("output_dir", "seed", "dataset.root", "dataset.repo_id", "policy.type", "config_path"):
+        with pytest.raises(ValueError, match=f"training.lerobot_args.{key}: set by the workflow"):
+            check_lerobot_args({key: "x"})
+
+
+def _env_at(wd, ep, t: int):
+    """The scene of a recorded episode, set to its recorded simulator state at frame ``t``."""
     from pose6daug.core.settings import SceneParams
-    from pose6daug.learn.rollout import observe
-    from pose6daug.sim.render import MultiCameraRenderer
-    from pose6daug.sim.scene import CAMERAS, make_env
+    from pose6daug.sim.scene import make_env
 
-    wd = workflow_run["dir"] / "results"
-    ep = load_episode(wd / "episodes" / "t000")
     env = make_env(wd / "objects" / ep.meta["object_id"], seed=ep.meta["scene_seed"], horizon=10,
                    scene=SceneParams.from_dict(ep.meta["scene"]), control_freq=ep.meta["fps"])  # fmt: skip
     env.reset()
     env.step(np.zeros(env.action_dim))
-    env.sim.set_state_from_flattened(np.asarray(ep.trajectory["sim_state"].iloc[0]))
+    env.sim.set_state_from_flattened(np.asarray(ep.trajectory["sim_state"].iloc[t]))
     env.sim.forward()
+    return env
+
+
+def test_lerobot_policy_rolls_out_through_lerobots_own_loading(workflow_run, act_policy, tmp_path):
+    """A ``lerobot:<type>`` policy is rolled out: loaded with ``from_pretrained`` and its saved processors, one
+    ``select_action`` per step, on observations shaped, scaled and keyed as its dataset's frames."""
+    from lerobot.datasets.lerobot_dataset import LeRobotDataset
+
+    from pose6daug.core.contract import load_episode
+    from pose6daug.core.settings import RolloutParams
+    from pose6daug.learn.lerobot_policy import LeRobotRunner
+    from pose6daug.learn.rollout import observe, run_rollouts
+    from pose6daug.sim.render import MultiCameraRenderer
+    from pose6daug.sim.scene import CAMERAS, TASK
+
+    wd = workflow_run["dir"] / "results"
+    ep = load_episode(wd / "episodes" / "t000")
+    H, W = ep.meta["image_size"]
+    runner = LeRobotRunner(act_policy, TASK)
+    assert type(runner.policy).__name__ == "ACTPolicy" and runner.cameras == ["left", "right", "wrist"]
+    env = _env_at(wd, ep, 0)
+    with MultiCameraRenderer(env.sim.model._model, {c: CAMERAS[c] for c in runner.cameras}, W, H) as r:
+        views, state = observe(env, r, runner.cameras)
+    env.close()
+    obs = runner.observation(views, state)
+    item = LeRobotDataset("pose6daug/original", root=wd / "datasets" / "original", video_backend="pyav")[0]
+    assert obs["task"] == [item["task"]]
+    np.testing.assert_array_equal(obs["observation.state"][0].numpy(), item["observation.state"].numpy())
+    for c in runner.cameras:
+        x, y = obs[f"observation.images.{c}"][0], item[f"observation.images.{c}"]
+        assert x.shape == y.shape and x.dtype == y.dtype and float((x - y).abs().mean()) < 6 / 255, c
+    runner.reset()
+    actions = [runner.act(views, state)[0] for _ in range(6)]  # a new chunk after n_action_steps (5)
+    assert all(a.shape == (7,) and np.isfinite(a).all() for a in actions)
+    params = RolloutParams(n=1, horizon=6, replan=2, videos=1, width=W, height=H, fps=ep.meta["fps"],
+                           scene=ep.meta["scene"])  # fmt: skip
+    df = run_rollouts(act_policy, wd / "objects" / "box_0", 0, params, tmp_path / "0.parquet")
+    assert list(df["steps"]) == [6] and (tmp_path / "0_rollout0.mp4").exists()
+
+
+def test_rollout_observes_what_training_saw(workflow_run, arrays):
+    """Put the rollout env in the recorded episode's state: the policy's images and state through the rollout
+    path equal the dataset's frame as training loads it (video codec aside), the state exactly (one builder,
+    :func:`pose6daug.core.state.robot_state`).  A camera order, flip, colour order, resize or state layout that
+    differs between the two would break it."""
+    from pose6daug.core.contract import load_episode
+    from pose6daug.learn.rollout import groot_images, observe
+    from pose6daug.sim.render import MultiCameraRenderer
+    from pose6daug.sim.scene import CAMERAS
+
+    wd = workflow_run["dir"] / "results"
+    ep = load_episode(wd / "episodes" / "t000")
     H, W = ep.meta["image_size"]
     cams = ["left", "right", "wrist"]
-    with MultiCameraRenderer(env.sim.model._model, {c: CAMERAS[c] for c in cams}, W, H) as r:
-        imgs, state, _ = observe(env, r, cams, 32)
-    env.close()
-    train_imgs = arrays["images"][0].astype(np.float64)  # (views, 3, 32, 32), decoded from the dataset's videos
-    err = np.abs(imgs[0].numpy() - train_imgs).mean(axis=(1, 2, 3))
-    assert (err < 6).all(), err
-    other = np.abs(imgs[0].numpy()[[1, 2, 0]] - train_imgs).mean(axis=(1, 2, 3))
-    assert (other > 3 * err).all(), (err, other)  # the check tells the views apart
-    np.testing.assert_allclose(state[0].numpy(), arrays["state"][0], atol=1e-6)
+    closed = np.flatnonzero(ep.trajectory["gripper_closed"].to_numpy())
+    closed = int(closed[len(closed) // 2])
+    for t in (0, closed):  # open, and holding the object
+        env = _env_at(wd, ep, t)
+        with MultiCameraRenderer(env.sim.model._model, {c: CAMERAS[c] for c in cams}, W, H) as r:
+            views, state = observe(env, r, cams)
+        env.close()
+        imgs = groot_images(views, cams, 32).astype(np.float64)
+        train_imgs = arrays["images"][t].astype(np.float64)  # (views, 3, 32, 32), decoded from the dataset's videos
+        err = np.abs(imgs - train_imgs).mean(axis=(1, 2, 3))
+        assert (err < 6).all(), (t, err)
+        other = np.abs(imgs[[1, 2, 0]] - train_imgs).mean(axis=(1, 2, 3))
+        assert (other > 3 * err).all(), (t, err, other)  # the check tells the views apart
+        assert state.dtype == np.float32 and state.shape == (8,)
+        np.testing.assert_array_equal(state, arrays["state"][t])

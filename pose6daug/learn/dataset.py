@@ -1,23 +1,33 @@
-"""LeRobot datasets (rule ``dataset``, one per named dataset in config section ``datasets``).
+"""LeRobot datasets (rules ``dataset_part`` and ``dataset``): each source episode encoded once, datasets assembled.
 
-Written with lerobot's own API (``LeRobotDataset.create``, ``add_frame``, ``save_episode``, ``finalize``), LeRobot
-v3.0 format, loadable offline with ``LeRobotDataset(repo_id, root=...)`` and trainable with ``lerobot-train``.
-Features: ``observation.images.{left,right,wrist}`` (video), ``observation.state`` (the arm's 7 joint positions
-and the gripper opening), ``action`` (the env's 7-D OSC_POSE action), and the task string.
+Written with lerobot's own API, LeRobot v3.0 format, loadable offline with ``LeRobotDataset(repo_id, root=...)``
+and trainable with ``lerobot-train``.  Features (keys from :mod:`pose6daug.core.state`):
+``observation.images.{left,right,wrist}`` (video), ``observation.state`` (the arm's 7 joint positions and the
+gripper opening), ``action`` (the env's 7-D OSC_POSE action), and the task string.
 
-A named dataset lists its sources: ``original`` (the source episodes) and the augmented episodes of each method
-(``pose6daug``, ``mimicgen``, ``edit2d``).  Only valid episodes go in (rejected swaps and failed MimicGen-style
-attempts are left out); ``sources.json`` in the dataset folder lists every episode considered, in order, with the
-dataset episode index it became or the reason it was left out.
+Two steps, so that an episode is encoded (SVT-AV1, the cost here) once, not once per dataset that lists it:
 
-    python -m pose6daug.learn.dataset --name swap --repo-id pose6daug/swap --out results/datasets/swap \\
-        --episodes results/episodes/ep000 results/augmented/ep000/jar_3/0 ...
+* ``part``: one LeRobot dataset per dataset source (``original``: the source episodes; ``pose6daug``, ``mimicgen``,
+  ``edit2d``: a method's episodes for the swap targets; ``hard_<method>``: its episodes for the failure-driven
+  pairs), written with ``LeRobotDataset.create`` / ``add_frame`` / ``save_episode`` / ``finalize``.  Only valid
+  episodes go in (rejected swaps and failed MimicGen-style attempts are left out); its ``sources.json`` lists every
+  episode considered, with the reason for those left out.  A part with no valid episode holds only
+  ``sources.json``.  A part per source, not per episode: every job pays about 5 s of imports (torch, lerobot),
+  as much as encoding one episode of the default run.
+* ``assemble``: a named dataset (config section ``datasets``) from its sources' parts, in order, with
+  ``lerobot.datasets.aggregate.aggregate_datasets``: data and metadata re-indexed, the encoded video streams copied
+  (remuxed), never re-encoded.  Its ``sources.json`` lists every episode of every part, in order, with the dataset
+  episode index it became or the reason it was left out.
+
+    python -m pose6daug.learn.dataset part --source hard_pose6daug --out results/dataset_parts/hard_pose6daug \\
+        --entries results/augmented/ep000/jar_3/0 results/augmented/ep002/can_1/0 ...
+    python -m pose6daug.learn.dataset assemble --name swap --repo-id pose6daug/swap --out results/datasets/swap \\
+        --parts results/dataset_parts/original results/dataset_parts/hard_pose6daug
 """
 
 from __future__ import annotations
 
 import argparse
-import json
 import logging
 import os
 import shutil
@@ -29,37 +39,41 @@ import numpy as np
 
 from pose6daug.core.contract import load_episode
 from pose6daug.core.io_utils import read_json, write_json
+from pose6daug.core.methods import DATASET_SOURCES, JOB_FILE, ORIGINAL, source_method
+from pose6daug.core.state import ACTION, ACTION_NAMES, OBS_STATE, STATE_NAMES, TASK_KEY, image_key, robot_state
 
 log = logging.getLogger("pose6daug.learn.dataset")
 
-STATE_NAMES = [f"joint_{i}" for i in range(1, 8)] + ["gripper_opening_m"]
-ACTION_NAMES = ["dx", "dy", "dz", "droll", "dpitch", "dyaw", "gripper"]
+PART_REPO_ID = "pose6daug/part"
 
 
 def features(cameras: list[str], height: int, width: int) -> dict:
     f = {
-        f"observation.images.{c}": {
+        image_key(c): {
             "dtype": "video",
             "shape": (height, width, 3),
             "names": ["height", "width", "channels"],
         }
         for c in cameras
     }
-    f["observation.state"] = {"dtype": "float32", "shape": (len(STATE_NAMES),), "names": STATE_NAMES}
-    f["action"] = {"dtype": "float32", "shape": (len(ACTION_NAMES),), "names": ACTION_NAMES}
+    f[OBS_STATE] = {"dtype": "float32", "shape": (len(STATE_NAMES),), "names": STATE_NAMES}
+    f[ACTION] = {"dtype": "float32", "shape": (len(ACTION_NAMES),), "names": ACTION_NAMES}
     return f
 
 
 def episode_state(ep) -> np.ndarray:
-    """``observation.state`` per frame: joint positions and gripper opening, ``(T, 8) float32``."""
-    return np.concatenate(
-        [ep.vectors("joint_pos"), ep.trajectory["gripper_opening_m"].to_numpy()[:, None]], 1
-    ).astype(np.float32)
+    """``observation.state`` per frame from the recorded joint positions and gripper opening, ``(T, 8) float32``."""
+    return robot_state(ep.vectors("joint_pos"), ep.trajectory["gripper_opening_m"].to_numpy())
 
 
 def validity(folder: Path) -> tuple[bool, str]:
-    """Whether an episode folder is usable for training, and why not."""
-
+    """Whether an episode folder is usable for training, and why not: any of the method's ``job.json``, a
+    MimicGen-style ``attempt.json`` or the swap's ``qc.json`` that says it is not valid leaves it out."""
+    if (folder / JOB_FILE).exists():
+        rec = read_json(folder / JOB_FILE)
+        if not rec.get("valid", True):
+            why = "; ".join(rec.get("reasons", []))
+            return False, f"{rec.get('method', 'the method')} marked it invalid: {why}"
     if (folder / "attempt.json").exists():
         rec = read_json(folder / "attempt.json")
         if not rec.get("valid"):
@@ -89,17 +103,35 @@ def check_video_spans(root: Path, shown: Path) -> None:
                 )
 
 
-def build_dataset(episodes: list[str], repo_id: str, out_dir, name: str, method_of: dict | None = None) -> dict:
-    """Write the LeRobot dataset of the valid ``episodes`` to ``out_dir`` (atomically); returns ``sources.json``."""
-    from lerobot.datasets.lerobot_dataset import LeRobotDataset
-
+def _atomic_target(out_dir) -> tuple[Path, Path]:
+    """``out_dir`` (which must not exist yet) and a fresh temporary sibling to write it in."""
     out_dir = Path(out_dir)
     if out_dir.exists():
         raise FileExistsError(f"{out_dir}: already exists; remove it to rebuild the dataset")
-    t0 = time.process_time()
     tmp = out_dir.parent / f".{out_dir.name}.tmp-{os.getpid()}"
     shutil.rmtree(tmp, ignore_errors=True)
     out_dir.parent.mkdir(parents=True, exist_ok=True)
+    return out_dir, tmp
+
+
+def _sources(name: str, repo_id: str, records: list[dict], cpu_seconds: float) -> dict:
+    return {
+        "name": name,
+        "repo_id": repo_id,
+        "episodes": records,
+        "n_episodes": sum(r["included"] for r in records),
+        "n_frames": int(sum(r.get("frames", 0) for r in records if r["included"])),
+        "cpu_seconds": cpu_seconds,
+    }
+
+
+def build_dataset(
+    episodes: list[str], repo_id: str, out_dir, name: str, method_of: dict | None = None, allow_empty: bool = False
+) -> dict:
+    """Encode the valid ``episodes`` into one LeRobot dataset at ``out_dir`` (atomically); returns its
+    ``sources.json``.  With ``allow_empty`` (a part), no valid episode writes ``sources.json`` alone."""
+    out_dir, tmp = _atomic_target(out_dir)
+    t0 = time.process_time()
     records, ds, shape = [], None, None
     try:
         for folder in map(Path, episodes):
@@ -111,6 +143,8 @@ def build_dataset(episodes: list[str], repo_id: str, out_dir, name: str, method_
             ep = load_episode(folder)
             H, W = ep.meta["image_size"]
             if ds is None:
+                from lerobot.datasets.lerobot_dataset import LeRobotDataset
+
                 shape = (ep.cameras, H, W, ep.meta["fps"])
                 ds = LeRobotDataset.create(
                     repo_id=repo_id,
@@ -132,10 +166,10 @@ def build_dataset(episodes: list[str], repo_id: str, out_dir, name: str, method_
                 )
             state, action = episode_state(ep), ep.vectors("action").astype(np.float32)
             for t in range(ep.n_frames):
-                frame = {f"observation.images.{c}": ep.frames[c].rgb[t] for c in ep.cameras}
-                frame["observation.state"] = state[t]
-                frame["action"] = action[t]
-                frame["task"] = ep.meta["task"]
+                frame = {image_key(c): ep.frames[c].rgb[t] for c in ep.cameras}
+                frame[OBS_STATE] = state[t]
+                frame[ACTION] = action[t]
+                frame[TASK_KEY] = ep.meta["task"]
                 ds.add_frame(frame)
             ds.save_episode(parallel_encoding=False)
             records.append(
@@ -147,18 +181,51 @@ def build_dataset(episodes: list[str], repo_id: str, out_dir, name: str, method_
                     "object_id": ep.meta["object_id"],
                 }
             )
-        if ds is None:
+        if ds is None and not allow_empty:
             raise ValueError(f"dataset {name!r}: none of the {len(episodes)} episodes is valid: {records}")
-        ds.finalize()
+        tmp.mkdir(exist_ok=True)
+        if ds is not None:
+            ds.finalize()
+            check_video_spans(tmp, out_dir)
+        sources = _sources(name, repo_id, records, time.process_time() - t0)
+        write_json(tmp / "sources.json", sources)
+        os.replace(tmp, out_dir)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    return sources
+
+
+def build_part(source: str, entries: list[str], out_dir) -> dict:
+    """One part: the LeRobot dataset of one dataset source's entries (episode folders, or batch manifests standing
+    for the folders they list), encoded once for every dataset that lists the source."""
+    method, _ = source_method(source)
+    folders, method_of = expand_manifests(list(entries), dict.fromkeys(entries, method.name if method else ORIGINAL))
+    return build_dataset(folders, PART_REPO_ID, out_dir, source, method_of, allow_empty=True)
+
+
+def assemble_dataset(parts: list[str], repo_id: str, out_dir, name: str) -> dict:
+    """The named dataset of ``parts`` (in order), written atomically with lerobot's ``aggregate_datasets``: the
+    parts' encoded video streams are copied (remuxed), never re-encoded; returns its ``sources.json``."""
+    from lerobot.datasets.aggregate import aggregate_datasets
+
+    out_dir, tmp = _atomic_target(out_dir)
+    t0 = time.process_time()
+    records, roots, index = [], [], 0
+    for part in map(Path, parts):
+        src = read_json(part / "sources.json")
+        for r in src["episodes"]:
+            records.append({**r, "part": str(part)})
+            if r["included"]:  # the part's episodes follow the previous parts' in the aggregate
+                records[-1]["index"], index = index, index + 1
+        if src["n_episodes"]:
+            roots.append(part)
+    if not roots:
+        raise ValueError(f"dataset {name!r}: none of the {len(records)} episodes is valid: {records}")
+    try:
+        aggregate_datasets([PART_REPO_ID] * len(roots), repo_id, roots=roots, aggr_root=tmp)
         check_video_spans(tmp, out_dir)
-        sources = {
-            "name": name,
-            "repo_id": repo_id,
-            "episodes": records,
-            "n_episodes": sum(r["included"] for r in records),
-            "n_frames": int(sum(r.get("frames", 0) for r in records)),
-            "cpu_seconds": time.process_time() - t0,
-        }
+        sources = _sources(name, repo_id, records, time.process_time() - t0)
         write_json(tmp / "sources.json", sources)
         os.replace(tmp, out_dir)
     except BaseException:
@@ -187,21 +254,30 @@ def expand_manifests(entries: list[str], methods: dict) -> tuple[list[str], dict
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--name", required=True)
-    ap.add_argument("--repo-id", required=True)
-    ap.add_argument("--out", required=True)
-    ap.add_argument("--episodes", nargs="+", required=True, help="episode folders or batch manifests, in order")
-    ap.add_argument("--methods", default="{}", help="JSON: folder or manifest -> method (others are 'original')")
+    sub = ap.add_subparsers(dest="cmd", required=True)
+    part = sub.add_parser("part", help="encode one dataset source's episodes, once for every dataset")
+    part.add_argument("--source", required=True, choices=DATASET_SOURCES, help="the dataset source")
+    part.add_argument("--out", required=True)
+    part.add_argument("--entries", nargs="*", default=[], help="folders or batch manifests, in order ('-': stdin)")
+    asm = sub.add_parser("assemble", help="a named dataset from its parts, in order (no re-encoding)")
+    asm.add_argument("--name", required=True)
+    asm.add_argument("--repo-id", required=True)
+    asm.add_argument("--out", required=True)
+    asm.add_argument("--parts", nargs="+", required=True)
     args = ap.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s %(levelname)s %(message)s")
-    folders, methods = expand_manifests(args.episodes, json.loads(args.methods))
-    src = build_dataset(folders, args.repo_id, args.out, args.name, methods)
+    if args.cmd == "part":
+        entries = sys.stdin.read().split("\n") if args.entries == ["-"] else args.entries
+        src = build_part(args.source, [e for e in entries if e], args.out)
+    else:
+        src = assemble_dataset(args.parts, args.repo_id, args.out, args.name)
     log.info(
-        "%s: %d episodes, %d frames (%d left out)",
+        "%s: %d episodes, %d frames (%d left out), %.1f s CPU",
         args.out,
         src["n_episodes"],
         src["n_frames"],
         sum(not r["included"] for r in src["episodes"]),
+        src["cpu_seconds"],
     )
     return 0
 

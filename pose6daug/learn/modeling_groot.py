@@ -25,6 +25,7 @@ from torch import nn
 
 import pose6daug
 from pose6daug.core.settings import PolicyConfig
+from pose6daug.core.state import ACTION, OBS_STATE, image_key
 
 
 # --- data ------------------------------------------------------------------------------------------------------
@@ -59,7 +60,7 @@ def load_arrays(root, repo_id: str, cameras: list[str], image_size: int) -> dict
         ep = meta.episodes[e]
         rows = np.arange(ep["dataset_from_index"], ep["dataset_to_index"])
         for v, cam in enumerate(cameras):
-            key = f"observation.images.{cam}"
+            key = image_key(cam)
             path = root / meta.get_video_file_path(e, key)
             if path not in cache:
                 cache[path] = decode_video(path)
@@ -75,8 +76,8 @@ def load_arrays(root, repo_id: str, cameras: list[str], image_size: int) -> dict
     tasks = pd.read_parquet(root / "meta" / "tasks.parquet")
     return {
         "images": images,
-        "state": np.stack(data["observation.state"].to_numpy()).astype(np.float32),
-        "action": np.stack(data["action"].to_numpy()).astype(np.float32),
+        "state": np.stack(data[OBS_STATE].to_numpy()).astype(np.float32),
+        "action": np.stack(data[ACTION].to_numpy()).astype(np.float32),
         "episode": data["episode_index"].to_numpy(),
         "task": data["task_index"].to_numpy(),
         "task_names": list(tasks.index) if "task" not in tasks.columns else list(tasks["task"]),

@@ -1,11 +1,15 @@
 """Rollouts of a trained policy in the Counter-to-Cabinet scene (rule ``rollout``, per policy, object and seed).
 
-The policy is in the loop: every ``replan`` steps it sees the three RGB views (rendered at the dataset's size and
-resized as in training) and the robot state, and predicts an action chunk whose first ``replan`` actions are
-executed.  Success is the scene's RoboCasa rule (the object's bounding box inside the cabinet interior, the
-gripper open and away), checked every step; a rollout stops at success or at the horizon, and records how far it
-got (:class:`TaskProgress`: grasped, lifted, reached the cabinet).  Only RGB is rendered (no depth read-back, no
-segmentation pass), with one renderer for all rollouts of the job.
+The policy is in the loop.  The GR00T-style policy (``checkpoint.pt``) sees, every ``replan`` steps, the three RGB
+views (rendered at the dataset's size and resized as in training) and the robot state, and predicts an action chunk
+whose first ``replan`` actions are executed.  A lerobot policy (``lerobot:<type>``: ``lerobot/`` as
+``lerobot-train`` saved it) is loaded and run through lerobot's own API (:mod:`pose6daug.learn.lerobot_policy`):
+it observes every step and ``select_action`` gives the step's action.  The state is built by
+:func:`pose6daug.core.state.robot_state`, as the datasets build it.  Success is the scene's RoboCasa rule (the
+object's bounding box inside the cabinet interior, the gripper open and away), checked every step; a rollout stops
+at success or at the horizon, and records how far it got (:class:`TaskProgress`: grasped, lifted, reached the
+cabinet).  Only RGB is rendered (no depth read-back, no segmentation pass), with one renderer for all rollouts of
+the job.
 
     python -m pose6daug.learn.rollout --policy results/policies/swap/0 --object results/objects/jar_3 --seed 0 \\
         --params '{"n": 2, "horizon": 400}' --out results/rollouts/swap/0/jar_3/0.parquet
@@ -24,10 +28,12 @@ import numpy as np
 
 from pose6daug.core.settings import RolloutParams, SceneParams
 from pose6daug.core.video import write_preview
+from pose6daug.learn.lerobot_policy import LeRobotRunner
 from pose6daug.learn.modeling_groot import load_checkpoint
 from pose6daug.objects import load_object
+from pose6daug.sim.episode import observed_state
 from pose6daug.sim.render import MultiCameraRenderer
-from pose6daug.sim.scene import CAMERAS, make_env
+from pose6daug.sim.scene import CAMERAS, TASK, make_env
 
 log = logging.getLogger("pose6daug.learn.rollout")
 
@@ -61,21 +67,59 @@ class TaskProgress:
                 "max_lift_m": self.max_lift_m}  # fmt: skip
 
 
-def observe(env, renderer, cameras, image_size):
-    import cv2
-    import torch
-
+def observe(env, renderer, cameras) -> tuple[dict[str, np.ndarray], np.ndarray]:
+    """What a policy sees now: each camera's RGB view ``(H, W, 3) uint8`` at the render size, and
+    ``observation.state``, built from the env as the datasets build it from the recorded columns."""
     out = renderer.render(env.sim.data._data, segmentation=False, depth=False)
-    imgs = np.stack(
+    return {c: out[c][0] for c in cameras}, observed_state(env)
+
+
+def groot_images(views: dict[str, np.ndarray], cameras, image_size: int) -> np.ndarray:
+    """The GR00T-style policy's images ``(views, 3, S, S) uint8``, resized as training resizes decoded frames."""
+    import cv2
+
+    return np.stack(
         [
-            cv2.resize(out[c][0], (image_size, image_size), interpolation=cv2.INTER_AREA).transpose(2, 0, 1)
+            cv2.resize(views[c], (image_size, image_size), interpolation=cv2.INTER_AREA).transpose(2, 0, 1)
             for c in cameras
         ]
     )
-    state = np.concatenate(
-        [env.sim.data.qpos[env.robots[0]._ref_joint_pos_indexes], [env.gripper_opening()]]
-    ).astype(np.float32)
-    return torch.from_numpy(imgs)[None], torch.from_numpy(state)[None], {c: out[c][0] for c in cameras}
+
+
+class GrootStyleRunner:
+    """The GR00T-style policy in the loop: :meth:`act` gives the first ``replan`` actions of a predicted chunk."""
+
+    def __init__(self, policy_dir, seed: int, replan: int):
+        import torch
+
+        self.model, _ = load_checkpoint(Path(policy_dir) / "checkpoint.pt")
+        self.cameras = self.model.cfg.cameras
+        self.gen = torch.Generator().manual_seed(seed)
+        self.replan = replan
+
+    def reset(self) -> None:
+        pass
+
+    def act(self, views: dict[str, np.ndarray], state: np.ndarray) -> list[np.ndarray]:
+        import torch
+
+        imgs = torch.from_numpy(groot_images(views, self.cameras, self.model.cfg.image_size))[None]
+        task = torch.zeros(1, dtype=torch.long)
+        pred = self.model.predict(imgs, torch.from_numpy(state)[None], task, self.gen)[0].numpy()
+        return list(pred[: self.replan])
+
+
+def load_runner(policy_dir, seed: int, params: RolloutParams):
+    """The policy a rule ``train`` folder holds: GR00T-style (``checkpoint.pt``) or lerobot's (``lerobot/``)."""
+    policy_dir = Path(policy_dir)
+    if (policy_dir / "checkpoint.pt").exists():
+        return GrootStyleRunner(policy_dir, seed, params.replan)
+    if (policy_dir / "lerobot").is_dir():
+        import torch
+
+        torch.manual_seed(seed)  # lerobot's policies that sample (diffusion, flow) draw from torch's global RNG
+        return LeRobotRunner(policy_dir, TASK)
+    raise FileNotFoundError(f"{policy_dir}: neither checkpoint.pt (groot_style) nor lerobot/ (lerobot:<type>)")
 
 
 def run_rollouts(policy_dir, object_dir, seed: int, params: RolloutParams, out_path):
@@ -83,8 +127,7 @@ def run_rollouts(policy_dir, object_dir, seed: int, params: RolloutParams, out_p
     import torch
 
     torch.set_num_threads(1)  # one core per rollout job; results do not depend on the machine's core count
-    model, ckpt = load_checkpoint(Path(policy_dir) / "checkpoint.pt")
-    cfg = model.cfg
+    runner = load_runner(policy_dir, seed, params)
     info = load_object(object_dir)
     env = make_env(
         object_dir,
@@ -96,8 +139,7 @@ def run_rollouts(policy_dir, object_dir, seed: int, params: RolloutParams, out_p
     env.reset()
     env.step(np.zeros(env.action_dim))  # warms the controllers' jitted code before a GL context exists
     rows, videos = [], []
-    cams = {c: CAMERAS[c] for c in cfg.cameras}
-    gen = torch.Generator().manual_seed(seed)
+    cams = {c: CAMERAS[c] for c in runner.cameras}
     with MultiCameraRenderer(
         env.sim.model._model,
         cams,
@@ -110,14 +152,14 @@ def run_rollouts(policy_dir, object_dir, seed: int, params: RolloutParams, out_p
             t0 = time.process_time()
             env.reseed_placement(rollout_seed(seed, k))
             env.reset()
+            runner.reset()
             progress = TaskProgress(env)
             frames, success, t, chunk = [], False, 0, []
             while t < params.horizon:
                 if not chunk:
-                    imgs, state, views = observe(env, r, cfg.cameras, cfg.image_size)
-                    pred = model.predict(imgs, state, torch.zeros(1, dtype=torch.long), gen)[0].numpy()
-                    chunk = list(np.clip(pred[: params.replan], -1, 1))
-                    if k < params.videos:
+                    views, state = observe(env, r, runner.cameras)
+                    chunk = [np.clip(a, -1, 1) for a in runner.act(views, state)]
+                    if k < params.videos and t % params.replan == 0:
                         frames.append(views)
                 env.step(chunk.pop(0))
                 t += 1
@@ -126,7 +168,7 @@ def run_rollouts(policy_dir, object_dir, seed: int, params: RolloutParams, out_p
                     success = True
                     break
             if k < params.videos and frames:
-                videos.append([np.stack([f[c] for f in frames]) for c in cfg.cameras])
+                videos.append([np.stack([f[c] for f in frames]) for c in runner.cameras])
             T = env.T_world_obj()
             rows.append(
                 {

@@ -24,6 +24,7 @@ from pathlib import Path
 
 from pose6daug.core.io_utils import atomic_dir, read_json, write_json
 from pose6daug.core.settings import PolicyConfig
+from pose6daug.learn.lerobot_policy import check_lerobot_args, pretrained_dir
 from pose6daug.learn.modeling_groot import load_arrays, load_checkpoint, save_checkpoint, train
 
 log = logging.getLogger("pose6daug.learn.train")
@@ -107,7 +108,7 @@ def main(argv=None) -> int:
     ap.add_argument("--dataset", required=True)
     ap.add_argument("--repo-id", required=True)
     ap.add_argument("--policy", default="groot_style", help="groot_style | lerobot:<type>")
-    ap.add_argument("--params", default="{}", help="model and optimisation settings as JSON")
+    ap.add_argument("--params", default="{}", help="JSON: training.params or (lerobot:<type>) training.lerobot_args")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--init", default=None, help="a trained policy folder to continue from")
     ap.add_argument("--threads", type=int, default=1, help="CPU threads (the job's; params.threads wins)")
@@ -127,8 +128,9 @@ def main(argv=None) -> int:
             rec["cpu_seconds"]["train"],
         )
     elif args.policy.startswith("lerobot:"):
-        if args.init:
-            params.setdefault("policy.pretrained_path", str(Path(args.init) / "lerobot"))
+        check_lerobot_args(params)
+        if args.init:  # continue from the init policy's last checkpoint
+            params.setdefault("policy.pretrained_path", str(pretrained_dir(args.init)))
         rec = train_lerobot(root, args.repo_id, args.policy.split(":", 1)[1], params, args.seed, out)
         log.info("%s: lerobot-train done in %.0f s", out, rec["wall_seconds"])
     else:

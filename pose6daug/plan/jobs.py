@@ -124,33 +124,63 @@ def uses_failure_driven(config: dict) -> bool:
     return any(is_failure_driven(config, name) for name in config["datasets"])
 
 
-def dataset_sources(config: dict, name: str, pairs: list[dict] | None = None) -> tuple[list[str], list[str], dict]:
-    """A named dataset's episodes, in order: (the files its job depends on, the entries it is given: episode folders
-    or batch manifests, which stand for every folder they list, and the method of each augmented entry).
-    ``pairs``: the failure-driven pairs, needed when the dataset has a ``hard_*`` source."""
+def source_entries(config: dict, source: str, pairs: list[dict] | None = None) -> tuple[list[str], list[str], dict]:
+    """One dataset source's episodes, in order: (the files they depend on, the entries: episode folders or batch
+    manifests, which stand for every folder they list, and the method of each augmented entry).  ``pairs``: the
+    failure-driven pairs, needed for a ``hard_*`` source."""
+    method, hard = source_method(source)
+    if method is None:
+        folders = [f"results/episodes/{e}" for e in config["episodes"]]
+        return folders, list(folders), {}
+    if hard and pairs is None:
+        raise ValueError(f"dataset source {source!r} needs the failure-driven pairs")
+    jobs = (
+        hard_method_jobs(config, pairs, method.name)
+        if hard
+        else [j for j in method_jobs(config) if j[0] == method.name]
+    )
     deps, entries, methods = [], [], {}
-    for src in config["datasets"][name]:
-        method, hard = source_method(src)
-        if method is None:
-            deps += [f"results/episodes/{e}" for e in config["episodes"]]
-            entries += [f"results/episodes/{e}" for e in config["episodes"]]
-            continue
-        if hard and pairs is None:
-            raise ValueError(f"datasets.{name}: source {src!r} needs the failure-driven pairs")
-        jobs = (
-            hard_method_jobs(config, pairs, method.name)
-            if hard
-            else [j for j in method_jobs(config) if j[0] == method.name]
-        )
-        for m, e, t, s in jobs:
-            folder = method.folder(e, t, s)
-            manifest = batch_manifest(config, e, t, s) if method.batched else None
-            entry = manifest if manifest and not hard else folder  # a static source takes whole batches
-            if entry not in methods:
-                deps.append(manifest or folder)
-                entries.append(entry)
-                methods[entry] = m
+    for m, e, t, s in jobs:
+        folder = method.folder(e, t, s)
+        manifest = batch_manifest(config, e, t, s) if method.batched else None
+        entry = manifest if manifest and not hard else folder  # a static source takes whole batches
+        if entry not in methods:
+            deps.append(manifest or folder)
+            entries.append(entry)
+            methods[entry] = m
     return list(dict.fromkeys(deps)), entries, methods
+
+
+def dataset_sources(config: dict, name: str, pairs: list[dict] | None = None) -> tuple[list[str], list[str], dict]:
+    """A named dataset's episodes, in order: its sources' :func:`source_entries` one after the other (an entry two
+    of its sources share is refused: the dataset takes each source's part whole)."""
+    deps, entries, methods, owner = [], [], {}, {}
+    for src in config["datasets"][name]:
+        try:
+            d, e, m = source_entries(config, src, pairs)
+        except ValueError as err:
+            raise ValueError(f"datasets.{name}: {err}") from None
+        if shared := [x for x in e if x in owner]:
+            raise ValueError(
+                f"datasets.{name}: sources {owner[shared[0]]!r} and {src!r} both hold {shared[0]} ({len(shared)} "
+                "shared); a dataset takes each source's part whole: list one of them"
+            )
+        owner |= dict.fromkeys(e, src)
+        deps, entries, methods = deps + d, entries + e, methods | m
+    return list(dict.fromkeys(deps)), entries, methods
+
+
+# Datasets are assembled (rule dataset) from parts: one small LeRobot dataset per dataset source (rule dataset_part),
+# encoded once for every dataset that lists the source (e.g. ``original`` in every dataset of config.yaml).
+PARTS = "results/dataset_parts"
+
+
+def dataset_parts(config: dict, name: str, pairs: list[dict] | None = None) -> list[str]:
+    """The parts a named dataset is assembled from, in its order: one per source (``pairs``, the failure-driven
+    pairs, once known, also check that no two of its sources share an episode)."""
+    if pairs is not None or not is_failure_driven(config, name):
+        dataset_sources(config, name, pairs)
+    return [f"{PARTS}/{src}" for src in config["datasets"][name]]
 
 
 def seen_objects(config: dict, dataset: str) -> list[str]:
@@ -198,6 +228,12 @@ def rollout_outputs(config: dict, policies: list[str] | None = None) -> list[str
         for o in eval_objects(config)
         for rs in config["evaluation"]["seeds"]
     ]
+
+
+def base_rollout_outputs(config: dict) -> list[str]:
+    """The base policy's rollout files (what the failure-driven choice reads); none without a base policy."""
+    base = config["evaluation"]["base_policy"]
+    return rollout_outputs(config, [base]) if base else []
 
 
 # --- the slices of config each stage is given ------------------------------------------------------------------

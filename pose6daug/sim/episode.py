@@ -23,6 +23,7 @@ import pose6daug
 from pose6daug.core import runtime
 from pose6daug.core.contract import CameraFrames, Episode, write_episode
 from pose6daug.core.settings import SceneParams
+from pose6daug.core.state import robot_state
 from pose6daug.objects import load_object
 from pose6daug.sim import jit
 from pose6daug.sim.expert import ScriptedExpert
@@ -41,16 +42,29 @@ def attempt_seed(seed: int, attempt: int) -> int:
     return int(np.random.SeedSequence([seed, attempt]).generate_state(1)[0])
 
 
+def robot_joints(env) -> tuple[np.ndarray, float]:
+    """The robot's joint positions ``(7,) float64`` and gripper opening (m) now: what the recorder writes as
+    ``joint_pos`` and ``gripper_opening_m`` and what a rollout feeds :func:`pose6daug.core.state.robot_state`."""
+    joint_pos = np.asarray(env.sim.data.qpos[env.robots[0]._ref_joint_pos_indexes], np.float64)
+    return joint_pos, float(env.gripper_opening())
+
+
+def observed_state(env) -> np.ndarray:
+    """``observation.state`` of the env now, built as the datasets build it from the recorded columns."""
+    return robot_state(*robot_joints(env))
+
+
 def frame_row(env, t: int, phase: str, action: np.ndarray, state: np.ndarray) -> dict:
     """One row of ``trajectory.parquet``: the state before the frame's action, and the action."""
+    joint_pos, gripper_opening_m = robot_joints(env)
     return {
         "frame": t,
         "time_s": t / env.control_freq,
         "phase": phase,
         "action": np.asarray(action, np.float64),
-        "joint_pos": np.asarray(env.sim.data.qpos[env.robots[0]._ref_joint_pos_indexes], np.float64),
+        "joint_pos": joint_pos,
         "T_world_eef": env.T_world_eef(),
-        "gripper_opening_m": env.gripper_opening(),
+        "gripper_opening_m": gripper_opening_m,
         "gripper_closed": bool(action[-1] > 0),
         "T_world_obj": env.T_world_obj(),
         "sim_state": np.asarray(state, np.float64),

@@ -1,0 +1,91 @@
+"""lerobot's own policies (``training.policy: lerobot:<type>``): where ``lerobot-train`` leaves them, how the
+workflow's options for it are checked, and how a rollout runs one.
+
+A rollout loads the policy as lerobot does (``<PolicyClass>.from_pretrained`` on the saved ``pretrained_model``
+folder, with the pre- and post-processor pipelines saved beside it: renaming, batching, device, normalisation) and
+asks it for one action per control step with ``select_action``; the policy's own action queue (e.g. ACT's
+``n_action_steps``) decides when it predicts a new chunk, as in ``lerobot-eval``.  Importing this module is cheap:
+lerobot and torch are imported when a policy is loaded.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from pose6daug.core.state import OBS_IMAGES, OBS_STATE, TASK_KEY, image_key
+
+# lerobot-train options the workflow sets itself (pose6daug.learn.train.train_lerobot): the dataset, the policy
+# type (training.policy), the seed (training.seeds) and the output folder (written atomically).
+RESERVED_ARGS = ("dataset.repo_id", "dataset.root", "policy.type", "seed", "output_dir")
+
+
+def check_lerobot_args(args: dict) -> None:
+    """``training.lerobot_args``: refuse the options the workflow sets itself (cheap: nothing is imported)."""
+    for key in args:
+        if key in RESERVED_ARGS or key.startswith("config_path"):
+            raise ValueError(
+                f"training.lerobot_args.{key}: set by the workflow (dataset, training.policy, training.seeds, the "
+                f"rule's output folder); remove it. Reserved: {', '.join(RESERVED_ARGS)}"
+            )
+
+
+def pretrained_dir(policy_dir) -> Path:
+    """The ``pretrained_model`` folder of a policy trained by ``lerobot-train`` (its last checkpoint)."""
+    path = Path(policy_dir) / "lerobot" / "checkpoints" / "last" / "pretrained_model"
+    if not (path / "config.json").exists():
+        raise FileNotFoundError(f"{policy_dir}: no lerobot checkpoint ({path}/config.json not found)")
+    return path
+
+
+class LeRobotRunner:
+    """A lerobot policy in the rollout loop: :meth:`act` gives the one action to execute now."""
+
+    def __init__(self, policy_dir, task: str, device: str = "cpu"):
+        from lerobot.configs.policies import PreTrainedConfig
+        from lerobot.policies.factory import get_policy_class, make_pre_post_processors
+
+        path = pretrained_dir(policy_dir)
+        cfg = PreTrainedConfig.from_pretrained(path)
+        cfg.device = device
+        self.policy = get_policy_class(cfg.type).from_pretrained(path, config=cfg)
+        self.policy.eval()
+        self.pre, self.post = make_pre_post_processors(
+            self.policy.config,
+            pretrained_path=str(path),
+            preprocessor_overrides={"device_processor": {"device": device}},
+        )
+        prefix = OBS_IMAGES + "."
+        self.shapes = {k: tuple(f.shape) for k, f in cfg.input_features.items()}
+        self.cameras = [k.removeprefix(prefix) for k in cfg.input_features if k.startswith(prefix)]
+        self.task = task
+
+    def reset(self) -> None:
+        self.policy.reset()
+        self.pre.reset()
+        self.post.reset()
+
+    def observation(self, views: dict[str, np.ndarray], state: np.ndarray) -> dict:
+        """lerobot's batch of one frame: images ``(1, 3, H, W) float32`` in [0, 1] at the policy's size (as its
+        dataset decodes them), ``observation.state (1, 8)`` and the task string."""
+        import cv2
+        import torch
+
+        obs = {}
+        for c in self.cameras:
+            _, H, W = self.shapes[image_key(c)]
+            img = views[c]
+            if img.shape[:2] != (H, W):
+                img = cv2.resize(img, (W, H), interpolation=cv2.INTER_AREA)
+            obs[image_key(c)] = torch.from_numpy(np.ascontiguousarray(img)).permute(2, 0, 1)[None].float() / 255
+        obs[OBS_STATE] = torch.from_numpy(np.asarray(state, np.float32))[None]
+        obs[TASK_KEY] = [self.task]
+        return obs
+
+    def act(self, views: dict[str, np.ndarray], state: np.ndarray) -> list[np.ndarray]:
+        import torch
+
+        with torch.inference_mode():
+            action = self.post(self.policy.select_action(self.pre(self.observation(views, state))))
+        return [action[0].detach().cpu().numpy().astype(np.float64)]

@@ -4,7 +4,7 @@
 import json
 from pathlib import Path
 
-from pose6daug.core.methods import METHODS
+from pose6daug.core.methods import DATASET_SOURCES, HARD_PREFIX, METHODS
 from pose6daug.objects.library import library_specs
 from pose6daug.plan import jobs
 
@@ -75,10 +75,17 @@ def hard_pairs():
     return json.loads(Path(checkpoints.hard_objects.get().output.targets).read_text())["pairs"]
 
 
-def get_dataset_sources(name):
-    """(dependencies, entries, method of each entry) of a named dataset; waits for the checkpoint only when the
-    dataset has failure-driven sources."""
-    return jobs.dataset_sources(config, name, hard_pairs() if jobs.is_failure_driven(config, name) else None)
+def get_part_source(wildcards):
+    """(dependencies, entries, method of each entry) of one dataset source; a failure-driven source waits for the
+    checkpoint."""
+    src = wildcards.source
+    return jobs.source_entries(config, src, hard_pairs() if src.startswith(HARD_PREFIX) else None)
+
+
+def get_dataset_parts(wildcards):
+    """A named dataset's parts, one per source, in order (checked against the failure-driven pairs once known)."""
+    name = wildcards.name
+    return jobs.dataset_parts(config, name, hard_pairs() if jobs.is_failure_driven(config, name) else None)
 
 
 def get_init(wildcards):

@@ -1,19 +1,3 @@
-from pose6daug.core.methods import DATASET_SOURCES, HARD_PREFIX
-
-
-def get_part_source(wildcards):
-    """(dependencies, entries, method of each entry) of one dataset source; a failure-driven source waits for the
-    checkpoint."""
-    src = wildcards.source
-    return jobs.source_entries(config, src, hard_pairs() if src.startswith(HARD_PREFIX) else None)
-
-
-def get_dataset_parts(wildcards):
-    """A named dataset's parts, one per source, in order (checked against the failure-driven pairs once known)."""
-    name = wildcards.name
-    return jobs.dataset_parts(config, name, hard_pairs() if jobs.is_failure_driven(config, name) else None)
-
-
 rule dataset_part:
     """One dataset source (the source episodes, or one method's episodes, static or for the failure-driven pairs)
     as a LeRobot dataset of its valid episodes, encoded once for every dataset that lists the source; sources.json

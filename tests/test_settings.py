@@ -73,6 +73,7 @@ def test_hidden_constraints_name_the_key(cls, values, key):
         ({"training": {"params": {"image_size": 72}}}, "training.params.image_size: must be a multiple of 16"),
         ({"training": {"params": {"chunk": 4}}, "evaluation": {"params": {"replan": 8}}}, "evaluation.params.replan"),
         ({"datasets": {"d": ["mimicgen"]}, "baselines": {"methods": ["edit2d"]}}, "datasets.d: source 'mimicgen'"),
+        ({"training": {"lerobot_args": {"output_dir": "/tmp/x"}}}, "training.lerobot_args.output_dir: set by the workflow"),
     ],
 )
 def test_validation_checks_every_stage_setting(bad, named):

@@ -33,6 +33,7 @@ def test_dry_run_lists_the_expected_jobs(workflow_run):
         "quality": 4,
         "quality_report": 1,
         "dataset": 3,
+        "dataset_part": 2,
         "train": 3,
         "rollout": 6,
         "hard_objects": 1,
@@ -62,6 +63,7 @@ def test_new_episode_schedules_only_its_job(workflow_run, tmp_path):
         "quality": 4,
         "quality_report": 1,
         "dataset": 3,
+        "dataset_part": 2,
         "train": 3,
         "rollout": 6,
         "hard_objects": 1,
@@ -85,6 +87,7 @@ def test_new_target_schedules_only_the_new_swap_jobs(workflow_run, tmp_path):
         "quality": 8,
         "quality_report": 1,
         "dataset": 1,
+        "dataset_part": 1,
         "train": 1,
         "rollout": 2,
         "report": 1,
@@ -174,6 +177,7 @@ def test_default_config_dry_run_lists_the_default_jobs(tmp_path):
         "quality": 2 * n_swaps + n_attempts,
         "quality_report": 1,
         "dataset": len(validate_config(cfg)["datasets"]),
+        "dataset_part": 1,  # the source episodes; the failure-driven parts join after the checkpoint
         "train": n_policies,
         "rollout": n_policies * n_eval_objects * len(cfg["evaluation"]["seeds"]),
         "hard_objects": 1,  # the checkpoint: the failure-driven jobs join the DAG once it has run

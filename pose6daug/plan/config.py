@@ -16,6 +16,7 @@ from pose6daug.core.methods import source_method
 from pose6daug.core.settings import (
     ConfigError, MimicGenParams, PolicyConfig, QualityParams, RolloutParams, SceneParams, SwapParams,
 )
+from pose6daug.learn.lerobot_policy import check_lerobot_args
 from pose6daug.objects.library import library_specs
 from pose6daug.plan import jobs
 
@@ -64,6 +65,10 @@ def _check_settings(config: dict, source: str) -> None:
         MimicGenParams.from_dict(jobs.mimicgen_params(config))
         QualityParams.from_dict(jobs.quality_params(config))
         rollout = RolloutParams.from_dict({k: v for k, v in jobs.rollout_params(config).items()})
+        try:
+            check_lerobot_args(config["training"]["lerobot_args"])
+        except ValueError as e:
+            raise ConfigError(str(e)) from None
         if config["training"]["policy"] == "groot_style":
             policy = PolicyConfig.from_dict(config["training"]["params"])
             if rollout.replan > policy.chunk:

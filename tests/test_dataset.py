@@ -198,7 +198,9 @@ def test_rejected_episodes_are_left_out_and_recorded(workflow_run, two_ways, tmp
     # through parts: the rejected episode's part holds only its record, and the dataset lists it with the reason
     part = build_part("pose6daug", [str(bad)], tmp_path / "part_rejected")
     assert part["n_episodes"] == 0 and [p.name for p in (tmp_path / "part_rejected").iterdir()] == ["sources.json"]
-    src = assemble_dataset([two_ways["parts"][0], tmp_path / "part_rejected"], "pose6daug/t", tmp_path / "ds2", "t")
+    src = assemble_dataset(
+        [two_ways["parts"][0], tmp_path / "part_rejected"], "pose6daug/t", tmp_path / "ds2", "t"
+    )
     assert [r["included"] for r in src["episodes"]] == [True, False] and src["n_episodes"] == 1
     assert "width: test" in src["episodes"][1]["reason"] and src["episodes"][1]["method"] == "pose6daug"
     assert _load(tmp_path / "ds2", "pose6daug/t").num_episodes == 1

@@ -68,7 +68,10 @@ def test_gl_and_cv_camera_frames_convert_both_ways_and_quaternions_round_trip():
     from scipy.spatial.transform import Rotation
 
     from pose6daug.core.geometry import (
-        T_from_pos_quat_wxyz, T_world_camcv_from_gl, T_world_camgl_from_cv, quat_wxyz_from_matrix,
+        T_from_pos_quat_wxyz,
+        T_world_camcv_from_gl,
+        T_world_camgl_from_cv,
+        quat_wxyz_from_matrix,
     )
 
     rng = np.random.default_rng(3)

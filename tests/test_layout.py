@@ -33,7 +33,10 @@ def imports(path: Path, known: set[str]) -> set[str]:
         elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
             # `from pose6daug.sim import jit` imports the module pose6daug.sim.jit; `from pose6daug.sim.scene import
             # make_env` imports pose6daug.sim.scene
-            names = [f"{node.module}.{a.name}" if f"{node.module}.{a.name}" in known else node.module for a in node.names]
+            names = [
+                f"{node.module}.{a.name}" if f"{node.module}.{a.name}" in known else node.module
+                for a in node.names
+            ]
         else:
             continue
         for name in names:

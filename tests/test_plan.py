@@ -29,7 +29,9 @@ def config(**over) -> dict:
 
 def test_the_registry_and_the_schema_name_the_same_methods():
     schema = load_schema()["properties"]
-    assert schema["baselines"]["properties"]["methods"]["items"]["enum"] == [m.name for m in METHODS.values() if m.baseline]
+    assert schema["baselines"]["properties"]["methods"]["items"]["enum"] == [
+        m.name for m in METHODS.values() if m.baseline
+    ]
     assert schema["datasets"]["additionalProperties"]["items"]["enum"] == DATASET_SOURCES
     with pytest.raises(ValueError, match="known: pose6daug, mimicgen, edit2d"):
         get_method("vace")
@@ -49,9 +51,13 @@ def test_method_jobs_cover_every_pair_seed_and_attempt():
 def test_batches_cut_the_pairs_in_order_and_every_swap_has_one_manifest():
     cfg = config(swap={"per_job": 4})
     bs = jobs.batches(cfg)
-    assert [len(b) for b in bs] == [4, 2] and sum(bs, []) == [(t, s) for t in ("jar_0", "can_1") for s in (0, 1, 2)]
+    assert [len(b) for b in bs] == [4, 2] and sum(bs, []) == [
+        (t, s) for t in ("jar_0", "can_1") for s in (0, 1, 2)
+    ]
     assert jobs.batch_manifest(cfg, "e1", "can_1", 2) == "results/augmented/e1/batch_1.json"
-    assert jobs.augmented_outputs(cfg) == [f"results/augmented/{e}/batch_{k}.json" for e in ("e0", "e1") for k in (0, 1)]
+    assert jobs.augmented_outputs(cfg) == [
+        f"results/augmented/{e}/batch_{k}.json" for e in ("e0", "e1") for k in (0, 1)
+    ]
     assert jobs.method_input(cfg, "pose6daug", "e0", "jar_0", 0) == "results/augmented/e0/batch_0.json"
     assert jobs.method_input(cfg, "mimicgen", "e0", "jar_0", 0) == "results/baselines/mimicgen/e0/jar_0/0"
     assert jobs.batches(config()) == [] and jobs.batch_manifest(config(), "e0", "jar_0", 0) is None

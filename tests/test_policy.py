@@ -222,7 +222,9 @@ def test_rollout_observes_what_training_saw(workflow_run, arrays):
             views, state = observe(env, r, cams)
         env.close()
         imgs = groot_images(views, cams, 32).astype(np.float64)
-        train_imgs = arrays["images"][t].astype(np.float64)  # (views, 3, 32, 32), decoded from the dataset's videos
+        train_imgs = arrays["images"][t].astype(
+            np.float64
+        )  # (views, 3, 32, 32), decoded from the dataset's videos
         err = np.abs(imgs - train_imgs).mean(axis=(1, 2, 3))
         assert (err < 6).all(), (t, err)
         other = np.abs(imgs[[1, 2, 0]] - train_imgs).mean(axis=(1, 2, 3))

@@ -38,7 +38,9 @@ def test_settings_and_schema_do_not_drift(cls):
     assert set(props) - SECTION_ONLY.get(cls.SECTION, set()) == set(fields), cls.SECTION
     for name, f in fields.items():
         if "default" in props[name]:
-            assert props[name]["default"] == field_default(f), f"{cls.SECTION}.{name}: schema default {props[name]['default']!r}, dataclass {field_default(f)!r}"
+            assert props[name]["default"] == field_default(f), (
+                f"{cls.SECTION}.{name}: schema default {props[name]['default']!r}, dataclass {field_default(f)!r}"
+            )
 
 
 def test_the_drift_check_sees_a_missing_key():
@@ -71,9 +73,15 @@ def test_hidden_constraints_name_the_key(cls, values, key):
         ({"training": {"params": {"stpes": 10}}}, "training.params: Additional properties"),
         ({"evaluation": {"params": {"horizn": 10}}}, "evaluation.params: Additional properties"),
         ({"training": {"params": {"image_size": 72}}}, "training.params.image_size: must be a multiple of 16"),
-        ({"training": {"params": {"chunk": 4}}, "evaluation": {"params": {"replan": 8}}}, "evaluation.params.replan"),
+        (
+            {"training": {"params": {"chunk": 4}}, "evaluation": {"params": {"replan": 8}}},
+            "evaluation.params.replan",
+        ),
         ({"datasets": {"d": ["mimicgen"]}, "baselines": {"methods": ["edit2d"]}}, "datasets.d: source 'mimicgen'"),
-        ({"training": {"lerobot_args": {"output_dir": "/tmp/x"}}}, "training.lerobot_args.output_dir: set by the workflow"),
+        (
+            {"training": {"lerobot_args": {"output_dir": "/tmp/x"}}},
+            "training.lerobot_args.output_dir: set by the workflow",
+        ),
     ],
 )
 def test_validation_checks_every_stage_setting(bad, named):
@@ -87,4 +95,8 @@ def test_a_typo_in_a_stage_setting_fails_the_dry_run(tmp_path):
     cfg = {**TEST_CONFIG, "scene": {**TEST_CONFIG.get("scene", {}), "geometry": {"cabinet_wal": 0.02}}}
     write_config(tmp_path, cfg)
     proc = run_snakemake(tmp_path, "-n", check=False)
-    assert proc.returncode != 0 and "scene.geometry" in proc.stderr + proc.stdout and "cabinet_wal" in proc.stderr + proc.stdout
+    assert (
+        proc.returncode != 0
+        and "scene.geometry" in proc.stderr + proc.stdout
+        and "cabinet_wal" in proc.stderr + proc.stdout
+    )

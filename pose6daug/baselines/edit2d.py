@@ -65,7 +65,6 @@ def look_at_cv(eye: np.ndarray, target: np.ndarray) -> np.ndarray:
 
 def reference_image(mesh, size: int = REFERENCE_SIZE) -> np.ndarray:
     """One RGBA render (cropped to the object) of ``mesh`` from the canonical reference view."""
-
     v = np.asarray(mesh.vertices)
     centre = (v.max(0) + v.min(0)) / 2
     radius = float(np.linalg.norm(v.max(0) - v.min(0)) / 2)
@@ -162,7 +161,6 @@ def edit_episode(
 
 
 def main(argv=None) -> int:
-
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     for name in ("episode", "poses", "plates", "target", "out"):
         ap.add_argument(f"--{name}", required=True)

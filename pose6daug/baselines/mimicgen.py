@@ -134,7 +134,6 @@ def generate_plan(src_traj: pd.DataFrame, T_world_obj_src: np.ndarray, onset: in
 
 def execute(env, segments, params: MimicGenParams, rng, horizon: int):
     """Run the transformed segments in physics; returns the per-frame table and success."""
-
     rows = []
     t = 0
 
@@ -166,7 +165,6 @@ def execute(env, segments, params: MimicGenParams, rng, horizon: int):
 
 
 def run_attempt(ep_dir, poses_dir, target_dir, attempt: int, params: MimicGenParams, out_dir) -> dict:
-
     t0 = time.process_time()
     ep = load_episode(ep_dir, frames=False)
     target = load_object(target_dir)

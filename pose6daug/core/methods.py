@@ -24,7 +24,9 @@ class Method:
     output: str  # the folder of one episode: a pattern over {ep}, {target}, {seed}
     seeds: str  # what {seed} ranges over: "swap.seeds" (seeds) or "baselines.mimicgen.attempts" (a count)
     shared: tuple[str, ...]  # per-source-episode stages it reads; their CPU time counts toward its cost
-    simulated: bool  # frames are the simulator's renders of physics it ran: fidelity and replay hold by construction
+    simulated: (
+        bool  # frames are the simulator's renders of physics it ran: fidelity and replay hold by construction
+    )
     object_3d: bool  # it places a 3D object: finger-pad penetration can be measured
     baseline: bool  # opt-in through baselines.methods (the swap always runs)
     batched: bool  # swap.per_job batch jobs write its folders

@@ -200,7 +200,9 @@ def build_part(source: str, entries: list[str], out_dir) -> dict:
     """One part: the LeRobot dataset of one dataset source's entries (episode folders, or batch manifests standing
     for the folders they list), encoded once for every dataset that lists the source."""
     method, _ = source_method(source)
-    folders, method_of = expand_manifests(list(entries), dict.fromkeys(entries, method.name if method else ORIGINAL))
+    folders, method_of = expand_manifests(
+        list(entries), dict.fromkeys(entries, method.name if method else ORIGINAL)
+    )
     return build_dataset(folders, PART_REPO_ID, out_dir, source, method_of, allow_empty=True)
 
 

@@ -247,7 +247,6 @@ def train(arrays: dict, cfg: PolicyConfig, init: dict | None = None, progress: b
 
 
 def save_checkpoint(path, model: GrootStylePolicy, stats: dict, losses: list, dataset: dict, extra: dict) -> None:
-
     torch.save(
         {
             "state_dict": model.state_dict(),

@@ -31,7 +31,6 @@ log = logging.getLogger("pose6daug.learn.train")
 
 
 def dataset_record(root: Path, repo_id: str) -> dict:
-
     src = read_json(root / "sources.json") if (root / "sources.json").exists() else {}
     return {
         "root": str(root),
@@ -79,7 +78,6 @@ def train_groot_style(root: Path, repo_id: str, params: dict, seed: int, init_di
 
 def train_lerobot(root: Path, repo_id: str, policy_type: str, params: dict, seed: int, out: Path) -> dict:
     """Train one of lerobot's policies with ``lerobot-train`` (offline); ``params`` become ``--key=value``."""
-
     tmp_out = out.parent / f".{out.name}.lerobot-{os.getpid()}"
     shutil.rmtree(tmp_out, ignore_errors=True)
     cmd = [
@@ -108,7 +106,9 @@ def main(argv=None) -> int:
     ap.add_argument("--dataset", required=True)
     ap.add_argument("--repo-id", required=True)
     ap.add_argument("--policy", default="groot_style", help="groot_style | lerobot:<type>")
-    ap.add_argument("--params", default="{}", help="JSON: training.params or (lerobot:<type>) training.lerobot_args")
+    ap.add_argument(
+        "--params", default="{}", help="JSON: training.params or (lerobot:<type>) training.lerobot_args"
+    )
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--init", default=None, help="a trained policy folder to continue from")
     ap.add_argument("--threads", type=int, default=1, help="CPU threads (the job's; params.threads wins)")

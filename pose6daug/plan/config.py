@@ -14,7 +14,13 @@ import yaml
 
 from pose6daug.core.methods import source_method
 from pose6daug.core.settings import (
-    ConfigError, MimicGenParams, PolicyConfig, QualityParams, RolloutParams, SceneParams, SwapParams,
+    ConfigError,
+    MimicGenParams,
+    PolicyConfig,
+    QualityParams,
+    RolloutParams,
+    SceneParams,
+    SwapParams,
 )
 from pose6daug.learn.lerobot_policy import check_lerobot_args
 from pose6daug.objects.library import library_specs
@@ -128,7 +134,6 @@ def workflow_config(overrides: dict, workdir: str | Path, presets: str | Path) -
 
 
 def _check_references(config: dict, source: str) -> None:
-
     try:
         known = library_specs(config["objects"])
     except ValueError as e:

@@ -124,7 +124,9 @@ def uses_failure_driven(config: dict) -> bool:
     return any(is_failure_driven(config, name) for name in config["datasets"])
 
 
-def source_entries(config: dict, source: str, pairs: list[dict] | None = None) -> tuple[list[str], list[str], dict]:
+def source_entries(
+    config: dict, source: str, pairs: list[dict] | None = None
+) -> tuple[list[str], list[str], dict]:
     """One dataset source's episodes, in order: (the files they depend on, the entries: episode folders or batch
     manifests, which stand for every folder they list, and the method of each augmented entry).  ``pairs``: the
     failure-driven pairs, needed for a ``hard_*`` source."""

@@ -50,6 +50,7 @@ from pose6daug.swap.grasp import penetration_depths
 
 log = logging.getLogger("pose6daug.quality.evaluate")
 
+
 def method_cost(aug_dir: Path) -> tuple[bool, float]:
     """(valid, CPU seconds of the method's whole job for this episode or attempt, writing included): ``job.json``,
     which every method writes last."""

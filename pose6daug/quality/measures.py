@@ -48,7 +48,9 @@ def triangulate(Ps: list[np.ndarray], uvs: list[np.ndarray]) -> np.ndarray:
     return X[:3] / X[3]
 
 
-def cross_view_errors(masks: dict, K: dict, T_cam_world: dict, static: list[str], moving: str, frames, min_px: int):
+def cross_view_errors(
+    masks: dict, K: dict, T_cam_world: dict, static: list[str], moving: str, frames, min_px: int
+):
     """Per frame: pixel distance in ``moving`` between the centre triangulated from ``static`` views' mask
     centroids and the mask centroid in ``moving`` (NaN where a mask is too small)."""
     out = np.full(len(frames), np.nan)

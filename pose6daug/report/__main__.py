@@ -65,7 +65,6 @@ def _md(df: pd.DataFrame) -> str:
 
 
 def main(argv=None) -> int:
-
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument(
         "--rollouts",

@@ -62,7 +62,6 @@ def pair_sources(
 
 
 def main(argv=None) -> int:
-
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument(
         "--rollouts",

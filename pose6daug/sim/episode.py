@@ -117,7 +117,6 @@ def render_states(
 
 
 def record_episode(spec: dict, object_dir: str, out_dir: str) -> dict:
-
     info = load_object(object_dir)
     if info.id != spec["object"]:
         raise ValueError(

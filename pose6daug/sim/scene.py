@@ -18,7 +18,13 @@ import numpy as np
 
 from pose6daug.core import runtime
 from pose6daug.core.geometry import (
-    T_from_pos_mat, T_world_cam_look_at, T_world_camgl_from_cv, inv_T, quat_wxyz_from_matrix, rot_z, transform_points,
+    T_from_pos_mat,
+    T_world_cam_look_at,
+    T_world_camgl_from_cv,
+    inv_T,
+    quat_wxyz_from_matrix,
+    rot_z,
+    transform_points,
 )
 from pose6daug.core.settings import SceneParams
 from pose6daug.objects import load_object

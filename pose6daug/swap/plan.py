@@ -79,7 +79,6 @@ def plan_target(ep_dir, poses_dir, target_dir, seed: int, params: SwapParams):
 
 
 def load_plates(plates_dir, ep) -> dict:
-
     plates = {}
     for c in ep.cameras:
         path = Path(plates_dir) / f"{c}.npz"

@@ -230,7 +230,6 @@ def compute_plates(ep, dilate_px: int = 3, reprojection_frames: int = 4, max_dep
 
 
 def write_plates(out_dir, result: dict, episode: str, params: dict, cpu_seconds: float | None = None) -> None:
-
     with atomic_dir(out_dir) as tmp:
         for c, arrays in result["plates"].items():
             save_npz(tmp / f"{c}.npz", **arrays)
@@ -241,7 +240,6 @@ def write_plates(out_dir, result: dict, episode: str, params: dict, cpu_seconds:
 
 
 def main(argv=None) -> int:
-
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--episode", required=True)
     ap.add_argument("--out", required=True)

@@ -8,6 +8,7 @@ import numpy as np
 from pose6daug.core.geometry import check_rigid
 from pose6daug.core.io_utils import atomic_dir, load_npz, write_json
 
+
 def load_gripper(poses_dir, n_frames: int) -> tuple[np.ndarray, np.ndarray]:
     """``(pads_world (T, P, 3), closing_axis_eef (3,))`` written by the poses stage."""
     from pathlib import Path
@@ -24,7 +25,6 @@ def load_gripper(poses_dir, n_frames: int) -> tuple[np.ndarray, np.ndarray]:
 
 
 def write_poses(out_dir, poses: dict, episode: str, cpu_seconds: float | None = None) -> dict:
-
     onset, release = (int(v) for v in poses["grasp"])
     grasped = slice(onset, release)
     summary = {

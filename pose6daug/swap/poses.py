@@ -164,7 +164,6 @@ def gripper_geometry(ep, object_dir) -> dict:
 
 
 def main(argv=None) -> int:
-
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--episode", required=True, help="source episode folder")
     ap.add_argument("--object-dir", required=True, help="library entry of the episode's object")

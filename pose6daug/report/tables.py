@@ -153,7 +153,7 @@ def load_rollouts(paths: list[str | Path]) -> pd.DataFrame:
     for p in paths:
         if len(p.parts) < 4 or not p.parts[-3].isdigit() or p.suffix != ".parquet":
             raise ValueError(f"{p}: not a rollout table ({{policy}}/{{train_seed}}/{{object}}/{{seed}}.parquet)")
-        d = pd.read_parquet(p)
+        d = pd.read_parquet(p, use_threads=False)  # small tables; no thread pool left running at exit
         d["policy"], d["train_seed"] = p.parts[-4], int(p.parts[-3])
         frames.append(d)
     return pd.concat(frames, ignore_index=True)

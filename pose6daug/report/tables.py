@@ -142,8 +142,9 @@ def table2(df: pd.DataFrame, base_policy: str, hard: list[str], policies: dict[s
 def load_rollouts(paths: list[str | Path]) -> pd.DataFrame:
     """Exactly the rollout tables ``paths`` (each ``.../{policy}/{train_seed}/{object}/{seed}.parquet``), nothing
     else: the workflow passes the files of the current config, so a stale table left in ``results/rollouts`` (an
-    object, seed or policy no longer configured) never enters a table."""
-    paths = [Path(p) for p in dict.fromkeys(map(str, paths))]
+    object, seed or policy no longer configured) never enters a table.  Read in path order, so tables do not depend
+    on the order of the arguments."""
+    paths = [Path(p) for p in sorted(set(map(str, paths)))]  # in path order, whatever order they came in
     if not paths:
         raise ValueError("no rollout tables given")
     missing = [str(p) for p in paths if not p.is_file()]

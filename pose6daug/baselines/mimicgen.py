@@ -119,9 +119,9 @@ def new_object_pose(
 
 def generate_plan(src_traj: pd.DataFrame, T_world_obj_src: np.ndarray, onset: int, T_world_obj_new: np.ndarray):
     """Target eef poses and gripper commands of each subtask segment, transformed to the new object pose."""
-    T_eef = np.stack(src_traj["T_world_eef"].to_numpy()).reshape(-1, 4, 4)
+    T_world_eef = np.stack(src_traj["T_world_eef"].to_numpy()).reshape(-1, 4, 4)
     actions = np.stack(src_traj["action"].to_numpy())
-    goals = commanded_poses(T_eef, actions)
+    goals = commanded_poses(T_world_eef, actions)
     segments = []
     for start, end, ref in subtask_bounds(onset, len(src_traj)):
         if ref == "object":
@@ -168,14 +168,16 @@ def run_attempt(ep_dir, poses_dir, target_dir, attempt: int, params: MimicGenPar
     t0 = time.process_time()
     ep = load_episode(ep_dir, frames=False)
     target = load_object(target_dir)
-    T_obj_src, (onset, release) = load_poses(poses_dir, "sim")
-    if len(T_obj_src) != ep.n_frames:
-        raise ValueError(f"{poses_dir}/poses.npz: {len(T_obj_src)} poses for an episode of {ep.n_frames} frames")
+    T_world_obj_src, (onset, release) = load_poses(poses_dir, "sim")
+    if len(T_world_obj_src) != ep.n_frames:
+        raise ValueError(
+            f"{poses_dir}/poses.npz: {len(T_world_obj_src)} poses for an episode of {ep.n_frames} frames"
+        )
     tgt_v = np.asarray(target.load_mesh().vertices)
-    T_eef = ep.matrices("T_world_eef")
-    a_xy = approach_xy(inv_T(T_obj_src[onset]) @ T_eef[onset])
+    T_world_eef = ep.matrices("T_world_eef")
+    a_xy = approach_xy(inv_T(T_world_obj_src[onset]) @ T_world_eef[onset])
     rng = perturbation_rng(attempt, ep.meta["episode"], target.id)
-    T_new, perturbation = new_object_pose(T_obj_src[0], tgt_v, a_xy, params, rng)
+    T_world_obj_new, perturbation = new_object_pose(T_world_obj_src[0], tgt_v, a_xy, params, rng)
 
     scene = SceneParams.from_dict(ep.meta.get("scene"))
     env = make_env(target_dir, seed=attempt, horizon=10**6, scene=scene, control_freq=ep.meta["fps"])
@@ -187,8 +189,8 @@ def run_attempt(ep_dir, poses_dir, target_dir, attempt: int, params: MimicGenPar
             f"with {target.id} has {env.sim.get_state().flatten().shape[0]}"
         )
     env.sim.set_state_from_flattened(src_states[0])  # the source's initial robot state
-    env.set_object_pose(T_new)
-    segments = generate_plan(ep.trajectory, T_obj_src, onset, T_new)
+    env.set_object_pose(T_world_obj_new)
+    segments = generate_plan(ep.trajectory, T_world_obj_src, onset, T_world_obj_new)
     horizon = 2 * ep.n_frames + 200
     traj, success = execute(env, segments, params, np.random.default_rng([attempt, 7]), horizon)
     sim_cpu = time.process_time() - t0
@@ -209,7 +211,7 @@ def run_attempt(ep_dir, poses_dir, target_dir, attempt: int, params: MimicGenPar
             t1 = time.process_time()
             H, W = ep.meta["image_size"]
             cameras = {c: CAMERAS[c] for c in ep.cameras}
-            frames, K, T_cw = render_states(env, np.stack(traj["sim_state"].to_numpy()), cameras, W, H)
+            frames, K, T_cam_world = render_states(env, np.stack(traj["sim_state"].to_numpy()), cameras, W, H)
             record["cpu_seconds"]["render"] = time.process_time() - t1
             meta = augmented_meta(ep, target, tgt_v, attempt, "mimicgen")
             meta.update(
@@ -220,7 +222,7 @@ def run_attempt(ep_dir, poses_dir, target_dir, attempt: int, params: MimicGenPar
                     "software": dict(ep.meta.get("software", {}), pose6daug=pose6daug.__version__),
                 }
             )
-            write_episode_files(tmp, Episode(None, meta, K, T_cw, frames, traj), target.mesh_path)
+            write_episode_files(tmp, Episode(None, meta, K, T_cam_world, frames, traj), target.mesh_path)
             write_json(tmp / "qc.json", {"pass": True, "reasons": [], "note": "executed in physics: task success"})
         else:
             traj.drop(columns=["sim_state"]).assign(

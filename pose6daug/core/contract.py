@@ -218,17 +218,17 @@ def load_episode(ep_dir: str | os.PathLike, frames: bool = True) -> Episode:
     extra = sorted(set(z) - listed)
     if extra:
         _fail(cams_path, f"arrays {extra} for cameras that meta.json does not list ({meta['cameras']})")
-    K, T_cw = {}, {}
+    K, T_cam_world = {}, {}
     for c in meta["cameras"]:
         for key in (f"K_{c}", f"T_cam_world_{c}"):
             if key not in z:
                 _fail(cams_path, f"missing array {key!r} for camera {c!r} (has {sorted(z)})")
-        K[c], T_cw[c] = z[f"K_{c}"], z[f"T_cam_world_{c}"]
+        K[c], T_cam_world[c] = z[f"K_{c}"], z[f"T_cam_world_{c}"]
         if K[c].shape != (3, 3) or not np.all(np.isfinite(K[c])) or K[c][0, 0] <= 0 or K[c][1, 1] <= 0:
             _fail(cams_path, f"K_{c} must be a finite (3, 3) intrinsic matrix with positive focal lengths")
-        if T_cw[c].shape != (T, 4, 4):
-            _fail(cams_path, f"T_cam_world_{c} must be ({T}, 4, 4) for {T} frames, got {T_cw[c].shape}")
-        check_rigid(T_cw[c], f"{cams_path}: T_cam_world_{c}")
+        if T_cam_world[c].shape != (T, 4, 4):
+            _fail(cams_path, f"T_cam_world_{c} must be ({T}, 4, 4) for {T} frames, got {T_cam_world[c].shape}")
+        check_rigid(T_cam_world[c], f"{cams_path}: T_cam_world_{c}")
     out = {}
     if frames:
         H, W = meta["image_size"]
@@ -248,4 +248,4 @@ def load_episode(ep_dir: str | os.PathLike, frames: bool = True) -> Episode:
                 if arr.dtype != dtype:
                     _fail(p, f"array {name!r} must be {np.dtype(dtype).name}, got {arr.dtype}")
             out[c] = f
-    return Episode(ep_dir, meta, K, T_cw, out, traj)
+    return Episode(ep_dir, meta, K, T_cam_world, out, traj)

@@ -10,6 +10,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from pose6daug.core.geometry import transform_points
+
 SIDE_V0 = 0.25
 
 
@@ -20,7 +22,7 @@ class TexturedMesh:
     uv: np.ndarray  # (V, 2) float64 in [0, 1], v up
 
     def transformed(self, T: np.ndarray) -> "TexturedMesh":
-        v = self.vertices @ T[:3, :3].T + T[:3, 3]
+        v = transform_points(T, self.vertices)
         faces = self.faces if np.linalg.det(T[:3, :3]) > 0 else self.faces[:, ::-1]
         return TexturedMesh(v, faces.copy(), self.uv.copy())
 

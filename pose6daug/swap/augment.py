@@ -32,6 +32,7 @@ from pathlib import Path
 import numpy as np
 
 from pose6daug.core.contract import CameraFrames
+from pose6daug.core.geometry import transform_points
 from pose6daug.core.io_utils import atomic_dir, folder_fingerprint, read_json, write_job, write_json
 from pose6daug.core.settings import SwapParams
 from pose6daug.swap.composite import composite
@@ -53,7 +54,7 @@ def input_fingerprints(ep_dir, poses_dir, plates_dir, target_dir) -> dict:
 def pixel_box(K, T_cam_obj, corners, height: int, width: int):
     """``(v0, v1, u0, u1)``: the pixels whose centres can see the box ``corners`` (object frame), a one-pixel margin
     included; ``None`` when none can, the whole image when a corner is not in front of the camera."""
-    p = corners @ T_cam_obj[:3, :3].T + T_cam_obj[:3, 3]
+    p = transform_points(T_cam_obj, corners)
     if (p[:, 2] <= 1e-6).any():
         return 0, height, 0, width
     uv = (p @ K.T)[:, :2] / p[:, 2:]
@@ -105,7 +106,7 @@ def augment_episode(ep_dir, poses_dir, plates_dir, target_dir, seed: int, params
     pen_src = penetration_depths(
         plan.pads_world, T_world_tgt, src_v, src_f, frames_all[:: max(1, ep.n_frames // 30)]
     )
-    lowest0 = (vertices @ T_world_tgt[0][:3, :3].T + T_world_tgt[0][:3, 3])[:, 2].min()
+    lowest0 = transform_points(T_world_tgt[0], vertices)[:, 2].min()
     support0 = min((s["z"] for s in ep.meta.get("supports", [])), key=lambda z: abs(z - lowest0), default=lowest0)
     reasons = list(record.pop("reasons"))
     if pen.max() > params.max_penetration_m + pen_src.max():

@@ -8,7 +8,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from pose6daug.core.geometry import inv_T
+from pose6daug.core.geometry import inv_T, transform_points
 from pose6daug.core.settings import SwapParams
 from pose6daug.swap.perturb import approach_xy, draw_perturbation, perturbation_rotation, reseat
 
@@ -122,8 +122,7 @@ def penetration_depths(pads_world: np.ndarray, T_world_tgt, vertices, faces, fra
     frames = np.asarray(frames)
     depths = np.zeros(len(frames))
     for k, f in enumerate(frames):
-        T_tgt_world = inv_T(T_world_tgt[f])
-        p_tgt = pads_world[f] @ T_tgt_world[:3, :3].T + T_tgt_world[:3, 3]
+        p_tgt = transform_points(inv_T(T_world_tgt[f]), pads_world[f])
         # inside a convex polytope, a point's depth is its distance to the nearest facet plane
         depths[k] = max(0.0, -(p_tgt @ normals.T + offsets).max(1).min())
     return depths

@@ -37,7 +37,7 @@ min_version("9.0")
 # workflow/schemas/config.schema.yaml, defaults filled in, every stage's settings checked; --config and --configfile
 # values override it key by key.
 try:
-    _config = workflow_config(config, workdir=Path.cwd(), presets=Path(workflow.basedir) / "workflow" / "presets")
+    _config = workflow_config(config, workdir=Path("."), presets=Path(workflow.basedir) / "workflow" / "presets")
 except ConfigError as e:
     raise WorkflowError(str(e))
 config.clear()

@@ -67,7 +67,7 @@ def test_placement_is_seeded_and_inside_the_region(object_dir):
 
 
 def test_unknown_scene_key_is_named():
-    with pytest.raises(ValueError, match="scene: unknown key 'cabinet_colour'"):
+    with pytest.raises(ValueError, match=r"scene\.geometry: unknown keys \['cabinet_colour'\]"):
         SceneParams.from_dict({"cabinet_colour": "red"})
 
 

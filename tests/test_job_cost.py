@@ -35,9 +35,10 @@ def _check_job(folder, method: str, valid: bool, call_cpu: float, frame_files: i
     job = json.loads((folder / "job.json").read_text())
     assert job["method"] == method and job["valid"] is valid and isinstance(job["reasons"], list), job
     assert bool(job["reasons"]) is not valid, job
-    # The slow writing is charged, and so is nearly everything else the call spent.
+    # The slow writing is charged, and so is nearly everything else the call spent (what is left out: closing the
+    # simulator after job.json, a few tenths of a second on a busy machine).
     assert job["cpu_seconds"] >= frame_files * BURN_S, job
-    assert call_cpu - job["cpu_seconds"] < 0.3 + 0.05 * call_cpu, (call_cpu, job)
+    assert call_cpu - job["cpu_seconds"] < 0.6 + 0.05 * call_cpu, (call_cpu, job)
     # job.json is the last file written.
     others = [p.stat().st_mtime_ns for p in folder.rglob("*") if p.is_file() and p.name != "job.json"]
     assert (folder / "job.json").stat().st_mtime_ns >= max(others)

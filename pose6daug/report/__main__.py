@@ -22,6 +22,7 @@ import pandas as pd
 from pose6daug.core.io_utils import atomic_write_text
 from pose6daug.report.plots import plot_hard, plot_success
 from pose6daug.report.tables import (
+    add_rollouts_argument,
     appendix_table,
     load_rollouts,
     per_object,
@@ -66,12 +67,7 @@ def _md(df: pd.DataFrame) -> str:
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument(
-        "--rollouts",
-        nargs="+",
-        required=True,
-        help="rollout tables ({policy}/{train_seed}/{obj}/{seed}.parquet); '-' reads their paths from stdin",
-    )
+    add_rollouts_argument(ap)
     ap.add_argument("--base", required=True, help="the base policy's name")
     ap.add_argument("--policies", required=True, help="JSON: policy -> {dataset, sources, init}")
     ap.add_argument(

@@ -24,7 +24,7 @@ import sys
 from pathlib import Path
 
 from pose6daug.core.io_utils import write_json
-from pose6daug.report.tables import load_rollouts, rollout_paths
+from pose6daug.report.tables import add_rollouts_argument, load_rollouts, rollout_paths
 
 log = logging.getLogger("pose6daug.report.hard_objects")
 
@@ -63,12 +63,7 @@ def pair_sources(
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument(
-        "--rollouts",
-        nargs="+",
-        required=True,
-        help="the base policy's rollout tables ({policy}/{train_seed}/{obj}/{seed}.parquet); '-': paths from stdin",
-    )
+    add_rollouts_argument(ap, "the base policy's ")
     ap.add_argument("--pool", required=True, help="JSON list of the object ids rolled out")
     ap.add_argument("--threshold", type=float, required=True)
     ap.add_argument("--include-unseen", type=int, default=1)

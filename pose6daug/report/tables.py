@@ -160,6 +160,16 @@ def load_rollouts(paths: list[str | Path]) -> pd.DataFrame:
     return pd.concat(frames, ignore_index=True)
 
 
+def add_rollouts_argument(ap, whose: str = "") -> None:
+    """The ``--rollouts`` option of the report's command lines (read with :func:`rollout_paths`)."""
+    ap.add_argument(
+        "--rollouts",
+        nargs="+",
+        required=True,
+        help=f"{whose}rollout tables ({{policy}}/{{train_seed}}/{{obj}}/{{seed}}.parquet); '-' reads their paths from stdin",
+    )
+
+
 def rollout_paths(args: list[str], stdin=None) -> list[str]:
     """The rollout tables named on a command line: file paths, and ``-`` for a list read from stdin (one path per
     line), which is how the rules pass thousands of them (a pipe from the shell's ``printf`` builtin has no

@@ -35,9 +35,7 @@ checkpoint hard_objects:
         pool=lambda wc: json.dumps(jobs.eval_objects(config)),
         threshold=config["evaluation"]["hard_threshold"],
         unseen=int(config["failure_driven"]["include_unseen"]),
-        seen=lambda wc: json.dumps(
-            jobs.seen_objects(config, config["training"]["policies"][config["evaluation"]["base_policy"]]["dataset"])
-        ),
+        seen=lambda wc: json.dumps(jobs.policy_seen_objects(config, config["evaluation"]["base_policy"])),
         categories=lambda wc: json.dumps({o: OBJECTS[o]["category"] for o in jobs.eval_objects(config)}, sort_keys=True),
         episodes=lambda wc: json.dumps({e: OBJECTS[s["object"]]["category"] for e, s in EPISODES.items()}),
         pairing=config["failure_driven"]["pairing"],
@@ -63,7 +61,8 @@ checkpoint hard_objects:
 
 rule report:
     """The paper's tables for this benchmark (Table 1: failure episodes by method; Table 2: hard objects; appendix:
-    all episodes, ID/OOD), mean and spread over training seeds, with plots."""
+    all episodes, ID/OOD), mean and spread over training seeds, Wilson 95% intervals over rollouts, paired
+    comparisons on shared placements (comparisons.csv), with plots."""
     input:
         rollouts=jobs.rollout_outputs(config),  # exactly the script reads: stale files in results/ never enter
         hard=HARD_TARGETS if jobs.uses_failure_driven(config) else [],
@@ -86,6 +85,9 @@ rule report:
         ),
         hard_plot=report(
             "results/report/hard_objects.png", caption="../workflow/report/table2.rst", category="Policies"
+        ),
+        comparisons=report(
+            "results/report/comparisons.csv", caption="../workflow/report/comparisons.rst", category="Policies"
         ),
     params:
         base=config["evaluation"]["base_policy"] or "none",

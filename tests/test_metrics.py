@@ -9,8 +9,19 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from pose6daug.report.__main__ import _md
 from pose6daug.report.hard_objects import hard_objects, pair_sources
-from pose6daug.report.tables import appendix_table, progress_table, success_rates, table1, table2, turnover
+from pose6daug.report.stats import mcnemar_exact, wilson
+from pose6daug.report.tables import (
+    appendix_table,
+    primaries,
+    progress_table,
+    success_rates,
+    table1,
+    table2,
+    turnover,
+    uses_method,
+)
 
 
 def _outcomes(policy, seed, rates):
@@ -175,6 +186,113 @@ def test_progress_table_counts_each_stage_over_all_rollouts():
     )
     with pytest.raises(ValueError, match="task-progress columns"):
         progress_table(pd.DataFrame(rows).drop(columns=["lifted"]))
+
+
+def test_table1_counts_and_intervals_behind_each_cell():
+    # two training seeds; aug's seed 1 does not turn b over
+    df = pd.concat([_rows("base", 0, BASE), _rows("base", 1, BASE), _rows("aug", 0, NEW),
+                    _rows("aug", 1, {**NEW, "b": ("id", [0, 0, 0, 0])})], ignore_index=True)  # fmt: skip
+    t1 = table1(df, "base", POLICIES).set_index("policy")
+    base_failures = int((~df[df["policy"] == "base"]["success"]).sum())
+    assert base_failures == 26 and (t1["failure_success_n"] == base_failures).all()
+    assert (t1.loc["aug", "failure_success_ci_lo"], t1.loc["aug", "failure_success_ci_hi"]) == wilson(5, 26)
+    assert t1.loc["aug", "average_n"] == 32
+    assert (t1.loc["aug", "average_ci_lo"], t1.loc["aug", "average_ci_hi"]) == wilson(11, 32)
+    # turnover is over objects: b and c never succeed under base, on each of the two seeds; b turns over once
+    assert t1.loc["aug", "turnover_n"] == 4 and t1.loc["base", "turnover_n"] == 0
+    assert (t1.loc["aug", "turnover_ci_lo"], t1.loc["aug", "turnover_ci_hi"]) == wilson(1, 4)
+    # aug (the Pose6DAug policy) minus base on the 26 failure episodes: 5 discordant pairs, all aug's
+    assert np.isnan(t1.loc["aug", "diff_vs_primary"]) and np.isnan(t1.loc["aug", "p_mcnemar"])
+    r = t1.loc["base"]
+    assert r["diff_vs_primary"] == pytest.approx(5 / 26) and r["p_mcnemar"] == pytest.approx(mcnemar_exact(5, 0))
+    assert r["diff_ci_lo"] <= r["diff_vs_primary"] <= r["diff_ci_hi"]
+    for col in ("failure_success", "average", "turnover"):
+        lo, m, hi = t1.loc["aug", [f"{col}_ci_lo", f"{col}_mean", f"{col}_ci_hi"]]
+        assert lo <= m <= hi
+
+
+def test_table2_intervals_and_paired_recovery():
+    df = pd.concat([_rows("base", s, BASE) for s in (0, 1)] + [_rows("ft", 0, NEW)], ignore_index=True)
+    df = pd.concat([df, _rows("ft", 1, {**NEW, "b": ("id", [1, 1, 0, 0])})], ignore_index=True)
+    t2 = table2(df, "base", ["b", "c", "d"], POLICIES).set_index("object_id")
+    assert t2.loc["b", "base_n"] == 8 and t2.loc["all hard objects", "ft_n"] == 24
+    assert (t2.loc["b", "ft_ci_lo"], t2.loc["b", "ft_ci_hi"]) == wilson(3, 8)
+    assert (t2.loc["all hard objects", "base_ci_lo"], t2.loc["all hard objects", "base_ci_hi"]) == wilson(2, 24)
+    # b: ft succeeds on 3 of the 8 placements base fails; all hard objects: 3 on b, 1 on d per seed
+    assert t2.loc["b", "recovery_ft_n"] == 8 and t2.loc["b", "recovery_ft_p"] == pytest.approx(mcnemar_exact(3, 0))
+    assert t2.loc["all hard objects", "recovery_ft_p"] == pytest.approx(mcnemar_exact(5, 0))
+    assert t2.loc["c", "recovery_ft_p"] == 1.0
+    for col in ("base", "ft", "recovery_ft"):
+        lo, m, hi = (t2[f"{col}_{s}"].to_numpy() for s in ("ci_lo", "mean", "ci_hi"))
+        assert (lo <= m + 1e-12).all() and (m <= hi + 1e-12).all(), col
+
+
+def test_appendix_and_progress_intervals_pool_the_rollouts():
+    df = pd.concat([_rows("base", 0, BASE), _rows("base", 1, BASE)], ignore_index=True)
+    s = appendix_table(df).set_index("policy").loc["base"]
+    assert (s["id_n"], s["ood_n"], s["average_n"]) == (16, 16, 32)
+    assert (s["id_ci_lo"], s["id_ci_hi"]) == wilson(4, 16) and (s["ood_ci_lo"], s["ood_ci_hi"]) == wilson(2, 16)
+    assert (s["average_ci_lo"], s["average_ci_hi"]) == wilson(6, 32)
+    rows = [{"policy": "p", "train_seed": seed, "grasped": g, "lifted": False, "reached_cabinet": False,
+             "success": False} for seed, gs in ((0, [1, 1, 1, 0]), (1, [1, 0, 0, 0])) for g in map(bool, gs)]  # fmt: skip
+    t = progress_table(pd.DataFrame(rows)).set_index("policy").loc["p"]
+    assert t["grasped_n"] == 8 and (t["grasped_ci_lo"], t["grasped_ci_hi"]) == wilson(4, 8)
+    assert t["success_ci_lo"] == 0.0 and t["success_ci_hi"] == pytest.approx(wilson(0, 8)[1])
+
+
+def test_primary_policies_use_the_pose6daug_method():
+    assert uses_method(["original", "pose6daug"], "pose6daug") and uses_method(["hard_pose6daug"], "pose6daug")
+    assert not uses_method(["original", "hard_mimicgen"], "pose6daug") and not uses_method([], "pose6daug")
+    assert primaries(POLICIES) == ["aug", "ft"] and primaries(POLICIES, tuned=True) == ["ft"]
+
+
+def test_markdown_rate_cells_read_mean_std_and_interval():
+    t = pd.DataFrame({"policy": ["p"], "x_mean": [0.45], "x_std": [0.05], "x_ci_lo": [0.3], "x_ci_hi": [0.61],
+                      "x_n": [20], "p_mcnemar": [0.0123456], "rollouts": [20.0]})  # fmt: skip
+    header, _, row = _md(t).splitlines()
+    assert header == "| policy | x | n | p_mcnemar | rollouts |"
+    assert row == "| p | 0.45 ± 0.05 [0.30, 0.61] | 20 | 0.0123 | 20 |"
+
+
+def test_the_report_writes_paired_comparisons(tmp_path):
+    """comparisons.csv through the script the rule runs: the Pose6DAug policies against the base policy and the
+    other policies of their regime, on the base policy's failure episodes and the hard object b."""
+    outcomes = {  # policy -> {object: outcomes}; base: a 0.5 (not hard), b 0.0 (hard)
+        "base": {"a": [1, 1, 0, 0], "b": [0, 0, 0, 0]},
+        "aug": {"a": [1, 1, 1, 0], "b": [1, 0, 0, 0]},
+        "mg": {"a": [0, 1, 1, 0], "b": [0, 0, 0, 1]},
+        "ft": {"a": [1, 1, 0, 0], "b": [1, 1, 0, 0]},
+    }
+    root = tmp_path / "results" / "rollouts"
+    files = [
+        write_rollout(root / p / "0" / o / "0.parquet", r) for p, objs in outcomes.items() for o, r in objs.items()
+    ]
+    policies = {**POLICIES, "mg": {"dataset": "mg", "sources": ["original", "mimicgen"], "init": None}}
+    out = tmp_path / "report"
+    cmd = [sys.executable, "-m", "pose6daug.report", "--rollouts", *map(str, files), "--base", "base"]
+    cmd += ["--policies", json.dumps(policies), "--out-dir", str(out)]
+    proc = subprocess.run(cmd, capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    cmp = pd.read_csv(out / "comparisons.csv")
+    assert list(cmp.columns) == ["a", "b", "scope", "n_pairs", "rate_a", "rate_b", "diff", "ci_lo", "ci_hi",
+                                 "a_only", "b_only", "p_mcnemar"]  # fmt: skip
+    scopes = ["failure episodes", "object b", "all hard objects"]
+    pairs = [("aug", "base"), ("aug", "mg"), ("ft", "base")]
+    assert list(zip(cmp["a"], cmp["b"], cmp["scope"])) == [(a, b, s) for a, b in pairs for s in scopes]
+    c = cmp.set_index(["a", "b", "scope"])
+    r = c.loc[("aug", "base", "failure episodes")]  # base failed a/2, a/3, b/0..3; aug solves a/2 and b/0
+    assert (r["n_pairs"], r["a_only"], r["b_only"], r["p_mcnemar"]) == (6, 2, 0, 0.5)
+    assert r["rate_a"] == pytest.approx(2 / 6) and r["ci_lo"] <= r["diff"] <= r["ci_hi"]
+    r = c.loc[("aug", "mg", "object b")]  # one success each, on different placements
+    assert (r["n_pairs"], r["a_only"], r["b_only"], r["diff"], r["p_mcnemar"]) == (4, 1, 1, 0.0, 1.0)
+    r = c.loc[("ft", "base", "all hard objects")]
+    assert (r["n_pairs"], r["a_only"], r["b_only"], r["rate_a"], r["rate_b"]) == (4, 2, 0, 0.5, 0.0)
+    t1 = pd.read_csv(out / "table1_failure_episodes.csv").set_index("policy")
+    assert t1.loc["base", "diff_vs_primary"] == pytest.approx(2 / 6) and t1.loc["mg", "p_mcnemar"] == 1.0
+    assert (t1["failure_success_n"] == 6).all()
+    md = (out / "policies.md").read_text()
+    assert "## Paired comparisons" in md and "| aug | base | failure episodes | 6 | 0.33 | 0.00 | 0.33 [" in md
+    assert "aug − policy" in md and "Wilson 95% interval" in md
 
 
 @pytest.mark.slow

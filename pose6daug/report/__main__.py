@@ -22,10 +22,13 @@ import pandas as pd
 from pose6daug.core.io_utils import atomic_write_text
 from pose6daug.report.plots import plot_hard, plot_success
 from pose6daug.report.tables import (
+    COMPARISON_COLUMNS,
     add_rollouts_argument,
     appendix_table,
+    comparisons,
     load_rollouts,
     per_object,
+    primaries,
     progress_table,
     rollout_paths,
     table1,
@@ -35,34 +38,48 @@ from pose6daug.report.tables import (
 log = logging.getLogger("pose6daug.report")
 
 
-COUNTS = ("failure_episodes", "rollouts", "train_seeds")
+COUNTS = ("failure_episodes", "rollouts", "train_seeds", "n_pairs", "a_only", "b_only")
+PARTS = ("_mean", "_std", "_ci_lo", "_ci_hi")
 
 
-def _cell(v, count: bool = False) -> str:
+def _cell(v, count: bool = False, p: bool = False) -> str:
     if isinstance(v, float) and np.isfinite(v):
-        return f"{v:g}" if count else f"{v:.2f}"
+        return f"{v:g}" if count else f"{v:.3g}" if p else f"{v:.2f}"
     return "n/a" if isinstance(v, float) else str(v)
 
 
 def _md(df: pd.DataFrame) -> str:
-    """A markdown table; ``<x>_mean`` and ``<x>_std`` columns merge into one ``x`` column, ``mean ± std``."""
-    cols, seen = [], set()
+    """A markdown table.  ``<x>_mean``, ``<x>_std``, ``<x>_ci_lo`` and ``<x>_ci_hi`` merge into one ``x`` column,
+    ``mean ± std [lo, hi]`` (a plain ``x`` with ``x_ci_lo`` / ``x_ci_hi``: ``x [lo, hi]``); a ``<x>_n`` column is
+    headed ``n``; counts print as integers and p-values (``p_mcnemar``, ``<x>_p``) with 3 significant digits."""
+    cols: list[str] = []
     for c in df.columns:
-        base = c.rsplit("_", 1)[0] if c.endswith(("_mean", "_std")) else c
-        if base not in seen:
-            seen.add(base)
+        strip = next((c[: -len(s)] for s in PARTS if c.endswith(s)), None)
+        base = strip if strip is not None and (strip in df.columns or f"{strip}_mean" in df.columns) else c
+        if base not in cols:
             cols.append(base)
-    lines = ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
+    is_n = {c: c.endswith("_n") and f"{c[:-2]}_mean" in df.columns for c in cols}
+    lines = ["| " + " | ".join("n" if is_n[c] else c for c in cols) + " |", "|" + "---|" * len(cols)]
     for _, r in df.iterrows():
         cells = []
         for c in cols:
             if f"{c}_mean" in df.columns:
-                m, sd = r[f"{c}_mean"], r[f"{c}_std"]
-                cells.append(_cell(float(m)) + (f" ± {sd:.2f}" if np.isfinite(sd) else ""))
+                m, sd = float(r[f"{c}_mean"]), float(r[f"{c}_std"])
+                cell = _cell(m) + (f" ± {sd:.2f}" if np.isfinite(sd) else "")
             else:
-                cells.append(_cell(r[c], c in COUNTS))
+                cell = _cell(r[c], c in COUNTS or is_n[c], c == "p_mcnemar" or c.endswith("_p"))
+            if f"{c}_ci_lo" in df.columns and np.isfinite(lo := float(r[f"{c}_ci_lo"])):
+                cell += f" [{lo:.2f}, {float(r[f'{c}_ci_hi']):.2f}]"
+            cells.append(cell)
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines)
+
+
+CI_NOTE = (
+    "Each rate reads mean ± std over training seeds, then [the Wilson 95% interval] of the successes pooled over "
+    "the rollouts of all training seeds behind the cell; the `n` after it counts those rollouts (for ID / OOD / "
+    "average: the rollouts of the split's objects, both splits for the average)."
+)
 
 
 def main(argv=None) -> int:
@@ -89,10 +106,11 @@ def main(argv=None) -> int:
     md = [
         "# Policy success in Counter-to-Cabinet rollouts",
         "",
-        f"{len(df)} rollouts; mean ± std over training seeds.",
+        f"{len(df)} rollouts; mean ± std over training seeds [95% interval].",
         "",
     ]
     t1 = t2 = pd.DataFrame()
+    cmp = pd.DataFrame(columns=COMPARISON_COLUMNS)
     if args.base in policies:
         t1 = table1(df, args.base, policies)
         if args.hard:
@@ -103,21 +121,35 @@ def main(argv=None) -> int:
             hard = list(rates[rates <= args.hard_threshold].index)
             why = {o: f"success {rates[o]:.0%} <= {args.hard_threshold:.0%}" for o in hard}
         t2 = table2(df, args.base, hard, policies) if hard else pd.DataFrame()
+        cmp = comparisons(df, args.base, hard, policies)
+        primary = next(iter(primaries(policies, tuned=False)), None)
+        diff = f"{primary} − policy"
+        cols = {"diff_vs_primary": diff, "diff_ci_lo": f"{diff}_ci_lo", "diff_ci_hi": f"{diff}_ci_hi"}
+        t1_md = t1.rename(columns=cols) if primary else t1.drop(columns=[*cols, "p_mcnemar"], errors="ignore")
         md += [
             "## Table 1: failure episodes, by method",
             "",
             f"Policies trained from scratch on the listed data. `failure_success`: success on the "
-            f"{int(t1['failure_episodes'].max()) if len(t1) else 0} rollouts (same placements) on which `{args.base}` "
-            f"failed; `average`: mean of ID and OOD success over all rollouts; `turnover`: share of the objects "
-            f"`{args.base}` never succeeded on that now succeed at least once.",
+            f"{int(t1['failure_episodes'].max()) if len(t1) else 0} rollouts per training seed (same placements) on "
+            f"which `{args.base}` failed (its `n`: those of all training seeds); `average`: mean of ID and OOD success "
+            f"over all rollouts; `turnover`: share of the objects `{args.base}` never succeeded on that now succeed at "
+            f"least once (its interval and `n` are over those objects, per training seed). {CI_NOTE}"
+            + (
+                f" `{diff}`: the success of `{primary}` (the first policy trained from scratch on Pose6DAug data) "
+                f"minus the row's, on the paired failure episodes, [hierarchical-bootstrap 95% interval], and the "
+                f"exact McNemar `p_mcnemar`."
+                if primary
+                else ""
+            ),
             "",
-            _md(t1),
+            _md(t1_md),
             "",
             "## Table 2: hard objects",
             "",
             f"Objects `{args.base}` finds hard ({'; '.join(f'{o}: {w}' for o, w in why.items()) or 'none'}); success "
             f"of `{args.base}` and of each policy continued from another; `recovery_<policy>`: its success minus "
-            f"`{args.base}`'s.",
+            f"`{args.base}`'s, [hierarchical-bootstrap 95% interval] over the paired rollouts, `recovery_<policy>_p` "
+            f"the exact McNemar test, and its `n` the paired rollouts. {CI_NOTE}",
             "",
             _md(t2) if len(t2) else "(no hard objects)",
             "",
@@ -128,13 +160,27 @@ def main(argv=None) -> int:
     atomic_write_text(out / "table2_hard_objects.csv", t2.to_csv(index=False))
     atomic_write_text(out / "appendix_all_episodes.csv", appendix.to_csv(index=False))
     atomic_write_text(out / "progress_all_episodes.csv", progress.to_csv(index=False))
+    atomic_write_text(out / "comparisons.csv", cmp.to_csv(index=False))
     plot_hard(t2, out / "hard_objects.png")
-    md += ["## Appendix: all episodes, ID / OOD", "", _md(appendix), ""]
+    md += [
+        "## Paired comparisons",
+        "",
+        "Each policy trained on Pose6DAug data (`a`) against the base policy and the other policies of its regime "
+        "(`b`), on the same placements: `n_pairs` paired rollouts (same training seed, object, job seed and rollout "
+        "index); `diff` = `rate_a` - `rate_b` [hierarchical-bootstrap 95% interval: training seeds, then placements, "
+        "resampled]; `a_only` / `b_only`: pairs only `a` / only `b` succeeded on; `p_mcnemar`: exact McNemar test.",
+        "",
+        _md(cmp.rename(columns={"ci_lo": "diff_ci_lo", "ci_hi": "diff_ci_hi"}))
+        if len(cmp)
+        else "(no comparisons)",
+        "",
+    ]
+    md += ["## Appendix: all episodes, ID / OOD", "", CI_NOTE, "", _md(appendix), ""]
     md += [
         "## Task progress: how far rollouts get",
         "",
         "Share of all rollouts that ever grasped the object (both finger pads on it), lifted it "
-        "(grasped, 5 cm above its start), brought it inside the cabinet, and succeeded.",
+        f"(grasped, 5 cm above its start), brought it inside the cabinet, and succeeded. {CI_NOTE}",
         "",
         _md(progress),
         "",

@@ -18,8 +18,17 @@ def _save_figure(fig, path: Path) -> None:
     tmp.replace(path)
 
 
+def _ci_err(t: pd.DataFrame, col: str) -> np.ndarray:
+    """Error bars from ``<col>_mean`` to the ends of its interval ``<col>_ci_lo`` / ``<col>_ci_hi`` (none where
+    there is no interval; clipped at 0 where the mean lies outside it, as a mean of per-object rates can)."""
+    m = t[f"{col}_mean"].to_numpy(float)
+    err = np.stack([m - t[f"{col}_ci_lo"].to_numpy(float), t[f"{col}_ci_hi"].to_numpy(float) - m])
+    return np.clip(np.nan_to_num(err), 0, None)
+
+
 def plot_success(summary: pd.DataFrame, path: Path) -> None:
-    """Bar chart of success (ID, OOD, average) by policy, with the spread over seeds as error bars."""
+    """Bar chart of success (ID, OOD, average) by policy (mean over seeds), with the Wilson 95% intervals as error
+    bars."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -28,18 +37,19 @@ def plot_success(summary: pd.DataFrame, path: Path) -> None:
     x = np.arange(len(summary))
     fig, ax = plt.subplots(figsize=(max(4, 1.2 * len(summary) + 2), 3), dpi=120)
     for k, (col, label) in enumerate((("id", "ID"), ("ood", "OOD"), ("average", "average"))):
-        err = summary[f"{col}_std"].fillna(0).to_numpy()
+        err = _ci_err(summary, col)
         ax.bar(x + (k - 1) * 0.27, summary[f"{col}_mean"].fillna(0), 0.27, yerr=err, label=label, capsize=2)
     ax.set_xticks(x, summary["policy"])
     ax.set_ylim(0, 1)
-    ax.set_ylabel("success rate")
+    ax.set_ylabel("success rate (95% CI)")
     ax.legend(frameon=False, ncols=3, loc="upper left")
     fig.tight_layout()
     _save_figure(fig, path)
 
 
 def plot_hard(t2: pd.DataFrame, path: Path) -> None:
-    """Bar chart of success on each hard object: the base policy and each fine-tuned policy (Table 2)."""
+    """Bar chart of success on each hard object: the base policy and each fine-tuned policy (Table 2), with the
+    Wilson 95% intervals as error bars."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -53,11 +63,11 @@ def plot_hard(t2: pd.DataFrame, path: Path) -> None:
         ax.text(0.5, 0.5, "no hard objects", ha="center", va="center", transform=ax.transAxes)
         t2 = pd.DataFrame({"object_id": []})
     for k, p in enumerate(pols):
-        err = t2[f"{p}_std"].fillna(0).to_numpy()
+        err = _ci_err(t2, p)
         ax.bar(x + (k - (len(pols) - 1) / 2) * w, t2[f"{p}_mean"].fillna(0), w, yerr=err, label=p, capsize=2)
     ax.set_xticks(x, t2["object_id"], rotation=30, ha="right")
     ax.set_ylim(0, 1)
-    ax.set_ylabel("success rate")
+    ax.set_ylabel("success rate (95% CI)")
     ax.set_title("Table 2: success on the hard objects")
     if pols:
         ax.legend(frameon=False, ncols=len(pols), loc="upper left")

@@ -1,4 +1,5 @@
-"""Rollout metrics and the paper's tables (rule ``report``: :mod:`pose6daug.report.__main__`), mean and spread (std) over training seeds.
+"""Rollout metrics and the paper's tables (rule ``report``: :mod:`pose6daug.report.__main__`), mean and spread (std)
+over training seeds, each rate with a 95% interval and the count behind it.
 
 * success rate per object, and over objects by split (ID, OOD) and on average (mean of the ID and OOD rates);
 * turnover ratio: of the objects that never succeeded under the base policy, the share that succeed at least
@@ -9,6 +10,15 @@ Tables: **Table 1** (failure episodes, by method: policies trained from scratch 
 success on the rollouts the base policy failed), **Table 2** (hard objects: base vs fine-tuned success and
 recovery per object), **appendix** (all episodes, ID / OOD / average, every policy), and **task progress** (share
 of rollouts that grasped, lifted, reached the cabinet, succeeded: where success is rare, how far policies get).
+
+Every rate column ``<x>`` (``<x>_mean``, ``<x>_std`` over training seeds) also has ``<x>_ci_lo`` / ``<x>_ci_hi``,
+the Wilson 95% interval (:func:`pose6daug.report.stats.wilson`) of the successes pooled over the rollouts of all
+training seeds behind the cell, and ``<x>_n``, the number of those rollouts.  For ID, OOD and average (means of
+per-object rates) the interval is of the pooled successes over the pooled rollouts of the split's objects (average:
+of both splits), not of the mean of rates itself.  Turnover is a share of objects: ``turnover_n`` counts the
+(object, training seed) pairs the base policy never succeeded on, and its interval is over those.  Paired
+comparisons of two policies on the same placements (:func:`comparisons`, Table 1's ``diff_vs_primary``, Table 2's
+``recovery_<p>_ci_*``) use :func:`pose6daug.report.stats.compare`.
 
     python -m pose6daug.report --rollouts results/rollouts/base/0/rs_can/0.parquet ... --base base \\
         --policies '{"base": {...}}' --hard results/hard/targets.json --out-dir results/report
@@ -22,6 +32,9 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
+
+from pose6daug.core.methods import HARD_PREFIX
+from pose6daug.report.stats import PAIR_KEY, compare, wilson
 
 log = logging.getLogger("pose6daug.report.tables")
 
@@ -47,13 +60,17 @@ def success_rates(obj: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
+def _turnover_counts(base: pd.Series, other: pd.Series) -> tuple[int, int]:
+    """(objects that turned over, objects with zero base successes): see :func:`turnover`."""
+    never = base[base == 0].index
+    return int((other.reindex(never).fillna(0) > 0).sum()), len(never)
+
+
 def turnover(base: pd.Series, other: pd.Series) -> float | None:
     """Share of the objects with zero base successes that succeed at least once under ``other`` (rates indexed by
     object id)."""
-    never = base[base == 0].index
-    if len(never) == 0:
-        return None
-    return float((other.reindex(never).fillna(0) > 0).mean())
+    k, n = _turnover_counts(base, other)
+    return None if n == 0 else k / n
 
 
 def _mean_std(df: pd.DataFrame, by: list[str], cols: list[str]) -> pd.DataFrame:
@@ -64,11 +81,35 @@ def _mean_std(df: pd.DataFrame, by: list[str], cols: list[str]) -> pd.DataFrame:
     return g.reset_index()
 
 
+def _counts(df: pd.DataFrame, by: str, col: str = "success") -> pd.DataFrame:
+    """Successes ``k`` and rollouts ``n`` of ``col``, pooled over training seeds, per value of ``by``."""
+    return df.groupby(by, sort=False)[col].agg(k="sum", n="size")
+
+
+def _add_ci(out: pd.DataFrame, key: str, col: str, counts: pd.DataFrame) -> None:
+    """Insert ``<col>_ci_lo``, ``<col>_ci_hi`` (Wilson 95% of ``counts.k`` in ``counts.n``, indexed by ``key``) and
+    ``<col>_n`` after ``<col>_std``."""
+    c = counts.reindex(out[key]).fillna(0)
+    ci = [wilson(k, n) for k, n in zip(c["k"], c["n"])]
+    at = out.columns.get_loc(f"{col}_std") + 1
+    out.insert(at, f"{col}_n", c["n"].astype(int).to_numpy())
+    out.insert(at, f"{col}_ci_hi", [hi for _, hi in ci])
+    out.insert(at, f"{col}_ci_lo", [lo for lo, _ in ci])
+
+
+def _add_split_ci(out: pd.DataFrame, df: pd.DataFrame) -> None:
+    """Wilson intervals of ``id``, ``ood`` (rollouts of the split's objects) and ``average`` (all rollouts)."""
+    for split in ("id", "ood"):
+        _add_ci(out, "policy", split, _counts(df[df["object_split"] == split], "policy"))
+    _add_ci(out, "policy", "average", _counts(df, "policy"))
+
+
 def appendix_table(df: pd.DataFrame) -> pd.DataFrame:
     """The appendix table: success on all episodes, ID / OOD / average, per policy (mean, std over seeds)."""
     rates = success_rates(per_object(df))
     out = _mean_std(rates, ["policy"], ["id", "ood", "average"])
     out.insert(1, "rollouts", df.groupby("policy", sort=False).size().reindex(out["policy"]).to_numpy())
+    _add_split_ci(out, df)
     return out
 
 
@@ -84,46 +125,88 @@ def progress_table(df: pd.DataFrame) -> pd.DataFrame:
     rates = df.groupby(["policy", "train_seed"], sort=False)[STAGES].mean().astype(float).reset_index()
     out = _mean_std(rates, ["policy"], STAGES)
     out.insert(1, "rollouts", df.groupby("policy", sort=False).size().reindex(out["policy"]).to_numpy())
+    for stage in STAGES:
+        _add_ci(out, "policy", stage, _counts(df.assign(**{stage: df[stage].astype(bool)}), "policy", stage))
     return out
 
 
+def base_failures(df: pd.DataFrame, base_policy: str) -> pd.DataFrame:
+    """The base policy's failure episodes: the paired units (:data:`~pose6daug.report.stats.PAIR_KEY`: same
+    training seed, object, job seed and rollout index, hence the same initial placement) on which it failed."""
+    return df[(df["policy"] == base_policy) & ~df["success"].astype(bool)][PAIR_KEY]
+
+
 def failure_episodes(df: pd.DataFrame, base_policy: str) -> pd.DataFrame:
-    """Success of every policy on the base policy's failure episodes: the rollouts (same training seed, object, job
-    seed and rollout index, hence the same initial placement) on which the base policy failed."""
-    key = ["train_seed", "object_id", "seed", "rollout"]
-    failed = df[(df["policy"] == base_policy) & ~df["success"].astype(bool)][key]
-    sub = df.merge(failed, on=key)
+    """Success of every policy on the base policy's failure episodes (:func:`base_failures`), per training seed:
+    ``failure_episodes`` (their number), ``failure_successes`` and ``failure_success`` (their share)."""
+    sub = df.merge(base_failures(df, base_policy), on=PAIR_KEY)
     rows = []
     for (pol, seed), g in df.groupby(["policy", "train_seed"]):
-        f = sub[(sub["policy"] == pol) & (sub["train_seed"] == seed)]["success"]
-        rows.append({"policy": pol, "train_seed": seed, "failure_episodes": len(f),
+        f = sub[(sub["policy"] == pol) & (sub["train_seed"] == seed)]["success"].astype(bool)
+        rows.append({"policy": pol, "train_seed": seed, "failure_episodes": len(f), "failure_successes": int(f.sum()),
                      "failure_success": float(f.mean()) if len(f) else np.nan})  # fmt: skip
     return pd.DataFrame(rows)
 
 
+PRIMARY_METHOD = "pose6daug"
+
+
+def uses_method(sources: list[str], method: str) -> bool:
+    """Whether a dataset's ``sources`` include ``method``'s episodes (``<method>`` or ``hard_<method>``)."""
+    return any(s in (method, HARD_PREFIX + method) for s in sources or [])
+
+
+def primaries(policies: dict[str, dict], tuned: bool | None = None) -> list[str]:
+    """The policies trained on :data:`PRIMARY_METHOD`'s data, in ``policies`` order; ``tuned``: only the fine-tuned
+    ones (True) or only those trained from scratch (False)."""
+    return [p for p, c in policies.items() if uses_method(c.get("sources"), PRIMARY_METHOD)
+            and (tuned is None or bool(c.get("init")) == tuned)]  # fmt: skip
+
+
 def table1(df: pd.DataFrame, base_policy: str, policies: dict[str, dict]) -> pd.DataFrame:
     """Table 1: policies trained from scratch, by the method that augmented their data: success on the base
-    policy's failure episodes, on all episodes (average of ID and OOD), and turnover (mean, std over seeds)."""
+    policy's failure episodes, on all episodes (average of ID and OOD), and turnover (mean, std over seeds; Wilson
+    intervals and counts as the module says; ``failure_success_n``: the failure episodes of all training seeds).
+
+    ``diff_vs_primary`` (``diff_ci_lo``, ``diff_ci_hi``, ``p_mcnemar``): the first scratch policy of
+    :func:`primaries` minus the row's policy on the failure episodes (:func:`pose6daug.report.stats.compare`);
+    NaN on the primary's own row, or with no primary."""
     obj = per_object(df)
     rows = failure_episodes(df, base_policy).merge(success_rates(obj), on=["policy", "train_seed"])
     turn = []
     for (pol, seed), g in obj.groupby(["policy", "train_seed"]):
         b = obj[(obj["policy"] == base_policy) & (obj["train_seed"] == seed)].set_index("object_id")["success"]
-        turn.append({"policy": pol, "train_seed": seed,
-                     "turnover": np.nan if pol == base_policy else turnover(b, g.set_index("object_id")["success"])})  # fmt: skip
+        k, n = (0, 0) if pol == base_policy else _turnover_counts(b, g.set_index("object_id")["success"])
+        turn.append(
+            {"policy": pol, "train_seed": seed, "turned": k, "never": n, "turnover": k / n if n else np.nan}
+        )
     rows = rows.merge(pd.DataFrame(turn), on=["policy", "train_seed"])
     rows["turnover"] = rows["turnover"].astype(float)
     scratch = [p for p in policies if not policies[p].get("init")]
     rows = rows[rows["policy"].isin(scratch)]
     out = _mean_std(rows, ["policy"], ["failure_success", "average", "turnover"])
-    out.insert(1, "data", [" + ".join(policies[p]["sources"]) for p in out["policy"]])
+    out.insert(1, "data", [" + ".join(policies[p].get("sources") or []) for p in out["policy"]])
     out.insert(2, "failure_episodes", rows.groupby("policy", sort=False)["failure_episodes"].mean().to_numpy())
+    sums = rows.groupby("policy", sort=False)[["failure_successes", "failure_episodes", "turned", "never"]].sum()
+    kn = {"failure_successes": "k", "failure_episodes": "n", "turned": "k", "never": "n"}
+    _add_ci(out, "policy", "failure_success", sums[["failure_successes", "failure_episodes"]].rename(columns=kn))
+    _add_ci(out, "policy", "average", _counts(df, "policy"))
+    _add_ci(out, "policy", "turnover", sums[["turned", "never"]].rename(columns=kn))
+    primary = next(iter(primaries(policies, tuned=False)), None)
+    failed = base_failures(df, base_policy)
+    cmp = [compare(df, primary, p, failed) if primary and p != primary else {} for p in out["policy"]]
+    for col, key in (("diff_vs_primary", "diff"), ("diff_ci_lo", "ci_lo"), ("diff_ci_hi", "ci_hi"),
+                     ("p_mcnemar", "p_mcnemar")):  # fmt: skip
+        out[col] = [c.get(key, np.nan) for c in cmp]
     return out
 
 
 def table2(df: pd.DataFrame, base_policy: str, hard: list[str], policies: dict[str, dict]) -> pd.DataFrame:
     """Table 2: on each hard object, the base policy's success and each fine-tuned policy's (one continued from
-    another), and the per-object recovery (after - base); the last row averages over the hard objects."""
+    another), and the per-object recovery (after - base); the last row averages over the hard objects.  Wilson
+    intervals and counts as the module says (last row: the rollouts of all hard objects); each recovery also has
+    ``recovery_<p>_ci_lo`` / ``_ci_hi`` / ``_p`` / ``_n``: the paired comparison of ``<p>`` against the base
+    policy on the object's (or all hard objects') paired units (:func:`pose6daug.report.stats.compare`)."""
     obj = per_object(df)
     obj = obj[obj["object_id"].isin(hard)]
     tuned = [p for p in policies if policies[p].get("init") and p in set(obj["policy"])]
@@ -136,7 +219,49 @@ def table2(df: pd.DataFrame, base_policy: str, hard: list[str], policies: dict[s
     wide = pd.concat([wide, mean_all], ignore_index=True)
     out = _mean_std(wide, ["object_id"], value_cols)
     order = {o: k for k, o in enumerate(list(hard) + ["all hard objects"])}
-    return out.sort_values("object_id", key=lambda s: s.map(order)).reset_index(drop=True)
+    out = out.sort_values("object_id", key=lambda s: s.map(order)).reset_index(drop=True)
+    sub = df[df["object_id"].isin(hard)]
+    for p in cols:
+        d = sub[sub["policy"] == p]
+        counts = pd.concat([_counts(d, "object_id"), _counts(d.assign(object_id="all hard objects"), "object_id")])
+        _add_ci(out, "object_id", p, counts)
+    scopes = [
+        pd.DataFrame({"object_id": list(hard) if o == "all hard objects" else [o]}) for o in out["object_id"]
+    ]
+    for p in tuned:
+        cmp = [compare(df, p, base_policy, scope) for scope in scopes]
+        at = out.columns.get_loc(f"recovery_{p}_std") + 1
+        for k, (suffix, key) in enumerate(
+            (("ci_lo", "ci_lo"), ("ci_hi", "ci_hi"), ("p", "p_mcnemar"), ("n", "n_pairs"))
+        ):
+            out.insert(at + k, f"recovery_{p}_{suffix}", [c[key] for c in cmp])
+    return out
+
+
+COMPARISON_COLUMNS = ["a", "b", "scope", "n_pairs", "rate_a", "rate_b", "diff", "ci_lo", "ci_hi", "a_only",
+                      "b_only", "p_mcnemar"]  # fmt: skip
+
+
+def comparisons(df: pd.DataFrame, base_policy: str, hard: list[str], policies: dict[str, dict]) -> pd.DataFrame:
+    """Paired comparisons (:func:`pose6daug.report.stats.compare`), one row per (policy ``a``, policy ``b``,
+    scope): each of the :func:`primaries` against the base policy and against every other non-base policy of its
+    regime (trained from scratch, or fine-tuned), each pair once.  Scopes: ``failure episodes`` (the units on which
+    the base policy failed, :func:`base_failures`), ``object <id>`` for each hard object (all its units) and ``all
+    hard objects``.  Policies without rollouts are left out."""
+    present = set(df["policy"])
+    scopes = [("failure episodes", base_failures(df, base_policy))]
+    scopes += [(f"object {o}", pd.DataFrame({"object_id": [o]})) for o in hard]
+    scopes += [("all hard objects", pd.DataFrame({"object_id": list(hard)}))] if len(hard) else []
+    rows, done = [], set()
+    for a in [p for p in primaries(policies) if p != base_policy]:
+        tuned = bool(policies[a].get("init"))
+        same = [b for b in policies if b != base_policy and bool(policies[b].get("init")) == tuned]
+        for b in [base_policy, *same]:
+            if a == b or frozenset((a, b)) in done or not {a, b} <= present:
+                continue
+            done.add(frozenset((a, b)))
+            rows += [{"a": a, "b": b, "scope": name, **compare(df, a, b, scope)} for name, scope in scopes]
+    return pd.DataFrame(rows, columns=COMPARISON_COLUMNS)
 
 
 def load_rollouts(paths: list[str | Path]) -> pd.DataFrame:

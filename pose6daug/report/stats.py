@@ -1,0 +1,97 @@
+"""Uncertainty of the report's rates: Wilson intervals for one policy's success rate, and paired comparisons of
+two policies rolled out from the same placements (exact McNemar test, hierarchical bootstrap).
+
+A *placement* is (object_id, seed, rollout): the job seed and the rollout index within the job fix the initial
+state, and every policy is rolled out from the same placements.  A *paired unit* of two policies is a placement
+under one training seed, (train_seed, object_id, seed, rollout): policy A's training seed s and policy B's training
+seed s rolled out from that placement.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+from scipy.stats import binomtest
+
+PAIR_KEY = ["train_seed", "object_id", "seed", "rollout"]
+
+
+def wilson(k: float, n: float, z: float = 1.96) -> tuple[float, float]:
+    """Wilson score interval of a proportion, ``k`` successes in ``n`` trials (``z``: the normal quantile, 1.96 for
+    95%); (NaN, NaN) when ``n`` is 0."""
+    if n <= 0:
+        return np.nan, np.nan
+    p, z2 = k / n, z * z
+    centre = (p + z2 / (2 * n)) / (1 + z2 / n)
+    half = z * np.sqrt(p * (1 - p) / n + z2 / (4 * n * n)) / (1 + z2 / n)
+    return float(max(0.0, centre - half)), float(min(1.0, centre + half))
+
+
+def mcnemar_exact(a_only: int, b_only: int) -> float:
+    """Two-sided exact McNemar test: the binomial test of ``a_only`` successes in ``a_only + b_only`` discordant
+    pairs at probability 1/2; 1 when there are no discordant pairs."""
+    n = int(a_only) + int(b_only)
+    return 1.0 if n == 0 else float(binomtest(int(a_only), n, 0.5).pvalue)
+
+
+def paired_bootstrap(
+    a: np.ndarray, b: np.ndarray, groups: np.ndarray, n_boot: int = 2000, seed: int = 0
+) -> tuple[float, float, float]:
+    """``mean(a) - mean(b)`` over paired units (``a``, ``b``: 0/1 outcomes; ``groups``: each unit's training seed)
+    and its percentile 95% interval from a hierarchical bootstrap: training seeds drawn with replacement, then,
+    within each drawn seed, its units drawn with replacement.  With one training seed this is the plain paired
+    bootstrap over placements.  Deterministic for a given ``seed``; NaN for no units."""
+    d = np.asarray(a, dtype=float) - np.asarray(b, dtype=float)
+    groups = np.asarray(groups)
+    if len(d) == 0:
+        return np.nan, np.nan, np.nan
+    rng = np.random.default_rng(seed)
+    # a seed's units, resampled with replacement, are multinomial counts of its distinct values of a - b
+    members = [np.unique(d[groups == g], return_counts=True) for g in np.unique(groups)]
+    drawn = rng.integers(0, len(members), size=(n_boot, len(members)))
+    total, count = np.zeros(n_boot), np.zeros(n_boot)
+    for j in range(len(members)):
+        for g, (vals, freq) in enumerate(members):
+            rows = np.flatnonzero(drawn[:, j] == g)
+            n = int(freq.sum())
+            total[rows] += rng.multinomial(n, freq / n, size=len(rows)) @ vals
+            count[rows] += n
+    lo, hi = np.percentile(total / count, [2.5, 97.5])
+    return float(d.mean()), float(lo), float(hi)
+
+
+def paired_units(df: pd.DataFrame, a: str, b: str) -> pd.DataFrame:
+    """The paired units of policies ``a`` and ``b`` (inner join of their rollouts on :data:`PAIR_KEY`), with their
+    outcomes as ``success_a`` / ``success_b``."""
+    cols = PAIR_KEY + ["success"]
+    pa, pb = df.loc[df["policy"] == a, cols], df.loc[df["policy"] == b, cols]
+    return pa.merge(pb, on=PAIR_KEY, suffixes=("_a", "_b"))
+
+
+def compare(
+    df: pd.DataFrame, a: str, b: str, scope: pd.DataFrame | None = None, n_boot: int = 2000, seed: int = 0
+) -> dict:
+    """Policy ``a`` against policy ``b`` on their paired units, restricted to those matching a row of ``scope`` on
+    the :data:`PAIR_KEY` columns it has (e.g. the base policy's failed units, or ``{"object_id": [...]}``).
+
+    Returns ``n_pairs``, ``rate_a``, ``rate_b``, ``diff`` (rate_a - rate_b) with its hierarchical-bootstrap 95%
+    interval ``ci_lo`` / ``ci_hi`` (:func:`paired_bootstrap`), the discordant pairs ``a_only`` (a succeeded, b
+    failed) and ``b_only``, and ``p_mcnemar`` (:func:`mcnemar_exact`; NaN when there are no pairs)."""
+    u = paired_units(df, a, b)
+    if scope is not None:
+        on = [c for c in PAIR_KEY if c in scope.columns]
+        u = u.merge(scope[on].drop_duplicates(), on=on)
+    sa, sb = u["success_a"].astype(bool).to_numpy(), u["success_b"].astype(bool).to_numpy()
+    a_only, b_only = int((sa & ~sb).sum()), int((sb & ~sa).sum())
+    diff, lo, hi = paired_bootstrap(sa, sb, u["train_seed"].to_numpy(), n_boot, seed)
+    return {
+        "n_pairs": len(u),
+        "rate_a": float(sa.mean()) if len(u) else np.nan,
+        "rate_b": float(sb.mean()) if len(u) else np.nan,
+        "diff": diff,
+        "ci_lo": lo,
+        "ci_hi": hi,
+        "a_only": a_only,
+        "b_only": b_only,
+        "p_mcnemar": mcnemar_exact(a_only, b_only) if len(u) else np.nan,
+    }

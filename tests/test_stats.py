@@ -1,0 +1,87 @@
+"""The report's interval estimates and paired tests, against hand-computed answers."""
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from pose6daug.report.stats import compare, mcnemar_exact, paired_bootstrap, paired_units, wilson
+
+
+def test_wilson_matches_known_intervals():
+    lo, hi = wilson(0, 10)
+    assert lo == 0.0 and hi == pytest.approx(0.2775, abs=1e-4)
+    assert wilson(5, 10) == pytest.approx((0.2366, 0.7634), abs=1e-4)
+    assert wilson(10, 10) == pytest.approx((0.7225, 1.0), abs=1e-4)
+    assert wilson(1, 2) == pytest.approx((0.0945, 0.9055), abs=1e-4)
+    assert all(np.isnan(wilson(0, 0)))
+
+
+def test_mcnemar_exact_is_the_binomial_test_on_discordant_pairs():
+    assert mcnemar_exact(8, 1) == pytest.approx(2 * (1 + 9) / 2**9)  # 2 P(X <= 1), X ~ Bin(9, 1/2) = 0.0390625
+    assert mcnemar_exact(1, 8) == mcnemar_exact(8, 1)
+    assert mcnemar_exact(5, 0) == pytest.approx(2 / 2**5)
+    assert mcnemar_exact(3, 3) == 1.0 and mcnemar_exact(0, 0) == 1.0
+
+
+def _rollouts(policy, outcomes, train_seed=0, obj="o", seed=0):
+    return pd.DataFrame(
+        {"policy": policy, "train_seed": train_seed, "object_id": obj, "seed": seed,
+         "rollout": range(len(outcomes)), "success": [bool(s) for s in outcomes]}
+    )  # fmt: skip
+
+
+def test_pairs_are_matched_by_placement_not_by_counts_or_row_order():
+    a = _rollouts("a", [1, 1, 0, 0])
+    same = pd.concat([a, _rollouts("b", [1, 1, 0, 0])])
+    crossed = pd.concat([a, _rollouts("b", [0, 0, 1, 1]).iloc[::-1]])  # same successes, other placements
+    r = compare(same, "a", "b")
+    assert (r["n_pairs"], r["a_only"], r["b_only"], r["diff"], r["p_mcnemar"]) == (4, 0, 0, 0.0, 1.0)
+    r = compare(crossed, "a", "b")
+    assert (r["n_pairs"], r["a_only"], r["b_only"], r["rate_a"], r["rate_b"]) == (4, 2, 2, 0.5, 0.5)
+    # another job seed or training seed is another placement or pairing: not paired
+    other = pd.concat([a, _rollouts("b", [1, 1, 0, 0], seed=1), _rollouts("b", [1, 1, 0, 0], train_seed=1)])
+    assert len(paired_units(other, "a", "b")) == 0 and compare(other, "a", "b")["n_pairs"] == 0
+
+
+def test_compare_keeps_only_the_scope():
+    df = pd.concat([_rollouts("a", [1, 1, 1, 0]), _rollouts("b", [0, 0, 1, 0]), _rollouts("a", [1, 0], obj="x"),
+                    _rollouts("b", [1, 1], obj="x")])  # fmt: skip
+    assert compare(df, "a", "b")["n_pairs"] == 6
+    r = compare(df, "a", "b", pd.DataFrame({"object_id": ["o"]}))
+    assert (r["n_pairs"], r["a_only"], r["b_only"], r["diff"]) == (4, 2, 0, 0.5)
+    failed = df[(df["policy"] == "b") & ~df["success"]][["train_seed", "object_id", "seed", "rollout"]]
+    r = compare(df, "a", "b", failed)
+    assert (r["n_pairs"], r["rate_a"], r["rate_b"]) == (3, 2 / 3, 0.0)
+
+
+def test_paired_bootstrap_is_deterministic_covers_the_difference_and_narrows_with_more_units():
+    rng = np.random.default_rng(3)
+    a, b = (rng.random(60) < 0.6).astype(int), (rng.random(60) < 0.4).astype(int)
+    groups = np.repeat([0, 1, 2], 20)
+    first = paired_bootstrap(a, b, groups, seed=7)
+    assert first == paired_bootstrap(a, b, groups, seed=7)
+    diff, lo, hi = first
+    assert diff == pytest.approx(a.mean() - b.mean()) and lo < diff < hi
+    # each training seed's units repeated ten times: the same difference, a narrower interval
+    big = [np.concatenate([np.tile(x[groups == g], 10) for g in range(3)]) for x in (a, b)]
+    d10, lo10, hi10 = paired_bootstrap(big[0], big[1], np.repeat([0, 1, 2], 200))
+    assert d10 == pytest.approx(diff) and lo10 < d10 < hi10 and hi10 - lo10 < 0.6 * (hi - lo)
+    assert all(np.isnan(paired_bootstrap(np.array([]), np.array([]), np.array([]))))
+
+
+def test_paired_bootstrap_resamples_training_seeds_first():
+    # seed 0: a always wins; seed 1: a tie everywhere.  Drawing seed 1 twice (probability 1/4) gives 0, seed 0
+    # twice gives 1: the interval spans [0, 1], where a bootstrap of the pooled units would stay near 0.5
+    a, b, groups = np.r_[np.ones(50), np.zeros(50)], np.zeros(100), np.repeat([0, 1], 50)
+    assert paired_bootstrap(a, b, groups) == (0.5, 0.0, 1.0)
+
+
+def test_paired_bootstrap_with_one_training_seed_is_the_plain_paired_bootstrap():
+    rng = np.random.default_rng(0)
+    a, b = (rng.random(400) < 0.5).astype(int), (rng.random(400) < 0.3).astype(int)
+    diff, lo, hi = paired_bootstrap(a, b, np.zeros(400, int), n_boot=4000)
+    d = a - b
+    rs = np.random.default_rng(1).integers(0, 400, size=(4000, 400))
+    plain = np.percentile(d[rs].mean(axis=1), [2.5, 97.5])
+    assert (lo, hi) == pytest.approx(tuple(plain), abs=0.01)
+    assert (hi - lo) / 2 == pytest.approx(1.96 * d.std(ddof=1) / np.sqrt(400), rel=0.1)

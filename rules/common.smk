@@ -88,5 +88,10 @@ def get_dataset_parts(wildcards):
     return jobs.dataset_parts(config, name, hard_pairs() if jobs.is_failure_driven(config, name) else None)
 
 
+def get_train_dataset(wildcards):
+    """The dataset a policy trains on (none for the scripted expert)."""
+    return jobs.train_dataset(config, wildcards.policy)
+
+
 def get_init(wildcards):
     return jobs.init_policy(config, wildcards.policy, wildcards.tseed)

@@ -1,17 +1,15 @@
 rule train:
     """A policy trained on one dataset (config section training): from scratch, or continued from its init
-    policy (the paper's fine-tuning regime)."""
+    policy (the paper's fine-tuning regime); for ``kind: expert``, the scripted expert's record (no training)."""
     input:
-        dataset=lambda wc: f"results/datasets/{config['training']['policies'][wc.policy]['dataset']}",
+        dataset=get_train_dataset,
         init=get_init,
     output:
         policy=directory("results/policies/{policy}/{tseed}"),
     params:
-        repo_id=lambda wc: f"pose6daug/{config['training']['policies'][wc.policy]['dataset']}",
-        kind=config["training"]["policy"],
-        params=lambda wc: as_json(
-            config["training"]["params"] if config["training"]["policy"] == "groot_style" else config["training"]["lerobot_args"]
-        ),
+        dataset=lambda wc, input: ["--dataset", input.dataset[0], "--repo-id", jobs.repo_id(input.dataset[0])] if input.dataset else [],
+        kind=lambda wc: "expert" if jobs.is_expert(config, wc.policy) else config["training"]["policy"],
+        params=lambda wc: as_json(jobs.train_params(config, wc.policy)),
         init=lambda wc, input: ["--init", input.init[0]] if input.init else [],  # words, each quoted
     log:
         "results/logs/train/{policy}/{tseed}.log",
@@ -25,6 +23,6 @@ rule train:
     conda:
         "../envs/learn.yaml"
     shell:
-        "python -m pose6daug.learn.train --dataset {input.dataset} --repo-id {params.repo_id:q} --policy {params.kind:q}"
+        "python -m pose6daug.learn.train {params.dataset:q} --policy {params.kind:q}"
         " --params {params.params:q} --seed {wildcards.tseed} {params.init:q} --threads {threads}"
         " --out {output.policy} > {log} 2>&1"

@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from pose6daug.core.contract import load_episode
+from pose6daug.core.state import to_env_action
 from pose6daug.learn.dataset import assemble_dataset, build_dataset, build_part, episode_state
 
 pytestmark = pytest.mark.slow
@@ -40,11 +41,14 @@ def test_dataset_round_trip_reads_back_what_was_written(workflow_run):
     start = 0
     for r in included:
         ep = load_episode(r["folder"] if os.path.isabs(r["folder"]) else workflow_run["dir"] / r["folder"])
-        state, action = episode_state(ep), ep.vectors("action").astype(np.float32)
+        state, env_action = episode_state(ep), ep.vectors("action").astype(np.float32)
+        eef = ep.matrices("T_world_eef")
         for t in (0, ep.n_frames // 2, ep.n_frames - 1):
             item = ds[start + t]
             assert int(item["episode_index"]) == r["index"] and int(item["frame_index"]) == t
-            np.testing.assert_array_equal(item["action"].numpy(), action[t])
+            np.testing.assert_array_equal(item["env_action"].numpy(), env_action[t])
+            # the action is the pose the step commands, and converts back to the env's action at that pose
+            np.testing.assert_allclose(to_env_action(item["action"].numpy(), eef[t]), env_action[t], atol=1e-5)
             np.testing.assert_array_equal(item["observation.state"].numpy(), state[t])
             assert item["task"] == ep.meta["task"]
             for c in ep.cameras:

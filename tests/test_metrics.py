@@ -297,21 +297,30 @@ def test_the_report_writes_paired_comparisons(tmp_path):
 
 @pytest.mark.slow
 def test_workflow_rollouts_and_report(workflow_run):
+    """The workflow's rollouts and report, with the scripted expert (``kind: expert``) among the policies: its
+    successes must come through the tables as non-zero rates, so the checks here do not compare zeros."""
     wd = workflow_run["dir"] / "results"
     df = pd.read_parquet(wd / "rollouts" / "base" / "0" / "box_0" / "0.parquet")
-    assert len(df) == 1 and df["steps"].iloc[0] <= 40 and df["object_id"].iloc[0] == "box_0"
+    assert len(df) == 1 and df["steps"].iloc[0] <= 400 and df["object_id"].iloc[0] == "box_0"
     assert (wd / "rollouts" / "base" / "0" / "box_0" / "0_rollout0.mp4").stat().st_size > 0
     summary = pd.read_csv(wd / "report" / "appendix_all_episodes.csv").set_index("policy")
-    assert set(summary.index) == {"base", "swap", "hard_ft"}
-    base = pd.concat(pd.read_parquet(p) for p in sorted((wd / "rollouts" / "base" / "0").glob("*/*.parquet")))
-    # ID success averages the ID objects' rates (box_0 and rs_can), one training seed here
-    rates = base.groupby("object_id").agg(success=("success", "mean"), split=("object_split", "first"))
-    id_rates = rates.loc[rates["split"] == "id", "success"]
-    assert sorted(id_rates.index) == ["box_0", "rs_can"]
-    assert summary.loc["base", "id_mean"] == pytest.approx(id_rates.mean())
-    progress = pd.read_csv(wd / "report" / "progress_all_episodes.csv").set_index("policy")
-    assert progress.loc["base", "grasped_mean"] == base["grasped"].mean()
-    assert (base["lifted"] <= base["grasped"]).all() and (base["success"] <= base["reached_cabinet"]).all()
+    assert set(summary.index) == {"base", "swap", "hard_ft", "expert"}
+    for policy in ("base", "expert"):
+        rolled = pd.concat(
+            pd.read_parquet(p) for p in sorted((wd / "rollouts" / policy / "0").glob("*/*.parquet"))
+        )
+        # ID success averages the ID objects' rates (box_0 and rs_can), one training seed here
+        rates = rolled.groupby("object_id").agg(success=("success", "mean"), split=("object_split", "first"))
+        id_rates = rates.loc[rates["split"] == "id", "success"]
+        assert sorted(id_rates.index) == ["box_0", "rs_can"]
+        assert summary.loc[policy, "id_mean"] == pytest.approx(id_rates.mean())
+        assert summary.loc[policy, "id_n"] == len(rolled)
+        progress = pd.read_csv(wd / "report" / "progress_all_episodes.csv").set_index("policy")
+        assert progress.loc[policy, "grasped_mean"] == rolled["grasped"].mean()
+        assert (rolled["lifted"] <= rolled["grasped"]).all()
+        assert (rolled["success"] <= rolled["reached_cabinet"]).all()
+    assert summary.loc["expert", "id_mean"] == 1.0  # the oracle succeeds on both objects
+    assert summary.loc["expert", "id_ci_lo"] > 0
 
 
 @pytest.mark.slow

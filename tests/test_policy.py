@@ -229,5 +229,5 @@ def test_rollout_observes_what_training_saw(workflow_run, arrays):
         assert (err < 6).all(), (t, err)
         other = np.abs(imgs[[1, 2, 0]] - train_imgs).mean(axis=(1, 2, 3))
         assert (other > 3 * err).all(), (t, err, other)  # the check tells the views apart
-        assert state.dtype == np.float32 and state.shape == (8,)
+        assert state.dtype == np.float32 and state.shape == (17,)
         np.testing.assert_array_equal(state, arrays["state"][t])

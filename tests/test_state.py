@@ -13,17 +13,47 @@ from pose6daug.core import state
 PACKAGE = Path(__file__).resolve().parent.parent / "pose6daug"
 
 
-def test_robot_state_is_the_joints_then_the_gripper_opening_as_float32():
+def _pose(yaw: float, p) -> np.ndarray:
+    T = np.eye(4)
+    T[:3, :3] = [[np.cos(yaw), -np.sin(yaw), 0], [np.sin(yaw), np.cos(yaw), 0], [0, 0, 1]]
+    T[:3, 3] = p
+    return T
+
+
+def test_robot_state_is_the_joints_the_gripper_opening_then_the_eef_pose_as_float32():
     joints = np.arange(7, dtype=np.float64) / 10
-    s = state.robot_state(joints, 0.04)
-    assert s.dtype == np.float32 and s.shape == (8,) and len(state.STATE_NAMES) == 8
-    np.testing.assert_array_equal(s, np.float32([0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.04]))
-    traj = state.robot_state(np.stack([joints, joints + 1]), np.array([0.01, 0.02]))  # a whole trajectory
-    assert traj.shape == (2, 8) and traj[1, 7] == np.float32(0.02) and traj[1, 0] == np.float32(1.0)
+    T = _pose(np.pi / 2, [0.1, 0.2, 0.3])
+    s = state.robot_state(joints, 0.04, T)
+    assert s.dtype == np.float32 and s.shape == (17,) and len(state.STATE_NAMES) == 17
+    np.testing.assert_array_equal(s[:8], np.float32([0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.04]))
+    np.testing.assert_allclose(s[8:11], [0.1, 0.2, 0.3], atol=1e-7)
+    np.testing.assert_allclose(s[11:], [0, 1, 0, -1, 0, 0], atol=1e-7)  # the first two columns of R
+    traj = state.robot_state(np.stack([joints, joints + 1]), np.array([0.01, 0.02]), np.stack([T, T]))
+    assert traj.shape == (2, 17) and traj[1, 7] == np.float32(0.02) and traj[1, 0] == np.float32(1.0)
     with pytest.raises(ValueError, match=r"joint_pos must be \(\.\.\., 7\)"):
-        state.robot_state(np.zeros(6), 0.0)
+        state.robot_state(np.zeros(6), 0.0, T)
     with pytest.raises(ValueError, match="gripper_opening_m"):
-        state.robot_state(np.zeros((3, 7)), np.zeros(2))
+        state.robot_state(np.zeros((3, 7)), np.zeros(2), np.stack([T] * 3))
+    with pytest.raises(ValueError, match="T_world_eef"):
+        state.robot_state(joints, 0.0, np.eye(3))
+
+
+def test_absolute_actions_are_the_commanded_pose_and_convert_back_to_the_env_action():
+    """``action`` is where the OSC_POSE step sends the end effector (position + 0.05 m per unit, axis-angle of
+    0.5 rad per unit applied in the world frame); converting it back at the same pose gives the env's action."""
+    rng = np.random.default_rng(0)
+    T = np.stack([_pose(y, p) for y, p in zip(rng.uniform(-3, 3, 5), rng.uniform(-1, 1, (5, 3)))])
+    env = np.concatenate([rng.uniform(-0.9, 0.9, (5, 6)), np.sign(rng.uniform(-1, 1, (5, 1)))], 1)
+    a = state.absolute_action(env, T)
+    assert a.shape == (5, 10) and a.dtype == np.float32
+    np.testing.assert_allclose(a[:, :3], T[:, :3, 3] + 0.05 * env[:, :3], atol=1e-6)
+    np.testing.assert_array_equal(a[:, 9], env[:, 6])
+    zero = state.absolute_action(np.array([0, 0, 0, 0, 0, 0.4, 1.0]), T[0])  # a pure yaw of 0.2 rad
+    np.testing.assert_allclose(state.from_rot6(zero[3:9]), _pose(0.2, [0, 0, 0])[:3, :3] @ T[0, :3, :3], atol=1e-6)
+    for k in range(5):
+        np.testing.assert_allclose(state.to_env_action(a[k], T[k]), env[k], atol=1e-5)
+    far = state.to_env_action(np.concatenate([T[0, :3, 3] + [1.0, 0, 0], a[0, 3:]]), T[0])
+    assert far[0] == 1.0  # clipped to the controller's range
 
 
 def test_the_keys_are_lerobots():

@@ -83,6 +83,10 @@ class SceneParams(Settings):
             "right": {"pos": (-0.70, -0.62, 1.45), "lookat": (-0.12, -0.04, 0.88)},
         }
     )
+    # The robot's visual meshes: "full" (robosuite's, ~168k faces) or "lowpoly" (decimated to robot_visual_faces in
+    # all, see pose6daug.sim.robot_mesh; collision meshes and physics unchanged).
+    robot_visual: str = "full"
+    robot_visual_faces: int = 20000
 
     def __post_init__(self):
         for key in ("region_x", "region_y", "yaw_range"):
@@ -92,6 +96,20 @@ class SceneParams(Settings):
             _check(
                 set(cam) == {"pos", "lookat"}, self.SECTION, f"cameras.{name}", "needs exactly pos and lookat", cam
             )
+        _check(
+            self.robot_visual in ("full", "lowpoly"),
+            self.SECTION,
+            "robot_visual",
+            "must be 'full' or 'lowpoly'",
+            self.robot_visual,
+        )
+        _check(
+            isinstance(self.robot_visual_faces, int) and self.robot_visual_faces >= 1000,
+            self.SECTION,
+            "robot_visual_faces",
+            "must be an integer of at least 1000",
+            self.robot_visual_faces,
+        )
 
     def supports(self) -> list[dict]:
         return _supports(self)
@@ -190,8 +208,11 @@ class PolicyConfig(Settings):
     n_layers: int = 2
     chunk: int = 16
     flow_steps: int = 10
-    state_dim: int = 8
-    action_dim: int = 7
+    # what the policy predicts: "absolute" (the dataset's action: end-effector pose targets, converted to the
+    # env's OSC_POSE deltas against the pose at each executed step) or "delta" (the dataset's env_action)
+    action_space: str = "absolute"
+    state_dim: int = 17  # set from the dataset when training
+    action_dim: int = 10
     n_tasks: int = 8
     # optimisation
     steps: int = 1000
@@ -204,6 +225,13 @@ class PolicyConfig(Settings):
     threads: int = 1
 
     def __post_init__(self):
+        _check(
+            self.action_space in ("absolute", "delta"),
+            self.SECTION,
+            "action_space",
+            "must be 'absolute' (end-effector pose targets) or 'delta' (the env's OSC_POSE action)",
+            self.action_space,
+        )
         _check(
             self.image_size % 16 == 0,
             self.SECTION,
@@ -238,6 +266,7 @@ class RolloutParams(Settings):
     width: int = 128
     height: int = 128
     videos: int = 1  # rollouts of the job kept as video
+    early_stop: bool = True  # stop once the object fell off the counter or was knocked over
     shadows: bool = True  # rendered as the episodes were (config section render)
     reflections: bool = False
     fps: int = 20  # control frequency (the episodes')

@@ -2,8 +2,9 @@
 
 Written with lerobot's own API, LeRobot v3.0 format, loadable offline with ``LeRobotDataset(repo_id, root=...)``
 and trainable with ``lerobot-train``.  Features (keys from :mod:`pose6daug.core.state`):
-``observation.images.{left,right,wrist}`` (video), ``observation.state`` (the arm's 7 joint positions and the
-gripper opening), ``action`` (the env's 7-D OSC_POSE action), and the task string.
+``observation.images.{left,right,wrist}`` (video), ``observation.state`` (the arm's 7 joint positions, the gripper
+opening and the end-effector pose), ``action`` (the end-effector pose each step commands, and the gripper: 10-D),
+``env_action`` (the env's own 7-D OSC_POSE action, as recorded), and the task string.
 
 Two steps, so that an episode is encoded (SVT-AV1, the cost here) once, not once per dataset that lists it:
 
@@ -40,7 +41,18 @@ import numpy as np
 from pose6daug.core.contract import load_episode
 from pose6daug.core.io_utils import read_json, write_json
 from pose6daug.core.methods import DATASET_SOURCES, JOB_FILE, ORIGINAL, source_method
-from pose6daug.core.state import ACTION, ACTION_NAMES, OBS_STATE, STATE_NAMES, TASK_KEY, image_key, robot_state
+from pose6daug.core.state import (
+    ACTION,
+    ACTION_NAMES,
+    ENV_ACTION,
+    ENV_ACTION_NAMES,
+    OBS_STATE,
+    STATE_NAMES,
+    TASK_KEY,
+    absolute_action,
+    image_key,
+    robot_state,
+)
 
 log = logging.getLogger("pose6daug.learn.dataset")
 
@@ -58,12 +70,23 @@ def features(cameras: list[str], height: int, width: int) -> dict:
     }
     f[OBS_STATE] = {"dtype": "float32", "shape": (len(STATE_NAMES),), "names": STATE_NAMES}
     f[ACTION] = {"dtype": "float32", "shape": (len(ACTION_NAMES),), "names": ACTION_NAMES}
+    f[ENV_ACTION] = {"dtype": "float32", "shape": (len(ENV_ACTION_NAMES),), "names": ENV_ACTION_NAMES}
     return f
 
 
 def episode_state(ep) -> np.ndarray:
-    """``observation.state`` per frame from the recorded joint positions and gripper opening, ``(T, 8) float32``."""
-    return robot_state(ep.vectors("joint_pos"), ep.trajectory["gripper_opening_m"].to_numpy())
+    """``observation.state`` per frame from the recorded joint positions, gripper opening and end-effector pose,
+    ``(T, 17) float32``."""
+    return robot_state(
+        ep.vectors("joint_pos"), ep.trajectory["gripper_opening_m"].to_numpy(), ep.matrices("T_world_eef")
+    )
+
+
+def episode_actions(ep) -> tuple[np.ndarray, np.ndarray]:
+    """Per frame ``action`` (the commanded end-effector pose, ``(T, 10)``) and ``env_action`` (the env's recorded
+    OSC_POSE action, ``(T, 7)``), float32."""
+    env_action = ep.vectors("action")
+    return absolute_action(env_action, ep.matrices("T_world_eef")), env_action.astype(np.float32)
 
 
 def validity(folder: Path) -> tuple[bool, str]:
@@ -164,11 +187,12 @@ def build_dataset(
                     f"{folder}/meta.json: cameras, image size and fps {(ep.cameras, H, W, ep.meta['fps'])} differ "
                     f"from the dataset's first episode {shape}"
                 )
-            state, action = episode_state(ep), ep.vectors("action").astype(np.float32)
+            state, (action, env_action) = episode_state(ep), episode_actions(ep)
             for t in range(ep.n_frames):
                 frame = {image_key(c): ep.frames[c].rgb[t] for c in ep.cameras}
                 frame[OBS_STATE] = state[t]
                 frame[ACTION] = action[t]
+                frame[ENV_ACTION] = env_action[t]
                 frame[TASK_KEY] = ep.meta["task"]
                 ds.add_frame(frame)
             ds.save_episode(parallel_encoding=False)

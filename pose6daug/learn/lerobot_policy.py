@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from pose6daug.core.state import OBS_IMAGES, OBS_STATE, TASK_KEY, image_key
+from pose6daug.core.state import OBS_IMAGES, OBS_STATE, TASK_KEY, image_key, to_env_action
 
 # lerobot-train options the workflow sets itself (pose6daug.learn.train.train_lerobot): the dataset, the policy
 # type (training.policy), the seed (training.seeds) and the output folder (written atomically).
@@ -61,14 +61,19 @@ class LeRobotRunner:
         self.cameras = [k.removeprefix(prefix) for k in cfg.input_features if k.startswith(prefix)]
         self.task = task
 
-    def reset(self) -> None:
+    def env_action(self, action: np.ndarray, env) -> np.ndarray:
+        """The env's OSC_POSE action for the dataset's ``action`` (an end-effector pose target), converted against
+        the end-effector pose now."""
+        return to_env_action(action, env.T_world_eef())
+
+    def reset(self, env=None) -> None:
         self.policy.reset()
         self.pre.reset()
         self.post.reset()
 
     def observation(self, views: dict[str, np.ndarray], state: np.ndarray) -> dict:
         """lerobot's batch of one frame: images ``(1, 3, H, W) float32`` in [0, 1] at the policy's size (as its
-        dataset decodes them), ``observation.state (1, 8)`` and the task string."""
+        dataset decodes them), ``observation.state (1, 17)`` and the task string."""
         import cv2
         import torch
 

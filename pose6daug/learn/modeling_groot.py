@@ -43,8 +43,9 @@ def decode_video(path: Path) -> tuple[np.ndarray, np.ndarray]:
     return np.asarray(ts), np.stack(frames)
 
 
-def load_arrays(root, repo_id: str, cameras: list[str], image_size: int) -> dict:
-    """State, action, episode/frame indices and resized images of a whole LeRobot dataset."""
+def load_arrays(root, repo_id: str, cameras: list[str], image_size: int, action_key: str = ACTION) -> dict:
+    """State, action (the dataset's ``action_key`` column), episode/frame indices and resized images of a whole
+    LeRobot dataset."""
     import cv2
     import pandas as pd
     from lerobot.datasets.dataset_metadata import LeRobotDatasetMetadata
@@ -77,7 +78,7 @@ def load_arrays(root, repo_id: str, cameras: list[str], image_size: int) -> dict
     return {
         "images": images,
         "state": np.stack(data[OBS_STATE].to_numpy()).astype(np.float32),
-        "action": np.stack(data[ACTION].to_numpy()).astype(np.float32),
+        "action": np.stack(data[action_key].to_numpy()).astype(np.float32),
         "episode": data["episode_index"].to_numpy(),
         "task": data["task_index"].to_numpy(),
         "task_names": list(tasks.index) if "task" not in tasks.columns else list(tasks["task"]),

@@ -2,13 +2,16 @@
 
 The policy is in the loop.  The GR00T-style policy (``checkpoint.pt``) sees, every ``replan`` steps, the three RGB
 views (rendered at the dataset's size and resized as in training) and the robot state, and predicts an action chunk
-whose first ``replan`` actions are executed.  A lerobot policy (``lerobot:<type>``: ``lerobot/`` as
+whose first ``replan`` actions are executed; an absolute action (an end-effector pose target) becomes the env's
+OSC_POSE delta against the end-effector pose at the step it is executed.  ``kind: expert`` (``expert.json``) runs
+the scripted expert through the same loop, the oracle of the evaluation path.  A lerobot policy (``lerobot:<type>``: ``lerobot/`` as
 ``lerobot-train`` saved it) is loaded and run through lerobot's own API (:mod:`pose6daug.learn.lerobot_policy`):
 it observes every step and ``select_action`` gives the step's action.  The state is built by
 :func:`pose6daug.core.state.robot_state`, as the datasets build it.  Success is the scene's RoboCasa rule (the
 object's bounding box inside the cabinet interior, the gripper open and away), checked every step; a rollout stops
 at success or at the horizon, and records how far it got (:class:`TaskProgress`: grasped, lifted, reached the
-cabinet).  Only RGB is rendered (no depth read-back, no segmentation pass), with one renderer for all rollouts of
+cabinet).  With ``early_stop``, a rollout also stops once the object can no longer reach the cabinet (it fell off
+the counter or was knocked over: ``stop`` says why a rollout ended).  Only RGB is rendered (no depth read-back, no segmentation pass), with one renderer for all rollouts of
 the job.
 
     python -m pose6daug.learn.rollout --policy results/policies/swap/0 --object results/objects/jar_3 --seed 0 \\
@@ -27,6 +30,7 @@ from pathlib import Path
 import numpy as np
 
 from pose6daug.core.settings import RolloutParams, SceneParams
+from pose6daug.core.state import to_env_action
 from pose6daug.core.video import write_preview
 from pose6daug.learn.lerobot_policy import LeRobotRunner
 from pose6daug.learn.modeling_groot import load_checkpoint
@@ -68,8 +72,11 @@ class TaskProgress:
 
 
 def observe(env, renderer, cameras) -> tuple[dict[str, np.ndarray], np.ndarray]:
-    """What a policy sees now: each camera's RGB view ``(H, W, 3) uint8`` at the render size, and
-    ``observation.state``, built from the env as the datasets build it from the recorded columns."""
+    """What a policy sees now: each camera's RGB view ``(H, W, 3) uint8`` at the render size (nothing is rendered
+    for a policy without cameras), and ``observation.state``, built from the env as the datasets build it from the
+    recorded columns."""
+    if not cameras:
+        return {}, observed_state(env)
     out = renderer.render(env.sim.data._data, segmentation=False, depth=False)
     return {c: out[c][0] for c in cameras}, observed_state(env)
 
@@ -97,7 +104,7 @@ class GrootStyleRunner:
         self.gen = torch.Generator().manual_seed(seed)
         self.replan = replan
 
-    def reset(self) -> None:
+    def reset(self, env) -> None:
         pass
 
     def act(self, views: dict[str, np.ndarray], state: np.ndarray) -> list[np.ndarray]:
@@ -108,10 +115,45 @@ class GrootStyleRunner:
         pred = self.model.predict(imgs, torch.from_numpy(state)[None], task, self.gen)[0].numpy()
         return list(pred[: self.replan])
 
+    def env_action(self, action: np.ndarray, env) -> np.ndarray:
+        """The env's OSC_POSE action for one predicted action, at the step it is executed: an absolute target is
+        converted against the end-effector pose then (so a chunk does not accumulate drift)."""
+        if self.model.cfg.action_space == "absolute":
+            return to_env_action(action, env.T_world_eef())
+        return np.clip(action, -1, 1)
+
+
+class ExpertRunner:
+    """The scripted expert (:class:`pose6daug.sim.expert.ScriptedExpert`) behind the policies' interface: the
+    oracle of the evaluation path.  It reads the simulator (object pose, gripper), not the images, so it asks for
+    no views (``cameras`` empty: nothing is rendered) and gives one action per step, closed loop."""
+
+    cameras: list[str] = []
+
+    def __init__(self, policy_dir):
+        from pose6daug.sim.expert import ExpertParams, ScriptedExpert
+
+        record = json.loads((Path(policy_dir) / "expert.json").read_text())
+        self.expert = ScriptedExpert(ExpertParams(**record.get("params", {})))
+        self.env = None
+
+    def reset(self, env) -> None:
+        self.env = env
+        self.expert.reset(env)
+
+    def act(self, views: dict[str, np.ndarray], state: np.ndarray) -> list[np.ndarray]:
+        return [self.expert.act(self.env)]
+
+    def env_action(self, action: np.ndarray, env) -> np.ndarray:
+        return action  # the expert speaks the env's OSC_POSE action
+
 
 def load_runner(policy_dir, seed: int, params: RolloutParams):
-    """The policy a rule ``train`` folder holds: GR00T-style (``checkpoint.pt``) or lerobot's (``lerobot/``)."""
+    """The policy a rule ``train`` folder holds: GR00T-style (``checkpoint.pt``), lerobot's (``lerobot/``) or the
+    scripted expert (``expert.json``)."""
     policy_dir = Path(policy_dir)
+    if (policy_dir / "expert.json").exists():
+        return ExpertRunner(policy_dir)
     if (policy_dir / "checkpoint.pt").exists():
         return GrootStyleRunner(policy_dir, seed, params.replan)
     if (policy_dir / "lerobot").is_dir():
@@ -119,7 +161,9 @@ def load_runner(policy_dir, seed: int, params: RolloutParams):
 
         torch.manual_seed(seed)  # lerobot's policies that sample (diffusion, flow) draw from torch's global RNG
         return LeRobotRunner(policy_dir, TASK)
-    raise FileNotFoundError(f"{policy_dir}: neither checkpoint.pt (groot_style) nor lerobot/ (lerobot:<type>)")
+    raise FileNotFoundError(
+        f"{policy_dir}: none of checkpoint.pt (groot_style), lerobot/ (lerobot:<type>), expert.json (expert)"
+    )
 
 
 def run_rollouts(policy_dir, object_dir, seed: int, params: RolloutParams, out_path):
@@ -152,20 +196,23 @@ def run_rollouts(policy_dir, object_dir, seed: int, params: RolloutParams, out_p
             t0 = time.process_time()
             env.reseed_placement(rollout_seed(seed, k))
             env.reset()
-            runner.reset()
+            runner.reset(env)
             progress = TaskProgress(env)
-            frames, success, t, chunk = [], False, 0, []
+            frames, success, t, chunk, stop = [], False, 0, [], "horizon"
             while t < params.horizon:
                 if not chunk:
                     views, state = observe(env, r, runner.cameras)
-                    chunk = [np.clip(a, -1, 1) for a in runner.act(views, state)]
-                    if k < params.videos and t % params.replan == 0:
+                    chunk = list(runner.act(views, state))
+                    if k < params.videos and views and t % params.replan == 0:
                         frames.append(views)
-                env.step(chunk.pop(0))
+                env.step(runner.env_action(chunk.pop(0), env))
                 t += 1
                 progress.update(env)
                 if env._check_success():
-                    success = True
+                    success, stop = True, "success"
+                    break
+                if params.early_stop and (lost := env.lost_object()):
+                    stop = lost
                     break
             if k < params.videos and frames:
                 videos.append([np.stack([f[c] for f in frames]) for c in runner.cameras])
@@ -180,13 +227,14 @@ def run_rollouts(policy_dir, object_dir, seed: int, params: RolloutParams, out_p
                     "object_split": info.split,
                     "success": success,
                     "steps": t,
+                    "stop": stop,
                     "object_in_cabinet": bool(env.object_in_cabinet()),
                     **progress.record(),
                     "final_object_xyz": T[:3, 3].tolist(),
                     "cpu_seconds": time.process_time() - t0,
                 }
             )
-            log.info("rollout %d: %s after %d steps", k, "success" if success else "failure", t)
+            log.info("rollout %d: %s after %d steps (%s)", k, "success" if success else "failure", t, stop)
     env.close()
     df = pd.DataFrame(rows)
     df["policy"] = str(policy_dir)

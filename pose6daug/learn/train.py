@@ -20,12 +20,15 @@ import shutil
 import subprocess
 import sys
 import time
+from dataclasses import asdict, replace
 from pathlib import Path
 
 from pose6daug.core.io_utils import atomic_dir, read_json, write_json
 from pose6daug.core.settings import PolicyConfig
+from pose6daug.core.state import ACTION, ENV_ACTION
 from pose6daug.learn.lerobot_policy import check_lerobot_args, pretrained_dir
 from pose6daug.learn.modeling_groot import load_arrays, load_checkpoint, save_checkpoint, train
+from pose6daug.sim.expert import ExpertParams
 
 log = logging.getLogger("pose6daug.learn.train")
 
@@ -45,17 +48,21 @@ def train_groot_style(root: Path, repo_id: str, params: dict, seed: int, init_di
     import numpy as np
 
     cfg = PolicyConfig.from_dict({**params, "seed": seed})
+    t0 = time.process_time()
+    arrays = load_arrays(
+        root, repo_id, cfg.cameras, cfg.image_size, ACTION if cfg.action_space == "absolute" else ENV_ACTION
+    )
+    t_load = time.process_time() - t0
+    cfg = replace(cfg, state_dim=arrays["state"].shape[1], action_dim=arrays["action"].shape[1])
     init = None
     if init_dir is not None:
         _, init = load_checkpoint(init_dir / "checkpoint.pt")
         base_cfg = PolicyConfig.from_dict(init["config"])
-        arch = ("cameras", "image_size", "d_model", "n_heads", "n_layers", "chunk", "state_dim", "action_dim")
+        arch = ("cameras", "image_size", "d_model", "n_heads", "n_layers", "chunk", "action_space", "state_dim",
+                "action_dim")  # fmt: skip
         diff = [k for k in arch if getattr(base_cfg, k) != getattr(cfg, k)]
         if diff:
             raise ValueError(f"{init_dir}/checkpoint.pt: trained with another architecture ({diff} differ)")
-    t0 = time.process_time()
-    arrays = load_arrays(root, repo_id, cfg.cameras, cfg.image_size)
-    t_load = time.process_time() - t0
     model, stats, losses = train(arrays, cfg, init)
     record = {
         "policy": "groot_style",
@@ -101,11 +108,21 @@ def train_lerobot(root: Path, repo_id: str, policy_type: str, params: dict, seed
     return record
 
 
+def write_expert(params: dict, seed: int, out: Path) -> dict:
+    """The scripted expert as a policy folder: ``expert.json`` (its parameters), nothing trained; rollouts run
+    :class:`pose6daug.sim.expert.ScriptedExpert` behind the same interface as the trained policies."""
+    expert = ExpertParams(**params)
+    record = {"policy": "expert", "seed": seed, "regime": "none", "params": asdict(expert), "dataset": None}
+    with atomic_dir(out) as tmp:
+        write_json(tmp / "expert.json", record)
+    return record
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--dataset", required=True)
-    ap.add_argument("--repo-id", required=True)
-    ap.add_argument("--policy", default="groot_style", help="groot_style | lerobot:<type>")
+    ap.add_argument("--dataset", help="the LeRobot dataset folder (not for --policy expert)")
+    ap.add_argument("--repo-id")
+    ap.add_argument("--policy", default="groot_style", help="groot_style | lerobot:<type> | expert")
     ap.add_argument(
         "--params", default="{}", help="JSON: training.params or (lerobot:<type>) training.lerobot_args"
     )
@@ -116,7 +133,14 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s %(levelname)s %(message)s")
     params = json.loads(args.params)
-    root, out = Path(args.dataset), Path(args.out)
+    out = Path(args.out)
+    if args.policy == "expert":
+        write_expert(params, args.seed, out)
+        log.info("%s: the scripted expert (nothing to train)", out)
+        return 0
+    if not (args.dataset and args.repo_id):
+        ap.error(f"--policy {args.policy} needs --dataset and --repo-id")
+    root = Path(args.dataset)
     if args.policy == "groot_style":
         params.setdefault("threads", args.threads)
         rec = train_groot_style(root, args.repo_id, params, args.seed, Path(args.init) if args.init else None, out)
@@ -134,7 +158,7 @@ def main(argv=None) -> int:
         rec = train_lerobot(root, args.repo_id, args.policy.split(":", 1)[1], params, args.seed, out)
         log.info("%s: lerobot-train done in %.0f s", out, rec["wall_seconds"])
     else:
-        raise ValueError(f"--policy must be 'groot_style' or 'lerobot:<type>'. Got {args.policy!r}")
+        raise ValueError(f"--policy must be 'groot_style', 'lerobot:<type>' or 'expert'. Got {args.policy!r}")
     return 0
 
 

@@ -145,6 +145,13 @@ def _check_references(config: dict, source: str) -> None:
             )
     pols = config["training"]["policies"]
     for name, spec in pols.items():
+        if spec.get("init") and pols.get(spec["init"], {}).get("kind") == "expert":
+            raise ConfigError(
+                f"{source}: training.policies.{name}.init: {spec['init']!r} is the scripted expert, not a trained "
+                "policy to continue from"
+            )
+        if spec.get("kind") == "expert":
+            continue
         if spec["dataset"] not in config["datasets"]:
             raise ConfigError(
                 f"{source}: training.policies.{name}.dataset: unknown dataset {spec['dataset']!r}; "
@@ -170,7 +177,7 @@ def _check_references(config: dict, source: str) -> None:
     if ev["base_policy"]:
         p = pols[ev["base_policy"]]
         while True:
-            if p["dataset"] in hard_sets:
+            if p.get("dataset") in hard_sets:
                 raise ConfigError(
                     f"{source}: training.policies.{ev['base_policy']}: the base policy (or one it continues from) "
                     f"trains on dataset {p['dataset']!r}, built from the base policy's own failures"

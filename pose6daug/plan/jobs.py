@@ -7,6 +7,7 @@ is tested without Snakemake (``tests/test_plan.py``).  Paths are relative to the
 from __future__ import annotations
 
 import json
+from pathlib import Path
 from functools import cache
 
 from pose6daug.core.methods import METHODS, Method, get_method, source_method
@@ -198,12 +199,53 @@ def seen_objects(config: dict, dataset: str) -> list[str]:
 
 
 # --- training and evaluation -----------------------------------------------------------------------------------
+def is_expert(config: dict, policy: str) -> bool:
+    """Whether a policy is the scripted expert (``kind: expert``: no dataset, no training)."""
+    return config["training"]["policies"][policy].get("kind") == "expert"
+
+
 def policy_meta(config: dict) -> dict:
-    """policy -> {dataset, sources, init}, for the report."""
+    """policy -> {kind, dataset, sources, init}, for the report (the expert: no dataset, no sources)."""
     return {
-        p: {"dataset": s["dataset"], "sources": config["datasets"][s["dataset"]], "init": s.get("init")}
+        p: {
+            "kind": s.get("kind", "trained"),
+            "dataset": s.get("dataset"),
+            "sources": config["datasets"][s["dataset"]] if s.get("dataset") else [],
+            "init": s.get("init"),
+        }
         for p, s in config["training"]["policies"].items()
     }
+
+
+def policy_seen_objects(config: dict, policy: str) -> list[str]:
+    """Objects a policy's training data shows (of the dataset it, or the policy it continues from, trains on):
+    none for the scripted expert, which is trained on nothing."""
+    pols, seen = config["training"]["policies"], set()
+    while policy:
+        if pols[policy].get("dataset"):
+            seen |= set(seen_objects(config, pols[policy]["dataset"]))
+        policy = pols[policy].get("init")
+    return sorted(seen)
+
+
+def train_dataset(config: dict, policy: str) -> list[str]:
+    """The dataset folder a policy trains on: none for the scripted expert."""
+    name = config["training"]["policies"][policy].get("dataset")
+    return [f"results/datasets/{name}"] if name else []
+
+
+def repo_id(dataset_dir: str) -> str:
+    """The LeRobot repo id of a dataset folder ``results/datasets/<name>``: ``pose6daug/<name>``."""
+    return f"pose6daug/{Path(dataset_dir).name}"
+
+
+def train_params(config: dict, policy: str) -> dict:
+    """What rule train passes as ``--params``: the expert's parameters, training.params (groot_style) or
+    training.lerobot_args (lerobot:<type>)."""
+    if is_expert(config, policy):
+        return {}
+    t = config["training"]
+    return t["params"] if t["policy"] == "groot_style" else t["lerobot_args"]
 
 
 def init_policy(config: dict, policy: str, tseed: int | str) -> list[str]:

@@ -156,6 +156,13 @@ def uses_method(sources: list[str], method: str) -> bool:
     return any(s in (method, HARD_PREFIX + method) for s in sources or [])
 
 
+def trained(policies: dict[str, dict]) -> list[str]:
+    """The trained policies, in ``policies`` order: all but the scripted expert (``kind: expert``, the oracle of the
+    evaluation path), which the appendix and the progress table show but Tables 1 and 2 and the comparisons,
+    about augmented training data, leave out."""
+    return [p for p, c in policies.items() if c.get("kind", "trained") != "expert"]
+
+
 def primaries(policies: dict[str, dict], tuned: bool | None = None) -> list[str]:
     """The policies trained on :data:`PRIMARY_METHOD`'s data, in ``policies`` order; ``tuned``: only the fine-tuned
     ones (True) or only those trained from scratch (False)."""
@@ -182,7 +189,7 @@ def table1(df: pd.DataFrame, base_policy: str, policies: dict[str, dict]) -> pd.
         )
     rows = rows.merge(pd.DataFrame(turn), on=["policy", "train_seed"])
     rows["turnover"] = rows["turnover"].astype(float)
-    scratch = [p for p in policies if not policies[p].get("init")]
+    scratch = [p for p in trained(policies) if not policies[p].get("init")]
     rows = rows[rows["policy"].isin(scratch)]
     out = _mean_std(rows, ["policy"], ["failure_success", "average", "turnover"])
     out.insert(1, "data", [" + ".join(policies[p].get("sources") or []) for p in out["policy"]])
@@ -255,7 +262,7 @@ def comparisons(df: pd.DataFrame, base_policy: str, hard: list[str], policies: d
     rows, done = [], set()
     for a in [p for p in primaries(policies) if p != base_policy]:
         tuned = bool(policies[a].get("init"))
-        same = [b for b in policies if b != base_policy and bool(policies[b].get("init")) == tuned]
+        same = [b for b in trained(policies) if b != base_policy and bool(policies[b].get("init")) == tuned]
         for b in [base_policy, *same]:
             if a == b or frozenset((a, b)) in done or not {a, b} <= present:
                 continue

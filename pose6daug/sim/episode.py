@@ -51,7 +51,7 @@ def robot_joints(env) -> tuple[np.ndarray, float]:
 
 def observed_state(env) -> np.ndarray:
     """``observation.state`` of the env now, built as the datasets build it from the recorded columns."""
-    return robot_state(*robot_joints(env))
+    return robot_state(*robot_joints(env), env.T_world_eef())
 
 
 def frame_row(env, t: int, phase: str, action: np.ndarray, state: np.ndarray) -> dict:

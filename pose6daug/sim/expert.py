@@ -13,6 +13,7 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from pose6daug.core.geometry import rot_z
+from pose6daug.core.state import OSC_POS_SCALE_M, OSC_ROT_SCALE_RAD
 from pose6daug.sim.gripper import closing_axis_eef
 
 # Top-down hand orientation: approach axis (eef z) pointing down.
@@ -148,5 +149,6 @@ class ScriptedExpert:
         pp = self.params
         step = dp * min(1.0, pp.max_step_m / max(np.linalg.norm(dp), 1e-9))
         rot = drot * min(1.0, pp.max_rot_rad / max(np.linalg.norm(drot), 1e-9))
-        # OSC_POSE scales inputs in [-1, 1] to +-0.05 m and +-0.5 rad.
-        return np.concatenate([np.clip(step / 0.05, -1, 1), np.clip(rot / 0.5, -1, 1), [wp.gripper]])
+        return np.concatenate(
+            [np.clip(step / OSC_POS_SCALE_M, -1, 1), np.clip(rot / OSC_ROT_SCALE_RAD, -1, 1), [wp.gripper]]
+        )

@@ -29,6 +29,7 @@ from pose6daug.core.geometry import (
 from pose6daug.core.settings import SceneParams
 from pose6daug.objects import load_object
 from pose6daug.objects.physics_check import load_xml_object
+from pose6daug.sim.robot_mesh import use_lowpoly_visuals
 
 runtime.configure_gl()
 
@@ -111,6 +112,8 @@ class CounterToCabinet(ManipulationEnv):
         p = self.scene
         robot = self.robots[0].robot_model
         robot.set_base_xpos(robot.base_xpos_offset["table"](p.counter_size[0]))
+        if p.robot_visual == "lowpoly":
+            use_lowpoly_visuals(robot, p.robot_visual_faces)
         arena = TableArena(
             table_full_size=p.counter_size,
             table_offset=(0, 0, p.counter_height),
@@ -212,6 +215,19 @@ class CounterToCabinet(ManipulationEnv):
     def is_grasped(self) -> bool:
         """robosuite's grasp test: both finger pads touch the object."""
         return bool(self._check_grasp(gripper=self.robots[0].gripper["right"], object_geoms=self.obj))
+
+    def lost_object(self) -> str | None:
+        """Why the task can no longer succeed, if it cannot: ``"fell_off_counter"`` (the object's base is below the
+        counter top, outside the cabinet) or ``"knocked_over"`` (its up axis tilted past 60 degrees while not in the
+        gripper nor in the cabinet; the demonstrations never pick up a lying object).  Rollouts stop there."""
+        if self.object_in_cabinet():
+            return None
+        T = self.T_world_obj()
+        if T[2, 3] < self.scene.counter_height - 0.02:
+            return "fell_off_counter"
+        if T[2, 2] < 0.5 and not self.is_grasped():
+            return "knocked_over"
+        return None
 
     def _check_success(self):
         return (

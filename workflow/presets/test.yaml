@@ -64,6 +64,8 @@ training:
     hard_ft:
       dataset: hard
       init: base
+    expert:
+      kind: expert
 evaluation:
   base_policy: base
   objects:
@@ -71,4 +73,4 @@ evaluation:
   - rs_can
   params:
     n: 1
-    horizon: 40
+    horizon: 400

@@ -126,6 +126,8 @@ properties:
             default:
               left: {pos: [-0.70, 0.62, 1.45], lookat: [-0.12, 0.04, 0.88]}
               right: {pos: [-0.70, -0.62, 1.45], lookat: [-0.12, -0.04, 0.88]}
+          robot_visual: {type: string, enum: [full, lowpoly], default: full, description: "The robot's visual meshes: robosuite's (full, ~168k faces) or decimated to robot_visual_faces (lowpoly; collision meshes and physics unchanged; cached in ~/.cache/pose6daug/robot_meshes or $POSE6DAUG_MESH_CACHE)."}
+          robot_visual_faces: {type: integer, minimum: 1000, maximum: 200000, default: 20000, description: "Faces of all the robot's visual meshes together when robot_visual is lowpoly."}
   render:
     type: object
     description: Rendering of recorded episodes.
@@ -361,6 +363,7 @@ properties:
         default: {}
         properties:
           cameras: {type: array, items: {type: string, pattern: "^[A-Za-z0-9_-]+$"}, minItems: 1, uniqueItems: true, default: [left, right, wrist], description: Views the policy sees.}
+          action_space: {enum: [absolute, delta], default: absolute, description: "What the policy predicts: absolute (the dataset's action, end-effector pose targets, converted to the env's OSC_POSE deltas against the pose at each executed step) or delta (the dataset's env_action, the env's own action)."}
           image_size: {type: integer, minimum: 16, maximum: 512, default: 64, description: "Images are resized to this square size (pixels; a multiple of 16)."}
           d_model: {type: integer, minimum: 8, maximum: 4096, default: 128, description: Transformer width (a multiple of n_heads).}
           n_heads: {type: integer, minimum: 1, maximum: 64, default: 4, description: Attention heads.}
@@ -397,10 +400,18 @@ properties:
         additionalProperties:
           type: object
           additionalProperties: false
-          required: [dataset]
           properties:
+            kind:
+              enum: [trained, expert]
+              default: trained
+              description: >-
+                trained (on a dataset, with training.policy) or expert (the scripted expert behind the rollout
+                interface, no training and no dataset: the oracle that checks the evaluation path).
             dataset: {type: string, pattern: "^[A-Za-z0-9_-]+$", description: A dataset name from section datasets.}
             init: {type: string, pattern: "^[A-Za-z0-9_-]+$", description: Continue from this policy (same seed).}
+          if: {properties: {kind: {const: expert}}, required: [kind]}
+          then: {not: {anyOf: [{required: [dataset]}, {required: [init]}]}}
+          else: {required: [dataset]}
   evaluation:
     type: object
     description: Rollouts of every trained policy (rule rollout) and the success table (rule report).
@@ -433,6 +444,7 @@ properties:
           horizon: {type: integer, minimum: 1, maximum: 100000, default: 400, description: Most control steps of a rollout.}
           replan: {type: integer, minimum: 1, maximum: 256, default: 8, description: Actions executed per predicted chunk (at most training.params.chunk).}
           videos: {type: integer, minimum: 0, maximum: 100000, default: 1, description: Rollouts of each job kept as video (at most n).}
+          early_stop: {type: boolean, default: true, description: Stop a rollout once the object fell off the counter or was knocked over (the column stop says why each rollout ended).}
           width: {type: integer, minimum: 16, maximum: 2048, description: Image width (pixels; default render.width).}
           height: {type: integer, minimum: 16, maximum: 2048, description: Image height (pixels; default render.height).}
           shadows: {type: boolean, description: Shadows (default render.shadows).}

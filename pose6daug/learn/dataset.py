@@ -83,9 +83,11 @@ def episode_state(ep) -> np.ndarray:
 
 
 def episode_actions(ep) -> tuple[np.ndarray, np.ndarray]:
-    """Per frame ``action`` (the commanded end-effector pose, ``(T, 10)``) and ``env_action`` (the env's recorded
-    OSC_POSE action, ``(T, 7)``), float32."""
-    env_action = ep.vectors("action")
+    """Per frame ``action`` (the commanded end-effector pose, ``(T, 10)``) and ``env_action`` (the env's OSC_POSE
+    action, ``(T, 7)``), float32: of the expert's own command (``expert_action``) where the episode was recorded
+    with command noise (``scene.expert_noise``), else of the recorded action."""
+    column = "expert_action" if "expert_action" in ep.trajectory.columns else "action"
+    env_action = ep.vectors(column)
     return absolute_action(env_action, ep.matrices("T_world_eef")), env_action.astype(np.float32)
 
 

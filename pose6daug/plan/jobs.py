@@ -291,6 +291,7 @@ def episode_spec(config: dict, ep: str) -> dict:
         "fps": scene["fps"],
         "horizon": scene["horizon"],
         "max_attempts": scene["max_attempts"],
+        "expert_noise": scene["expert_noise"],
         "scene": scene["geometry"],
         "render": config["render"],
     }

@@ -71,8 +71,33 @@ def frame_row(env, t: int, phase: str, action: np.ndarray, state: np.ndarray) ->
     }
 
 
-def simulate(env, expert, horizon: int, settle_steps: int = 5) -> tuple[pd.DataFrame, bool]:
-    """Run the expert from the current reset; one row per frame (state before the frame's action)."""
+class CommandNoise:
+    """Temporally correlated noise on the expert's position command (an Ornstein-Uhlenbeck process in OSC_POSE
+    units, stationary standard deviation ``std``, correlation time about ``1 / theta`` steps), as DART (Laskey et al.,
+    CoRL 2017) injects it while recording: the executed commands drift, and the expert's own commands, computed
+    closed loop from where the robot really is, show how to come back.  ``std`` 0 adds nothing."""
+
+    def __init__(self, std: float, seed: int, theta: float = 0.2):
+        self.std, self.theta = float(std), theta
+        self.rng = np.random.default_rng(np.random.SeedSequence([seed, 23]))
+        self.n = np.zeros(3)
+
+    def __call__(self, action: np.ndarray) -> np.ndarray:
+        if self.std <= 0:
+            return action
+        th = self.theta
+        self.n = (1 - th) * self.n + self.std * np.sqrt(2 * th - th * th) * self.rng.standard_normal(3)
+        out = np.array(action, np.float64)
+        out[:3] = np.clip(out[:3] + self.n, -1, 1)
+        return out
+
+
+def simulate(
+    env, expert, horizon: int, settle_steps: int = 5, noise: CommandNoise | None = None
+) -> tuple[pd.DataFrame, bool]:
+    """Run the expert from the current reset; one row per frame (state before the frame's action).  With
+    ``noise``, the executed command (``action``) is the expert's plus the noise, and ``expert_action`` is the
+    expert's own."""
     rows = []
     for t in range(horizon):
         if expert.done and settle_steps <= 0:
@@ -80,8 +105,12 @@ def simulate(env, expert, horizon: int, settle_steps: int = 5) -> tuple[pd.DataF
         if expert.done:
             settle_steps -= 1
         state = env.sim.get_state().flatten()
-        action = expert.act(env)
-        rows.append(frame_row(env, t, expert.phase, action, state))
+        command = expert.act(env)
+        action = noise(command) if noise is not None and not expert.done else command
+        row = frame_row(env, t, expert.phase, action, state)
+        if noise is not None:
+            row["expert_action"] = np.asarray(command, np.float64)
+        rows.append(row)
         env.step(action)
     jit.mark_jit_warm()  # the controllers' jitted functions have run: renderers may be made now
     return pd.DataFrame(rows), bool(env._check_success())
@@ -133,7 +162,12 @@ def record_episode(spec: dict, object_dir: str, out_dir: str) -> dict:
         env.reseed_placement(attempt_seed(spec["seed"], attempt))
         env.reset()
         expert.reset(env)
-        traj, success = simulate(env, expert, spec["horizon"])
+        noise = (
+            CommandNoise(spec["expert_noise"], attempt_seed(spec["seed"], attempt))
+            if spec.get("expert_noise")
+            else None
+        )
+        traj, success = simulate(env, expert, spec["horizon"], noise=noise)
         log.info(
             "attempt %d: %s after %d steps (last phase %s)",
             attempt,
@@ -172,6 +206,7 @@ def record_episode(spec: dict, object_dir: str, out_dir: str) -> dict:
         "failed_attempts": failures,
         "placement_seed": attempt_seed(spec["seed"], attempt),
         "fps": spec["fps"],
+        "expert_noise": spec.get("expert_noise", 0.0),
         "scene": spec.get("scene") or {},
         "cameras": list(cameras),
         "mujoco_cameras": cameras,

@@ -92,6 +92,15 @@ properties:
         maximum: 1000
         default: 5
         description: Attempts (fresh placements) per episode before the job fails; failures are logged.
+      expert_noise:
+        type: number
+        minimum: 0
+        maximum: 1
+        default: 0
+        description: >-
+          Standard deviation of the temporally correlated noise added to the expert's position commands while it
+          records (OSC_POSE units: 1 = 5 cm per step), as DART does: the executed command is the episode's action,
+          the expert's own command its expert_action, which the datasets train on. 0 records the expert as it is.
       geometry:
         type: object
         description: >-

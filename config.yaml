@@ -18,7 +18,13 @@ scene:
   max_attempts: 5
   # a 6 x 6 cm placement region and +-17 degrees of yaw: what a handful of demonstrations can cover (the paper
   # preset uses the scene's full region and yaw range)
-  geometry: {region_x: [-0.21, -0.15], region_y: [-0.20, -0.14], yaw_range: [-0.3, 0.3]}
+  geometry:
+    region_x: [-0.21, -0.15]
+    region_y: [-0.20, -0.14]
+    yaw_range: [-0.3, 0.3]
+    # the robot's visual meshes decimated to 20k faces: a render pass costs a third as much on CPU (llvmpipe);
+    # physics and collision meshes are robosuite's own (benchmarks/bench_render.py)
+    robot_visual: lowpoly
 
 render:
   width: 128

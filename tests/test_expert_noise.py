@@ -13,7 +13,7 @@ from pose6daug.sim.scene import make_env
 
 
 def test_command_noise_is_seeded_correlated_and_on_positions_only():
-    a = np.array([0.1, -0.2, 0.3, 0.05, 0.0, -0.05, 1.0])
+    a = np.array([0.3, -0.4, 0.3, 0.05, 0.0, -0.05, 1.0])  # moving: the full noise
     n1, n2, other = CommandNoise(0.2, 7), CommandNoise(0.2, 7), CommandNoise(0.2, 8)
     x = np.stack([n1(a) for _ in range(400)])
     np.testing.assert_array_equal(x, np.stack([n2(a) for _ in range(400)]))  # same seed, same draws
@@ -24,6 +24,8 @@ def test_command_noise_is_seeded_correlated_and_on_positions_only():
     lag1 = np.corrcoef(d[:-1, 0], d[1:, 0])[0, 1]
     assert lag1 > 0.6  # temporally correlated (theta 0.2: about 0.8), not white
     np.testing.assert_array_equal(CommandNoise(0.0, 7)(a), a)
+    still = np.array([0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0])  # holding a waypoint: no noise
+    np.testing.assert_array_equal(CommandNoise(0.2, 7)(still), still)
 
 
 def test_a_noisy_recording_keeps_the_experts_command_and_still_succeeds(object_dir):
@@ -35,7 +37,7 @@ def test_a_noisy_recording_keeps_the_experts_command_and_still_succeeds(object_d
     assert success
     executed, command = np.stack(traj["action"].to_numpy()), np.stack(traj["expert_action"].to_numpy())
     moved = np.abs(executed[:, :3] - command[:, :3]).max(1) > 1e-9
-    assert moved.mean() > 0.9  # the executed command drifts ...
+    assert moved.mean() > 0.5  # the executed command drifts ...
     np.testing.assert_array_equal(executed[:, 3:], command[:, 3:])  # ... in position only
     # the expert's commands correct the drift: the commanded pose pulls back towards the expert's path
     eef = np.stack(traj["T_world_eef"].to_numpy()).reshape(-1, 4, 4)

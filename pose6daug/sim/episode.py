@@ -75,10 +75,12 @@ class CommandNoise:
     """Temporally correlated noise on the expert's position command (an Ornstein-Uhlenbeck process in OSC_POSE
     units, stationary standard deviation ``std``, correlation time about ``1 / theta`` steps), as DART (Laskey et al.,
     CoRL 2017) injects it while recording: the executed commands drift, and the expert's own commands, computed
-    closed loop from where the robot really is, show how to come back.  ``std`` 0 adds nothing."""
+    closed loop from where the robot really is, show how to come back.  The noise is capped at ``ratio`` times the
+    command's size (none once the expert holds still), so the path is perturbed but every step still heads for the
+    waypoint and the waypoints (grasp, release: millimetre tolerances) are reached.  ``std`` 0 adds nothing."""
 
-    def __init__(self, std: float, seed: int, theta: float = 0.2):
-        self.std, self.theta = float(std), theta
+    def __init__(self, std: float, seed: int, theta: float = 0.2, ratio: float = 0.5):
+        self.std, self.theta, self.ratio = float(std), theta, ratio
         self.rng = np.random.default_rng(np.random.SeedSequence([seed, 23]))
         self.n = np.zeros(3)
 
@@ -88,7 +90,9 @@ class CommandNoise:
         th = self.theta
         self.n = (1 - th) * self.n + self.std * np.sqrt(2 * th - th * th) * self.rng.standard_normal(3)
         out = np.array(action, np.float64)
-        out[:3] = np.clip(out[:3] + self.n, -1, 1)
+        cap = self.ratio * float(np.linalg.norm(out[:3]))
+        size = float(np.linalg.norm(self.n))
+        out[:3] = np.clip(out[:3] + self.n * min(1.0, cap / max(size, 1e-12)), -1, 1)
         return out
 
 

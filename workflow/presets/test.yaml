@@ -13,6 +13,8 @@ scene:
   fps: 20
   horizon: 600
   max_attempts: 3
+  geometry:
+    robot_visual: lowpoly
 render:
   width: 96
   height: 96

@@ -1,0 +1,75 @@
+# Preset 'bench': the measured experiment on one 2-core machine (snakemake --config preset=bench, in its own working
+# directory; resumable: rerun the same command after an interruption). The paper's protocol at the scale of a CPU:
+# a base policy that succeeds on its seen objects, failure-driven hard objects over a pool of 9 (seen, unseen ID,
+# OOD), 16 augmented episodes per method and hard pair (32 MimicGen-style attempts), 3 training seeds, 10 rollouts
+# per (policy, training seed, object) at placements every policy shares. Outcome: benchmarks/results/bench/.
+objects:
+  robosuite_assets: [bottle, can, cereal, lemon, milk, bread]
+  procedural: {seed: 0, categories: [bottle, can, box, jar, cup, fruit], per_category: 4, ood_per_category: 1}
+scene:
+  fps: 20
+  horizon: 600
+  max_attempts: 5
+  expert_noise: 0.2
+  geometry:
+    region_x: [-0.21, -0.15]
+    region_y: [-0.20, -0.14]
+    yaw_range: [-0.3, 0.3]
+    robot_visual: lowpoly
+render: {width: 128, height: 128, cameras: [left, right, wrist], shadows: true, reflections: false}
+swap:
+  targets: [can_1]
+  seeds: [0]
+baselines:
+  methods: [mimicgen, edit2d]
+  mimicgen: {attempts: 32}
+quality: {frame_stride: 8}
+failure_driven:
+  include_unseen: true
+  pairing: category
+  per_object: 1
+  seeds: [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15]
+datasets:
+  original: [original]
+  swap: [original, hard_pose6daug]
+  mimicgen: [original, hard_mimicgen]
+  edit2d: [original, hard_edit2d]
+  hard: [hard_pose6daug]
+training:
+  policy: groot_style
+  params: {image_size: 64, d_model: 64, n_layers: 2, chunk: 16, steps: 3000, batch_size: 32, lr: 0.001, shift_px: 4}
+  seeds: [0, 1, 2]
+  policies:
+    base: {dataset: original}
+    swap: {dataset: swap}
+    mimicgen: {dataset: mimicgen}
+    edit2d: {dataset: edit2d}
+    swap_ft: {dataset: hard, init: base}
+    expert: {kind: expert}
+evaluation:
+  base_policy: base
+  # seen (rs_can, bottle_0, cup_0), unseen ID (can_1, bottle_1, cup_1), OOD (can_3, jar_3, bottle_3)
+  objects: [rs_can, bottle_0, cup_0, can_1, bottle_1, cup_1, can_3, jar_3, bottle_3]
+  seeds: [0, 1, 2, 3, 4]
+  params: {n: 2, horizon: 400, replan: 8, videos: 1}
+episodes:
+  ep000: {object: rs_can, seed: 0}
+  ep001: {object: can_0, seed: 1}
+  ep002: {object: bottle_0, seed: 2}
+  ep003: {object: cup_0, seed: 3}
+  ep004: {object: jar_0, seed: 4}
+  ep005: {object: rs_can, seed: 5}
+  ep006: {object: can_0, seed: 6}
+  ep007: {object: bottle_0, seed: 7}
+  ep008: {object: cup_0, seed: 8}
+  ep009: {object: jar_0, seed: 9}
+  ep010: {object: rs_can, seed: 10}
+  ep011: {object: can_0, seed: 11}
+  ep012: {object: bottle_0, seed: 12}
+  ep013: {object: cup_0, seed: 13}
+  ep014: {object: jar_0, seed: 14}
+  ep015: {object: rs_can, seed: 15}
+  ep016: {object: can_0, seed: 16}
+  ep017: {object: bottle_0, seed: 17}
+  ep018: {object: cup_0, seed: 18}
+  ep019: {object: jar_0, seed: 19}

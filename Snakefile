@@ -72,8 +72,8 @@ rule all:
     input:
         rules.object_library.output.index,
         expand("results/episodes/{ep}", ep=EPISODES),
-        expand("results/poses/{ep}", ep=EPISODES),
-        expand("results/plates/{ep}", ep=EPISODES),
+        expand("results/poses/{ep}", ep=jobs.swap_episodes(config)),  # other episodes' on demand (failure-driven pairs)
+        expand("results/plates/{ep}", ep=jobs.swap_episodes(config)),
         jobs.augmented_outputs(config),
         jobs.baseline_outputs(config),
         rules.quality_report.output if config["quality"]["enabled"] else [],

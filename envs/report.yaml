@@ -10,5 +10,6 @@ dependencies:
       - numpy>=2.0,<2.3
       - isal>=1.7
       - pandas>=2.2,<3
+      - scipy>=1.13  # the report's exact McNemar test
       - pyarrow>=17
       - matplotlib>=3.8

@@ -14,6 +14,7 @@ dependencies:
       - isal>=1.7
       - mujoco==3.9.0
       - trimesh>=4.4,<5
+      - open3d-cpu==0.20.*  # the low-poly robot meshes (scene.geometry.robot_visual); needs Debian's libusb-1.0-0
       - scipy>=1.13
       - pandas>=2.2,<3
       - pyarrow>=17

@@ -15,7 +15,7 @@ rule train:
         "results/logs/train/{policy}/{tseed}.log",
     benchmark:
         "results/benchmarks/train/{policy}/{tseed}.tsv"
-    threads: 2
+    threads: 1  # the small model gains little from a second thread, and parallel trainings then spin on each other
     resources:
         mem_mb=8000,
         runtime=120,

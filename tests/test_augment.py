@@ -114,8 +114,9 @@ def test_schema_defaults_and_swap_params_agree():
     from dataclasses import asdict
 
     from pose6daug.plan.config import validate_config
+    from pose6daug.plan.jobs import JOB_LIST_KEYS
 
-    schema = {k: v for k, v in validate_config({})["swap"].items() if k not in ("targets", "seeds", "per_job")}
+    schema = {k: v for k, v in validate_config({})["swap"].items() if k not in JOB_LIST_KEYS}
     params = {k: list(v) if isinstance(v, tuple) else v for k, v in asdict(SwapParams()).items()}
     assert schema == params
 

@@ -34,6 +34,8 @@ OUTCOMES = {
     ("swap", "rs_can"): [1, 1, 1],
     ("hard_ft", "box_0"): [1, 1, 1, 0],
     ("hard_ft", "rs_can"): [0, 1, 1],
+    ("expert", "box_0"): [1, 1],
+    ("expert", "rs_can"): [1, 0],
 }
 STALE = {
     "results/rollouts/base/1/box_0/0.parquet": [1, 1, 1, 1],  # a training seed no longer configured
@@ -121,7 +123,10 @@ def test_the_tables_are_those_of_the_configured_rollouts(runs):
     assert info["objects"]["box_0"]["success"] == 0.25 and info["objects"]["box_0"]["rollouts"] == 4
     assert info["objects"]["rs_can"]["reasons"] == ["never seen in training"]
     appendix = pd.read_csv(wd / "report" / "appendix_all_episodes.csv").set_index("policy")
-    assert set(appendix.index) == {"base", "swap", "hard_ft"}
+    assert set(appendix.index) == {"base", "swap", "hard_ft", "expert"}
+    assert appendix.loc["expert", "id_mean"] == pytest.approx((1.0 + 0.5) / 2)
+    t1 = pd.read_csv(wd / "report" / "table1_failure_episodes.csv").set_index("policy")
+    assert "expert" not in t1.index  # trained on nothing: no row in the tables about training data
     assert appendix.loc["base", "rollouts"] == 7
     assert appendix.loc["base", "id_mean"] == pytest.approx((0.25 + 2 / 3) / 2)
     t1 = pd.read_csv(wd / "report" / "table1_failure_episodes.csv").set_index("policy")

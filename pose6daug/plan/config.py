@@ -138,6 +138,11 @@ def _check_references(config: dict, source: str) -> None:
         known = library_specs(config["objects"])
     except ValueError as e:
         raise ConfigError(f"{source}: {e}") from None
+    for e in config["swap"]["episodes"]:
+        if e not in config["episodes"]:
+            raise ConfigError(
+                f"{source}: swap.episodes: unknown episode {e!r}; known: {', '.join(sorted(config['episodes']))}"
+            )
     for t in config["swap"]["targets"]:
         if t not in known:
             raise ConfigError(

@@ -51,12 +51,17 @@ def batch_manifest(config: dict, ep: str, target: str, seed: int | str) -> str |
     return None if k is None else f"results/augmented/{ep}/batch_{k}.json"
 
 
+def swap_episodes(config: dict) -> list[str]:
+    """The source episodes ``swap.targets`` apply to: ``swap.episodes``, else every episode."""
+    return list(config["swap"]["episodes"] or config["episodes"])
+
+
 def augmented_outputs(config: dict) -> list[str]:
     """Every swap the config asks for: the episode folders, or the manifests of the batches that write them."""
     if bs := batches(config):
-        return [f"results/augmented/{e}/batch_{k}.json" for e in config["episodes"] for k in range(len(bs))]
+        return [f"results/augmented/{e}/batch_{k}.json" for e in swap_episodes(config) for k in range(len(bs))]
     m = METHODS["pose6daug"]
-    return [m.folder(e, t, s) for e in config["episodes"] for t in config["swap"]["targets"] for s in config["swap"]["seeds"]]  # fmt: skip
+    return [m.folder(e, t, s) for e in swap_episodes(config) for t in config["swap"]["targets"] for s in config["swap"]["seeds"]]  # fmt: skip
 
 
 # --- every method's jobs ---------------------------------------------------------------------------------------
@@ -77,7 +82,7 @@ def _method_jobs(key: str) -> tuple[tuple[str, str, str, int], ...]:
     return tuple(
         (m.name, e, t, s)
         for m in enabled_methods(config)
-        for e in config["episodes"]
+        for e in swap_episodes(config)
         for t in config["swap"]["targets"]
         for s in method_seeds(config, m)
     )
@@ -297,7 +302,7 @@ def episode_spec(config: dict, ep: str) -> dict:
     }
 
 
-JOB_LIST_KEYS = ("targets", "seeds", "per_job")  # swap keys that plan jobs rather than set the swap
+JOB_LIST_KEYS = ("targets", "seeds", "per_job", "episodes")  # swap keys that plan jobs rather than set the swap
 
 
 def swap_params(config: dict) -> dict:

@@ -192,7 +192,15 @@ properties:
           single results/augmented/{ep}/{target}/{seed} stays a valid target either way.
       targets:
         type: array
-        description: Target object ids (from the library); every episode is swapped to each.
+        description: Target object ids (from the library); every episode of swap.episodes is swapped to each.
+        items: {type: string, pattern: "^[A-Za-z0-9_-]+$"}
+        uniqueItems: true
+        default: []
+      episodes:
+        type: array
+        description: >-
+          Source episodes that swap.targets apply to, and the baselines' methods with them (empty = every episode);
+          the failure-driven pairs choose their own.
         items: {type: string, pattern: "^[A-Za-z0-9_-]+$"}
         uniqueItems: true
         default: []

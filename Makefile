@@ -14,7 +14,7 @@ export UV_PYTHON_DOWNLOADS := never
 # recompile its imports (about 4 s per job).
 export UV_COMPILE_BYTECODE := 1
 
-.PHONY: setup system run test lint dry-run benchmark clean
+.PHONY: setup system run bench test lint dry-run benchmark clean
 
 setup: system $(STAMP)
 
@@ -31,6 +31,10 @@ $(STAMP): pyproject.toml uv.lock
 # PRESET=test|paper runs workflow/presets/<preset>.yaml instead of config.yaml.
 run: setup
 	snakemake --cores $(CORES) $(if $(PRESET),--config preset=$(PRESET))
+
+# The bench preset in bench_run/ (resumable), its report copied to benchmarks/results/bench/ with run.json.
+bench: setup
+	bash scripts/run_bench.sh bench_run $(CORES)
 
 dry-run: setup
 	snakemake -n

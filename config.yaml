@@ -38,7 +38,8 @@ plates:
   reprojection_frames: 4
 
 swap:
-  targets: [can_1] # the augmentation-quality comparison (results/report/augmentation_quality.md)
+  targets: [can_1] # the augmentation-quality comparison (results/report/augmentation_quality.md) ...
+  episodes: [ep000, ep001] # ... on these source episodes
   seeds: [0]
   pose_source: kinematic
   rotation_deg: 180
@@ -70,25 +71,44 @@ datasets:
 
 training:
   policy: groot_style
-  params: {image_size: 64, d_model: 64, n_layers: 2, chunk: 16, steps: 500, batch_size: 16, lr: 0.001, shift_px: 4}
+  # absolute end-effector targets (action_space: absolute, the default) and the patchify image encoder: about
+  # 50 ms per step on one core; success grows with steps far more than with episodes (README, "Measured")
+  params: {image_size: 64, d_model: 64, n_layers: 2, chunk: 16, steps: 5000, batch_size: 32, lr: 0.001, shift_px: 4}
   seeds: [0]
   policies:
     base: {dataset: original} # Table 1 and 2 baseline
     swap: {dataset: swap} # Table 1: original + each method's episodes for the hard pairs, from scratch
     mimicgen: {dataset: mimicgen}
     edit2d: {dataset: edit2d}
-    swap_ft: {dataset: hard, init: base} # Table 2: the base policy continued on the swap's hard-pair episodes
+    swap_ft: {dataset: hard, init: base, params: {steps: 1500}} # Table 2: the base policy continued on the swap's hard-pair episodes
+    expert: {kind: expert} # the scripted expert behind the rollout interface: the evaluation path's oracle
 
 evaluation:
   base_policy: base
   objects: [rs_can, bottle_0, can_1, jar_3] # seen ID (2), unseen ID, unseen OOD
   seeds: [0]
-  params: {n: 2, horizon: 400, replan: 8}
+  params: {n: 4, horizon: 400, replan: 8} # 4 rollouts per (policy, object), at placements every policy shares
 
-# Source episodes: id -> library object and scene seed.
+# Source episodes: id -> library object and scene seed (4 of each of the 5 seen objects: what a policy needs to
+# learn the grasp from the cameras on 2 CPU cores; the swap and the baselines for swap.targets use the first two).
 episodes:
   ep000: {object: rs_can, seed: 0}
   ep001: {object: can_0, seed: 1}
   ep002: {object: bottle_0, seed: 2}
   ep003: {object: cup_0, seed: 3}
   ep004: {object: jar_0, seed: 4}
+  ep005: {object: rs_can, seed: 5}
+  ep006: {object: can_0, seed: 6}
+  ep007: {object: bottle_0, seed: 7}
+  ep008: {object: cup_0, seed: 8}
+  ep009: {object: jar_0, seed: 9}
+  ep010: {object: rs_can, seed: 10}
+  ep011: {object: can_0, seed: 11}
+  ep012: {object: bottle_0, seed: 12}
+  ep013: {object: cup_0, seed: 13}
+  ep014: {object: jar_0, seed: 14}
+  ep015: {object: rs_can, seed: 15}
+  ep016: {object: can_0, seed: 16}
+  ep017: {object: bottle_0, seed: 17}
+  ep018: {object: cup_0, seed: 18}
+  ep019: {object: jar_0, seed: 19}

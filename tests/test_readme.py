@@ -37,8 +37,9 @@ def number(text: str, pattern: str) -> int | tuple[int, ...]:
 def preset_texts() -> dict[str, str]:
     text = section("Presets")
     default, rest = text.split("`snakemake --config preset=test`", 1)
+    default, bench = default.split("`--config preset=bench`", 1)
     test, paper = rest.split("`--config preset=paper`", 1)
-    return {"default": default, "test": test, "paper": paper}
+    return {"default": default, "bench": bench, "test": test, "paper": paper}
 
 
 def load(preset: str | None, tmp_path: Path) -> dict:
@@ -68,9 +69,34 @@ def test_the_default_preset_is_described_as_configured(tmp_path):
         len([o for o in pool if split[o] == "ood"]),
     )
     assert number(text, r"(\d+) source episodes? per hard object") == cfg["failure_driven"]["per_object"]
-    assert number(text, r"(\d+) small policies") == len(tr["policies"])
+    trained = [p for p, spec in tr["policies"].items() if spec.get("kind") != "expert"]
+    assert number(text, r"(\d+) small policies") == len(trained)
+    assert ("beside the scripted expert" in text) == (len(trained) < len(tr["policies"]))
     assert number(text, r"(\d+) steps each") == tr["params"]["steps"]
     assert number(text, r"(\d+) training seeds?") == len(tr["seeds"])
+    assert number(text, r"(\d+) rollouts per policy, training seed and object") == ev["params"]["n"] * len(
+        ev["seeds"]
+    )
+
+
+def test_the_bench_preset_is_described_as_configured(tmp_path):
+    cfg, text = load("bench", tmp_path), preset_texts()["bench"]
+    ev, tr = cfg["evaluation"], cfg["training"]
+    assert number(text, r"(\d+) source episodes,") == len(cfg["episodes"])
+    pool = jobs.eval_objects(cfg)
+    seen = set(jobs.policy_seen_objects(cfg, ev["base_policy"]))
+    split = {o: library_specs(cfg["objects"])[o]["split"] for o in pool}
+    assert number(text, r"a pool of (\d+) evaluation objects \((\d+) seen, (\d+) unseen ID, (\d+) OOD\)") == (
+        len(pool),
+        len([o for o in pool if o in seen]),
+        len([o for o in pool if o not in seen and split[o] == "id"]),
+        len([o for o in pool if split[o] == "ood"]),
+    )
+    assert number(text, r"(\d+) augmented episodes per method and hard pair") == len(
+        cfg["failure_driven"]["seeds"]
+    )
+    assert number(text, r"(\d+) MimicGen-style attempts per pair") == cfg["baselines"]["mimicgen"]["attempts"]
+    assert number(text, r"(\d+) training seeds") == len(tr["seeds"])
     assert number(text, r"(\d+) rollouts per policy, training seed and object") == ev["params"]["n"] * len(
         ev["seeds"]
     )

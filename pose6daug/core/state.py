@@ -85,10 +85,13 @@ def absolute_action(env_action, T_world_eef) -> np.ndarray:
 
 def to_env_action(action, T_world_eef) -> np.ndarray:
     """The env's OSC_POSE action ``(7,)`` that commands the pose ``action (10,)`` from the end-effector pose
-    ``T_world_eef (4, 4)`` now, clipped to the controller's [-1, 1]: the inverse of :func:`absolute_action`."""
+    ``T_world_eef (4, 4)`` now, clipped to the controller's [-1, 1]: the inverse of :func:`absolute_action`.  The
+    gripper command is binarised (closed where it is positive), as the demonstrations' is: a predicted 0.3 would
+    close the fingers only part way, and a bottle slips out of a half-closed grasp."""
     from scipy.spatial.transform import Rotation
 
     a, T = np.asarray(action, np.float64), np.asarray(T_world_eef, np.float64)
     dp = (a[:3] - T[:3, 3]) / OSC_POS_SCALE_M
     dr = Rotation.from_matrix(from_rot6(a[3:9]) @ T[:3, :3].T).as_rotvec() / OSC_ROT_SCALE_RAD
-    return np.clip(np.concatenate([dp, dr, a[9:10]]), -1.0, 1.0)
+    grip = 1.0 if a[9] > 0 else -1.0
+    return np.concatenate([np.clip(np.concatenate([dp, dr]), -1.0, 1.0), [grip]])

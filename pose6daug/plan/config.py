@@ -81,6 +81,11 @@ def _check_settings(config: dict, source: str) -> None:
                 raise ConfigError(
                     f"evaluation.params.replan: at most training.params.chunk ({policy.chunk}). Got {rollout.replan}"
                 )
+            for name in config["training"]["policies"]:
+                try:
+                    PolicyConfig.from_dict(jobs.train_params(config, name))
+                except ConfigError as e:
+                    raise ConfigError(f"training.policies.{name}.params: {e}") from None
     except ConfigError as e:
         raise ConfigError(f"{source}: {e}") from None
     for name, srcs in config["datasets"].items():

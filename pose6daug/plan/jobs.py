@@ -245,12 +245,14 @@ def repo_id(dataset_dir: str) -> str:
 
 
 def train_params(config: dict, policy: str) -> dict:
-    """What rule train passes as ``--params``: the expert's parameters, training.params (groot_style) or
-    training.lerobot_args (lerobot:<type>)."""
+    """What rule train passes as ``--params``: the expert's parameters, training.params with the policy's own
+    ``params`` over them (groot_style) or training.lerobot_args (lerobot:<type>)."""
     if is_expert(config, policy):
         return {}
     t = config["training"]
-    return t["params"] if t["policy"] == "groot_style" else t["lerobot_args"]
+    if t["policy"] != "groot_style":
+        return t["lerobot_args"]
+    return {**t["params"], **t["policies"][policy].get("params", {})}
 
 
 def init_policy(config: dict, policy: str, tseed: int | str) -> list[str]:

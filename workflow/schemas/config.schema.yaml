@@ -426,6 +426,12 @@ properties:
                 interface, no training and no dataset: the oracle that checks the evaluation path).
             dataset: {type: string, pattern: "^[A-Za-z0-9_-]+$", description: A dataset name from section datasets.}
             init: {type: string, pattern: "^[A-Za-z0-9_-]+$", description: Continue from this policy (same seed).}
+            params:
+              type: object
+              default: {}
+              description: >-
+                training.params keys overridden for this policy (groot_style; e.g. fewer steps to fine-tune); the
+                architecture keys must match its init policy's.
           if: {properties: {kind: {const: expert}}, required: [kind]}
           then: {not: {anyOf: [{required: [dataset]}, {required: [init]}]}}
           else: {required: [dataset]}

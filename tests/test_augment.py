@@ -140,7 +140,9 @@ def test_augmented_target_matches_the_simulator_rendering_it_there(workflow_run,
     entry_from_mesh(
         load_mesh_file(made / "object_mesh.glb"), load_object(wd / "objects" / "rs_can"), "target", entry
     )
-    env = make_env(entry, seed=0)
+    from pose6daug.core.settings import SceneParams
+
+    env = make_env(entry, seed=0, scene=SceneParams.from_dict(aug.meta["scene"]))  # the episode's scene and robot
     env.reset()
     env.step(np.zeros(env.action_dim))
     adr = env.sim.model.get_joint_qpos_addr(env.obj.joints[0])[0]

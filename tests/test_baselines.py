@@ -63,7 +63,10 @@ def test_plan_shifts_the_grasp_segment_with_the_object_and_keeps_the_place_segme
 def _run(wd, ep, T_obj, onset, T_new, params):
     from pose6daug.sim.scene import make_env
 
-    env = make_env(wd / "objects" / ep.meta["object_id"], seed=0, horizon=10**6)
+    from pose6daug.core.settings import SceneParams
+
+    scene = SceneParams.from_dict(ep.meta["scene"])
+    env = make_env(wd / "objects" / ep.meta["object_id"], seed=0, horizon=10**6, scene=scene)
     env.reset()
     env.sim.set_state_from_flattened(ep.vectors("sim_state")[0])
     env.set_object_pose(T_new)

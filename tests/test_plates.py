@@ -26,10 +26,13 @@ def test_splat_keeps_the_nearest_point():
 
 
 def _render_without_object(wd, ep, frames_idx):
+    from pose6daug.core.settings import SceneParams
     from pose6daug.sim.episode import render_states
     from pose6daug.sim.scene import CAMERAS, make_env
 
-    env = make_env(wd / "results" / "objects" / ep.meta["object_id"], seed=0)
+    env = make_env(
+        wd / "results" / "objects" / ep.meta["object_id"], seed=0, scene=SceneParams.from_dict(ep.meta["scene"])
+    )
     env.reset()
     env.step(np.zeros(env.action_dim))
     states = np.stack(ep.trajectory["sim_state"].to_numpy()[frames_idx]).copy()

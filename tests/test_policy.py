@@ -193,7 +193,11 @@ def test_lerobot_policy_rolls_out_through_lerobots_own_loading(workflow_run, act
         assert x.shape == y.shape and x.dtype == y.dtype and float((x - y).abs().mean()) < 6 / 255, c
     runner.reset()
     actions = [runner.act(views, state)[0] for _ in range(6)]  # a new chunk after n_action_steps (5)
-    assert all(a.shape == (7,) and np.isfinite(a).all() for a in actions)
+    assert all(a.shape == (10,) and np.isfinite(a).all() for a in actions)  # the dataset's absolute action
+    env = _env_at(wd, ep, 0)
+    step = runner.env_action(actions[0], env)  # the env's OSC_POSE action, against the pose now
+    assert step.shape == (7,) and (np.abs(step) <= 1).all() and step[6] in (-1.0, 1.0)
+    env.close()
     params = RolloutParams(n=1, horizon=6, replan=2, videos=1, width=W, height=H, fps=ep.meta["fps"],
                            scene=ep.meta["scene"])  # fmt: skip
     df = run_rollouts(act_policy, wd / "objects" / "box_0", 0, params, tmp_path / "0.parquet")
@@ -230,4 +234,7 @@ def test_rollout_observes_what_training_saw(workflow_run, arrays):
         other = np.abs(imgs[[1, 2, 0]] - train_imgs).mean(axis=(1, 2, 3))
         assert (other > 3 * err).all(), (t, err, other)  # the check tells the views apart
         assert state.dtype == np.float32 and state.shape == (17,)
-        np.testing.assert_array_equal(state, arrays["state"][t])
+        np.testing.assert_array_equal(state[:8], arrays["state"][t][:8])  # joints and gripper: exactly
+        # the end-effector pose as recorded is MuJoCo's after the step (kinematics of the last substep's start, as
+        # the rollout loop sees it too); set from the state and forwarded here, it is at most a substep ahead
+        np.testing.assert_allclose(state[8:], arrays["state"][t][8:], atol=2e-3)

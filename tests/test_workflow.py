@@ -34,8 +34,8 @@ def test_dry_run_lists_the_expected_jobs(workflow_run):
         "quality_report": 1,
         "dataset": 3,
         "dataset_part": 2,
-        "train": 3,
-        "rollout": 6,
+        "train": 4,  # base, swap, hard_ft and the expert's record
+        "rollout": 8,
         "hard_objects": 1,
         "report": 1,
         "all": 1,
@@ -64,8 +64,8 @@ def test_new_episode_schedules_only_its_job(workflow_run, tmp_path):
         "quality_report": 1,
         "dataset": 3,
         "dataset_part": 2,
-        "train": 3,
-        "rollout": 6,
+        "train": 4,  # base, swap, hard_ft and the expert's record
+        "rollout": 8,
         "hard_objects": 1,
         "report": 1,
         "all": 1,
@@ -121,7 +121,7 @@ def test_replaying_recorded_states_reproduces_the_frames(workflow_run):
 
     wd = workflow_run["dir"]
     ep = load_episode(wd / "results" / "episodes" / "t000")
-    env = make_env(wd / "results" / "objects" / "box_0", seed=0, scene=SceneParams())
+    env = make_env(wd / "results" / "objects" / "box_0", seed=0, scene=SceneParams.from_dict(ep.meta["scene"]))
     env.reset()
     env.step(np.zeros(env.action_dim))
     idx = [0, ep.n_frames // 3, 2 * ep.n_frames // 3, ep.n_frames - 1]
@@ -161,16 +161,17 @@ def test_default_config_dry_run_lists_the_default_jobs(tmp_path):
         len(cfg["objects"]["robosuite_assets"])
         + len(cfg["objects"]["procedural"]["categories"]) * cfg["objects"]["procedural"]["per_category"]
     )
-    n_swaps = len(cfg["episodes"]) * len(cfg["swap"]["targets"]) * len(cfg["swap"]["seeds"])
-    n_attempts = len(cfg["episodes"]) * len(cfg["swap"]["targets"]) * cfg["baselines"]["mimicgen"]["attempts"]
+    swap_eps = cfg["swap"].get("episodes") or list(cfg["episodes"])
+    n_swaps = len(swap_eps) * len(cfg["swap"]["targets"]) * len(cfg["swap"]["seeds"])
+    n_attempts = len(swap_eps) * len(cfg["swap"]["targets"]) * cfg["baselines"]["mimicgen"]["attempts"]
     n_policies = len(cfg["training"]["policies"]) * len(cfg["training"]["seeds"])
     n_eval_objects = len(cfg["evaluation"]["objects"])
     assert job_counts(out.stdout + out.stderr) == {
         "objects": n_objects,
         "object_library": 1,
         "episode": len(cfg["episodes"]),
-        "poses": len(cfg["episodes"]),
-        "plates": len(cfg["episodes"]),
+        "poses": len(swap_eps),  # the others' on demand, for the failure-driven pairs
+        "plates": len(swap_eps),
         "augment": n_swaps,
         "mimicgen": n_attempts,
         "edit2d": n_swaps,
@@ -201,7 +202,7 @@ def test_preset_replaces_config_yaml_and_a_missing_config_is_named(workflow_run,
     out = run_snakemake(empty, "-n", check=False)
     assert out.returncode != 0 and "no config.yaml in the working directory" in out.stdout + out.stderr
     out = run_snakemake(empty, "-n", "--config", "preset=nope", check=False)
-    assert out.returncode != 0 and "unknown preset 'nope'; known: paper, test" in out.stdout + out.stderr
+    assert out.returncode != 0 and "unknown preset 'nope'; known: bench, paper, test" in out.stdout + out.stderr
 
 
 def test_snakemake_report_shows_tables_plots_contact_sheets_and_videos(workflow_run, tmp_path):
@@ -209,7 +210,8 @@ def test_snakemake_report_shows_tables_plots_contact_sheets_and_videos(workflow_
     run_snakemake(workflow_run["dir"], "--report", str(report))
     html = report.read_text()
     for name in ("augmentation_quality.csv", "table1_failure_episodes.csv", "table2_hard_objects.csv",
-                 "appendix_all_episodes.csv", "progress_all_episodes.csv", "policies_success.png", "hard_objects.png",
+                 "appendix_all_episodes.csv", "progress_all_episodes.csv", "comparisons.csv", "policies_success.png",
+                 "hard_objects.png",
                  "contact_sheet.png",
                  "preview.mp4", "object_library.png"):  # fmt: skip
         assert name in html, name

@@ -3,6 +3,7 @@
 # a base policy that succeeds on its seen objects, failure-driven hard objects over a pool of 9 (seen, unseen ID,
 # OOD), 16 augmented episodes per method and hard pair (32 MimicGen-style attempts), 3 training seeds, 10 rollouts
 # per (policy, training seed, object) at placements every policy shares. Outcome: benchmarks/results/bench/.
+# The scripted expert is left out: it does not depend on the training seed (the default run and the tests check it).
 objects:
   robosuite_assets: [bottle, can, cereal, lemon, milk, bread]
   procedural: {seed: 0, categories: [bottle, can, box, jar, cup, fruit], per_category: 4, ood_per_category: 1}
@@ -18,7 +19,8 @@ scene:
     robot_visual: lowpoly
 render: {width: 128, height: 128, cameras: [left, right, wrist], shadows: true, reflections: false}
 swap:
-  targets: [can_1]
+  targets: [can_1] # the augmentation-quality comparison, on one episode
+  episodes: [ep000]
   seeds: [0]
 baselines:
   methods: [mimicgen, edit2d]
@@ -37,21 +39,20 @@ datasets:
   hard: [hard_pose6daug]
 training:
   policy: groot_style
-  params: {image_size: 64, d_model: 64, n_layers: 2, chunk: 16, steps: 3000, batch_size: 32, lr: 0.001, shift_px: 4}
+  params: {image_size: 64, d_model: 64, n_layers: 2, chunk: 16, steps: 6000, batch_size: 32, lr: 0.001, shift_px: 4}
   seeds: [0, 1, 2]
   policies:
     base: {dataset: original}
     swap: {dataset: swap}
     mimicgen: {dataset: mimicgen}
     edit2d: {dataset: edit2d}
-    swap_ft: {dataset: hard, init: base}
-    expert: {kind: expert}
+    swap_ft: {dataset: hard, init: base, params: {steps: 1500}}
 evaluation:
   base_policy: base
   # seen (rs_can, bottle_0, cup_0), unseen ID (can_1, bottle_1, cup_1), OOD (can_3, jar_3, bottle_3)
   objects: [rs_can, bottle_0, cup_0, can_1, bottle_1, cup_1, can_3, jar_3, bottle_3]
-  seeds: [0, 1, 2, 3, 4]
-  params: {n: 2, horizon: 400, replan: 8, videos: 1}
+  seeds: [0] # one job of 10 rollouts per (policy, training seed, object)
+  params: {n: 10, horizon: 400, replan: 8, videos: 1}
 episodes:
   ep000: {object: rs_can, seed: 0}
   ep001: {object: can_0, seed: 1}

@@ -64,8 +64,8 @@ def test_new_episode_schedules_only_its_job(workflow_run, tmp_path):
         "quality_report": 1,
         "dataset": 3,
         "dataset_part": 2,
-        "train": 4,  # base, swap, hard_ft and the expert's record
-        "rollout": 8,
+        "train": 3,  # base, swap, hard_ft; not the expert, which has no dataset
+        "rollout": 6,
         "hard_objects": 1,
         "report": 1,
         "all": 1,

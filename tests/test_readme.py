@@ -48,6 +48,18 @@ def load(preset: str | None, tmp_path: Path) -> dict:
     )
 
 
+POOL = r"a pool of (\d+) evaluation objects \((\d+) seen, (\d+) unseen ID, (\d+) OOD\)"
+
+
+def pool_counts(cfg: dict) -> tuple[int, int, int, int]:
+    """The evaluation pool's size, and its objects seen by the base policy, unseen ID and OOD."""
+    pool = jobs.eval_objects(cfg)
+    seen = set(jobs.policy_seen_objects(cfg, cfg["evaluation"]["base_policy"]))
+    split = {o: library_specs(cfg["objects"])[o]["split"] for o in pool}
+    unseen_id = [o for o in pool if o not in seen and split[o] == "id"]
+    return len(pool), len(seen & set(pool)), len(unseen_id), len([o for o in pool if split[o] == "ood"])
+
+
 def test_the_default_preset_is_described_as_configured(tmp_path):
     cfg, text = load(None, tmp_path), preset_texts()["default"]
     geo, ev, tr = cfg["scene"]["geometry"], cfg["evaluation"], cfg["training"]
@@ -59,15 +71,7 @@ def test_the_default_preset_is_described_as_configured(tmp_path):
     assert number(text, r"(\d+) static swap targets?") == len(cfg["swap"]["targets"])
     assert number(text, r"(\d+) swap seeds?") == len(cfg["swap"]["seeds"])
     assert number(text, r"(\d+) MimicGen-style attempts? per pair") == cfg["baselines"]["mimicgen"]["attempts"]
-    pool = jobs.eval_objects(cfg)
-    seen = set(jobs.seen_objects(cfg, tr["policies"][ev["base_policy"]]["dataset"]))
-    split = {o: library_specs(cfg["objects"])[o]["split"] for o in pool}
-    assert number(text, r"a pool of (\d+) evaluation objects \((\d+) seen, (\d+) unseen ID, (\d+) OOD\)") == (
-        len(pool),
-        len([o for o in pool if o in seen]),
-        len([o for o in pool if o not in seen and split[o] == "id"]),
-        len([o for o in pool if split[o] == "ood"]),
-    )
+    assert number(text, POOL) == pool_counts(cfg)
     assert number(text, r"(\d+) source episodes? per hard object") == cfg["failure_driven"]["per_object"]
     trained = [p for p, spec in tr["policies"].items() if spec.get("kind") != "expert"]
     assert number(text, r"(\d+) small policies") == len(trained)
@@ -83,15 +87,7 @@ def test_the_bench_preset_is_described_as_configured(tmp_path):
     cfg, text = load("bench", tmp_path), preset_texts()["bench"]
     ev, tr = cfg["evaluation"], cfg["training"]
     assert number(text, r"(\d+) source episodes,") == len(cfg["episodes"])
-    pool = jobs.eval_objects(cfg)
-    seen = set(jobs.policy_seen_objects(cfg, ev["base_policy"]))
-    split = {o: library_specs(cfg["objects"])[o]["split"] for o in pool}
-    assert number(text, r"a pool of (\d+) evaluation objects \((\d+) seen, (\d+) unseen ID, (\d+) OOD\)") == (
-        len(pool),
-        len([o for o in pool if o in seen]),
-        len([o for o in pool if o not in seen and split[o] == "id"]),
-        len([o for o in pool if split[o] == "ood"]),
-    )
+    assert number(text, POOL) == pool_counts(cfg)
     assert number(text, r"(\d+) augmented episodes per method and hard pair") == len(
         cfg["failure_driven"]["seeds"]
     )

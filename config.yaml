@@ -67,7 +67,6 @@ datasets:
   swap: [original, hard_pose6daug]
   mimicgen: [original, hard_mimicgen]
   edit2d: [original, hard_edit2d]
-  hard: [hard_pose6daug]
 
 training:
   policy: groot_style
@@ -76,11 +75,13 @@ training:
   params: {image_size: 64, d_model: 64, n_layers: 2, chunk: 16, steps: 5000, batch_size: 32, lr: 0.001, shift_px: 4}
   seeds: [0]
   policies:
-    base: {dataset: original} # Table 1 and 2 baseline
-    swap: {dataset: swap} # Table 1: original + each method's episodes for the hard pairs, from scratch
-    mimicgen: {dataset: mimicgen}
-    edit2d: {dataset: edit2d}
-    swap_ft: {dataset: hard, init: base, params: {steps: 1500}} # Table 2: the base policy continued on the swap's hard-pair episodes
+    base: {dataset: original} # Tables 1 and 2: the baseline
+    # each method's policy: the base policy continued on the original episodes plus that method's episodes for the
+    # hard pairs (the paper fine-tunes GR00T on the augmented data): Table 1 (failure episodes) and Table 2
+    # (recovery on the hard objects)
+    swap: {dataset: swap, init: base, params: {steps: 1500}}
+    mimicgen: {dataset: mimicgen, init: base, params: {steps: 1500}}
+    edit2d: {dataset: edit2d, init: base, params: {steps: 1500}}
     expert: {kind: expert} # the scripted expert behind the rollout interface: the evaluation path's oracle
 
 evaluation:

@@ -94,6 +94,20 @@ def test_table1_scores_the_base_policys_failure_episodes():
     assert t1.loc["aug", "data"] == "original + pose6daug"
 
 
+def test_a_policy_continued_from_base_on_original_plus_augmented_data_is_in_both_tables():
+    """Table 1 is about the data (the base's plus a method's), not the regime: a policy continued from the base on
+    original + swap episodes is a Table 1 row, scored on the base's failure episodes, and a Table 2 column; one on
+    the augmented episodes alone is only in Table 2."""
+    pol = {**POLICIES, "aug_ft": {"dataset": "swap", "sources": ["original", "pose6daug"], "init": "base"}}
+    df = pd.concat([_rows("base", 0, BASE), _rows("aug_ft", 0, NEW), _rows("ft", 0, NEW)], ignore_index=True)
+    t1 = table1(df, "base", pol).set_index("policy")
+    assert set(t1.index) == {"base", "aug_ft"}
+    assert t1.loc["aug_ft", "failure_success_mean"] == pytest.approx(3 / 13)
+    assert t1.loc["base", "diff_vs_primary"] == pytest.approx(3 / 13)  # the primary is aug_ft
+    t2 = table2(df, "base", ["b", "d"], pol).set_index("object_id")
+    assert t2.loc["b", "recovery_aug_ft_mean"] == 0.25 and t2.loc["b", "recovery_ft_mean"] == 0.25
+
+
 def test_table2_recovery_per_hard_object_and_over_them():
     df = pd.concat([_rows("base", s, BASE) for s in (0, 1)] + [_rows("ft", 0, NEW)], ignore_index=True)
     df = pd.concat([df, _rows("ft", 1, {**NEW, "b": ("id", [1, 1, 0, 0])})], ignore_index=True)

@@ -33,6 +33,22 @@ def test_action_chunks_stay_inside_their_episode():
     np.testing.assert_array_equal(chunks[4, :, 0], [4, 5, 6])
 
 
+def test_policy_view_crops_x_then_y_as_fractions_of_the_frame():
+    """A marker at a known pixel of a wide frame lands where the crop box puts it (x is the width, y the height;
+    a swapped or inverted box would move it), and a view without a box is the whole frame resized."""
+    from pose6daug.learn.modeling_groot import policy_view
+
+    frame = np.zeros((100, 200, 3), np.uint8)
+    frame[20:30, 150:160] = 255  # y 20..30, x 150..160
+    out = policy_view(frame, 16, [0.5, 0.0, 1.0, 0.5])  # x 100..200, y 0..50 -> x 8..9.6, y 6.4..9.6 at 16 px
+    assert out.shape == (3, 16, 16)
+    ys, xs = np.nonzero(out[0] > 64)
+    assert set(xs) <= {8, 9} and set(ys) <= {6, 7, 8, 9} and len(xs) >= 4, (xs, ys)
+    whole = policy_view(frame, 16)
+    ys, xs = np.nonzero(whole[0] > 64)
+    assert set(xs) <= {12} and set(ys) <= {3, 4}, (xs, ys)  # x 150..160 of 200, y 20..30 of 100
+
+
 def test_random_shift_translates_each_image_by_at_most_pad():
     imgs = torch.arange(2 * 3 * 1 * 8 * 8, dtype=torch.float32).reshape(2, 3, 1, 8, 8).to(torch.uint8)
     assert torch.equal(random_shift(imgs, 0, np.random.default_rng(0)), imgs)
@@ -216,6 +232,10 @@ def test_rollout_observes_what_training_saw(workflow_run, arrays):
 
     wd = workflow_run["dir"] / "results"
     ep = load_episode(wd / "episodes" / "t000")
+    crop = {"left": [0.2, 0.2, 0.8, 0.8], "right": [0.1, 0.15, 0.7, 0.75]}
+    cropped = load_arrays(
+        wd / "datasets" / "original", "pose6daug/original", ["left", "right", "wrist"], 32, crop=crop
+    )
     H, W = ep.meta["image_size"]
     cams = ["left", "right", "wrist"]
     closed = np.flatnonzero(ep.trajectory["gripper_closed"].to_numpy())
@@ -238,3 +258,8 @@ def test_rollout_observes_what_training_saw(workflow_run, arrays):
         # the end-effector pose as recorded is MuJoCo's after the step (kinematics of the last substep's start, as
         # the rollout loop sees it too); set from the state and forwarded here, it is at most a substep ahead
         np.testing.assert_allclose(state[8:], arrays["state"][t][8:], atol=2e-3)
+        # a crop of the exocentric views: the same crop on both paths
+        crop_imgs = groot_images(views, cams, 32, crop).astype(np.float64)
+        err = np.abs(crop_imgs - cropped["images"][t].astype(np.float64)).mean(axis=(1, 2, 3))
+        assert (err < 6).all(), (t, err)
+        assert np.abs(crop_imgs[:2] - imgs[:2]).mean() > 3 * err.max()  # the crop changed what the views show

@@ -203,6 +203,9 @@ class PolicyConfig(Settings):
     NOT_IN_SECTION: ClassVar[tuple[str, ...]] = ("state_dim", "action_dim", "seed", "threads")
     cameras: list[str] = field(default_factory=lambda: ["left", "right", "wrist"])
     image_size: int = 64
+    # camera -> [x0, y0, x1, y1] (fractions of the frame): the part of that view the policy sees, cropped before
+    # the resize, identically in training and rollouts; views not listed are seen whole
+    crop: dict[str, list[float]] = field(default_factory=dict)
     d_model: int = 128
     n_heads: int = 4
     n_layers: int = 2
@@ -232,6 +235,12 @@ class PolicyConfig(Settings):
             "must be 'absolute' (end-effector pose targets) or 'delta' (the env's OSC_POSE action)",
             self.action_space,
         )
+        for cam, box in self.crop.items():
+            _check(cam in self.cameras, self.SECTION, f"crop.{cam}", f"is not one of cameras {self.cameras}", box)
+            ok = len(box) == 4 and 0 <= box[0] < box[2] <= 1 and 0 <= box[1] < box[3] <= 1
+            _check(
+                ok, self.SECTION, f"crop.{cam}", "must be [x0, y0, x1, y1] with 0 <= x0 < x1 <= 1, same for y", box
+            )
         _check(
             self.image_size % 16 == 0,
             self.SECTION,
@@ -263,6 +272,9 @@ class RolloutParams(Settings):
     n: int = 2  # rollouts per job
     horizon: int = 400
     replan: int = 8  # actions executed per predicted chunk
+    # the GR00T-style policy's initial-noise scale when it samples a chunk: 1 draws from the learned distribution,
+    # 0 integrates the flow from its centre (one chunk per observation: no mode switching between chunks)
+    noise: float = 0.0
     width: int = 128
     height: int = 128
     videos: int = 1  # rollouts of the job kept as video

@@ -43,10 +43,23 @@ def decode_video(path: Path) -> tuple[np.ndarray, np.ndarray]:
     return np.asarray(ts), np.stack(frames)
 
 
-def load_arrays(root, repo_id: str, cameras: list[str], image_size: int, action_key: str = ACTION) -> dict:
-    """State, action (the dataset's ``action_key`` column), episode/frame indices and resized images of a whole
-    LeRobot dataset."""
+def policy_view(frame: np.ndarray, image_size: int, box: list[float] | None = None) -> np.ndarray:
+    """One view as the policy sees it, ``(3, S, S) uint8``: the frame ``(H, W, 3)`` cropped to ``box`` (``[x0, y0,
+    x1, y1]``, fractions of its width and height; None: the whole frame), then resized (area interpolation).  The
+    one path for training (decoded video frames) and rollouts (rendered frames)."""
     import cv2
+
+    if box is not None:
+        H, W = frame.shape[:2]
+        frame = frame[round(box[1] * H) : round(box[3] * H), round(box[0] * W) : round(box[2] * W)]
+    return cv2.resize(frame, (image_size, image_size), interpolation=cv2.INTER_AREA).transpose(2, 0, 1)
+
+
+def load_arrays(
+    root, repo_id: str, cameras: list[str], image_size: int, action_key: str = ACTION, crop: dict | None = None
+) -> dict:
+    """State, action (the dataset's ``action_key`` column), episode/frame indices and the images of a whole
+    LeRobot dataset, each view through :func:`policy_view` (``crop``: camera -> box)."""
     import pandas as pd
     from lerobot.datasets.dataset_metadata import LeRobotDatasetMetadata
 
@@ -70,10 +83,9 @@ def load_arrays(root, repo_id: str, cameras: list[str], image_size: int, action_
             idx = np.clip(np.searchsorted(ts, want - 0.5 / meta.fps), 0, len(ts) - 1)
             if np.abs(ts[idx] - want).max() > 0.5 / meta.fps:
                 raise ValueError(f"{path}: frames for episode {e} not found at the dataset's timestamps")
+            box = (crop or {}).get(cam)
             for r, i in zip(rows, idx):
-                images[r, v] = cv2.resize(
-                    frames[i], (image_size, image_size), interpolation=cv2.INTER_AREA
-                ).transpose(2, 0, 1)
+                images[r, v] = policy_view(frames[i], image_size, box)
     tasks = pd.read_parquet(root / "meta" / "tasks.parquet")
     return {
         "images": images,
@@ -172,10 +184,11 @@ class GrootStylePolicy(nn.Module):
         return (err * keep).sum() / (keep.sum() * a.shape[-1]).clamp(min=1)
 
     @torch.no_grad()
-    def predict(self, images, state, task, generator: torch.Generator | None = None):
-        """An action chunk ``(B, chunk, A)`` in the env's units, by Euler integration of the velocity field."""
+    def predict(self, images, state, task, generator: torch.Generator | None = None, noise: float = 1.0):
+        """An action chunk ``(B, chunk, A)`` in the env's units, by Euler integration of the velocity field from
+        Gaussian noise scaled by ``noise`` (0: from the centre of the noise distribution, deterministic)."""
         ctx = self.context(images, state, task)
-        x = torch.randn(images.shape[0], self.cfg.chunk, self.cfg.action_dim, generator=generator)
+        x = noise * torch.randn(images.shape[0], self.cfg.chunk, self.cfg.action_dim, generator=generator)
         n = self.cfg.flow_steps
         for k in range(n):
             t = torch.full((x.shape[0],), k / n)

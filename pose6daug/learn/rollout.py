@@ -81,28 +81,25 @@ def observe(env, renderer, cameras) -> tuple[dict[str, np.ndarray], np.ndarray]:
     return {c: out[c][0] for c in cameras}, observed_state(env)
 
 
-def groot_images(views: dict[str, np.ndarray], cameras, image_size: int) -> np.ndarray:
-    """The GR00T-style policy's images ``(views, 3, S, S) uint8``, resized as training resizes decoded frames."""
-    import cv2
+def groot_images(views: dict[str, np.ndarray], cameras, image_size: int, crop: dict | None = None) -> np.ndarray:
+    """The GR00T-style policy's images ``(views, 3, S, S) uint8``, cropped and resized as training does with the
+    decoded frames (:func:`pose6daug.learn.modeling_groot.policy_view`)."""
+    from pose6daug.learn.modeling_groot import policy_view
 
-    return np.stack(
-        [
-            cv2.resize(views[c], (image_size, image_size), interpolation=cv2.INTER_AREA).transpose(2, 0, 1)
-            for c in cameras
-        ]
-    )
+    return np.stack([policy_view(views[c], image_size, (crop or {}).get(c)) for c in cameras])
 
 
 class GrootStyleRunner:
     """The GR00T-style policy in the loop: :meth:`act` gives the first ``replan`` actions of a predicted chunk."""
 
-    def __init__(self, policy_dir, seed: int, replan: int):
+    def __init__(self, policy_dir, seed: int, replan: int, noise: float = 1.0):
         import torch
 
         self.model, _ = load_checkpoint(Path(policy_dir) / "checkpoint.pt")
         self.cameras = self.model.cfg.cameras
         self.gen = torch.Generator().manual_seed(seed)
         self.replan = replan
+        self.noise = noise
 
     def reset(self, env) -> None:
         pass
@@ -110,9 +107,11 @@ class GrootStyleRunner:
     def act(self, views: dict[str, np.ndarray], state: np.ndarray) -> list[np.ndarray]:
         import torch
 
-        imgs = torch.from_numpy(groot_images(views, self.cameras, self.model.cfg.image_size))[None]
+        imgs = torch.from_numpy(groot_images(views, self.cameras, self.model.cfg.image_size, self.model.cfg.crop))[
+            None
+        ]
         task = torch.zeros(1, dtype=torch.long)
-        pred = self.model.predict(imgs, torch.from_numpy(state)[None], task, self.gen)[0].numpy()
+        pred = self.model.predict(imgs, torch.from_numpy(state)[None], task, self.gen, self.noise)[0].numpy()
         return list(pred[: self.replan])
 
     def env_action(self, action: np.ndarray, env) -> np.ndarray:
@@ -155,7 +154,7 @@ def load_runner(policy_dir, seed: int, params: RolloutParams):
     if (policy_dir / "expert.json").exists():
         return ExpertRunner(policy_dir)
     if (policy_dir / "checkpoint.pt").exists():
-        return GrootStyleRunner(policy_dir, seed, params.replan)
+        return GrootStyleRunner(policy_dir, seed, params.replan, params.noise)
     if (policy_dir / "lerobot").is_dir():
         import torch
 

@@ -50,7 +50,12 @@ def train_groot_style(root: Path, repo_id: str, params: dict, seed: int, init_di
     cfg = PolicyConfig.from_dict({**params, "seed": seed})
     t0 = time.process_time()
     arrays = load_arrays(
-        root, repo_id, cfg.cameras, cfg.image_size, ACTION if cfg.action_space == "absolute" else ENV_ACTION
+        root,
+        repo_id,
+        cfg.cameras,
+        cfg.image_size,
+        ACTION if cfg.action_space == "absolute" else ENV_ACTION,
+        cfg.crop,
     )
     t_load = time.process_time() - t0
     cfg = replace(cfg, state_dim=arrays["state"].shape[1], action_dim=arrays["action"].shape[1])
@@ -58,7 +63,7 @@ def train_groot_style(root: Path, repo_id: str, params: dict, seed: int, init_di
     if init_dir is not None:
         _, init = load_checkpoint(init_dir / "checkpoint.pt")
         base_cfg = PolicyConfig.from_dict(init["config"])
-        arch = ("cameras", "image_size", "d_model", "n_heads", "n_layers", "chunk", "action_space", "state_dim",
+        arch = ("cameras", "image_size", "crop", "d_model", "n_heads", "n_layers", "chunk", "action_space", "state_dim",
                 "action_dim")  # fmt: skip
         diff = [k for k in arch if getattr(base_cfg, k) != getattr(cfg, k)]
         if diff:

@@ -122,20 +122,21 @@ def main(argv=None) -> int:
             why = {o: f"success {rates[o]:.0%} <= {args.hard_threshold:.0%}" for o in hard}
         t2 = table2(df, args.base, hard, policies) if hard else pd.DataFrame()
         cmp = comparisons(df, args.base, hard, policies)
-        primary = next(iter(primaries(policies, tuned=False)), None)
+        primary = next((p for p in primaries(policies) if p in set(t1["policy"])), None)
         diff = f"{primary} − policy"
         cols = {"diff_vs_primary": diff, "diff_ci_lo": f"{diff}_ci_lo", "diff_ci_hi": f"{diff}_ci_hi"}
         t1_md = t1.rename(columns=cols) if primary else t1.drop(columns=[*cols, "p_mcnemar"], errors="ignore")
         md += [
             "## Table 1: failure episodes, by method",
             "",
-            f"Policies trained from scratch on the listed data. `failure_success`: success on the "
+            f"Policies trained on the listed data (the base policy's, plus a method's), from scratch or continued "
+            f"from `{args.base}` (`init`). `failure_success`: success on the "
             f"{int(t1['failure_episodes'].max()) if len(t1) else 0} rollouts per training seed (same placements) on "
             f"which `{args.base}` failed (its `n`: those of all training seeds); `average`: mean of ID and OOD success "
             f"over all rollouts; `turnover`: share of the objects `{args.base}` never succeeded on that now succeed at "
             f"least once (its interval and `n` are over those objects, per training seed). {CI_NOTE}"
             + (
-                f" `{diff}`: the success of `{primary}` (the first policy trained from scratch on Pose6DAug data) "
+                f" `{diff}`: the success of `{primary}` (the first such policy trained on Pose6DAug data) "
                 f"minus the row's, on the paired failure episodes, [hierarchical-bootstrap 95% interval], and the "
                 f"exact McNemar `p_mcnemar`."
                 if primary

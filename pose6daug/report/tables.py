@@ -6,7 +6,8 @@ over training seeds, each rate with a 95% interval and the count behind it.
   once under the other policy (NaN when the base policy succeeds at least once on every object);
 * class recovery per hard object: its success under a fine-tuned policy minus the base policy's.
 
-Tables: **Table 1** (failure episodes, by method: policies trained from scratch on original + augmented data,
+Tables: **Table 1** (failure episodes, by method: policies trained on original + augmented data, from scratch or
+continued from the base policy,
 success on the rollouts the base policy failed), **Table 2** (hard objects: base vs fine-tuned success and
 recovery per object), **appendix** (all episodes, ID / OOD / average, every policy), and **task progress** (share
 of rollouts that grasped, lifted, reached the cabinet, succeeded: where success is rare, how far policies get).
@@ -170,13 +171,21 @@ def primaries(policies: dict[str, dict], tuned: bool | None = None) -> list[str]
             and (tuned is None or bool(c.get("init")) == tuned)]  # fmt: skip
 
 
+def table1_policies(policies: dict[str, dict], base_policy: str) -> list[str]:
+    """Table 1's policies, in ``policies`` order: the trained policies whose data hold all of the base policy's
+    (the original episodes, plus a method's episodes for the hard pairs), trained from scratch or continued from
+    the base policy; a policy trained on augmented episodes alone (Table 2's hard-pair fine-tuning) is not one."""
+    base = set(policies.get(base_policy, {}).get("sources") or [])
+    return [p for p in trained(policies) if base <= set(policies[p].get("sources") or [])]
+
+
 def table1(df: pd.DataFrame, base_policy: str, policies: dict[str, dict]) -> pd.DataFrame:
-    """Table 1: policies trained from scratch, by the method that augmented their data: success on the base
+    """Table 1: the :func:`table1_policies`, by the method that augmented their data: success on the base
     policy's failure episodes, on all episodes (average of ID and OOD), and turnover (mean, std over seeds; Wilson
     intervals and counts as the module says; ``failure_success_n``: the failure episodes of all training seeds).
 
-    ``diff_vs_primary`` (``diff_ci_lo``, ``diff_ci_hi``, ``p_mcnemar``): the first scratch policy of
-    :func:`primaries` minus the row's policy on the failure episodes (:func:`pose6daug.report.stats.compare`);
+    ``diff_vs_primary`` (``diff_ci_lo``, ``diff_ci_hi``, ``p_mcnemar``): the first of :func:`primaries` in
+    Table 1 minus the row's policy on the failure episodes (:func:`pose6daug.report.stats.compare`);
     NaN on the primary's own row, or with no primary."""
     obj = per_object(df)
     rows = failure_episodes(df, base_policy).merge(success_rates(obj), on=["policy", "train_seed"])
@@ -189,8 +198,8 @@ def table1(df: pd.DataFrame, base_policy: str, policies: dict[str, dict]) -> pd.
         )
     rows = rows.merge(pd.DataFrame(turn), on=["policy", "train_seed"])
     rows["turnover"] = rows["turnover"].astype(float)
-    scratch = [p for p in trained(policies) if not policies[p].get("init")]
-    rows = rows[rows["policy"].isin(scratch)]
+    members = table1_policies(policies, base_policy)
+    rows = rows[rows["policy"].isin(members)]
     out = _mean_std(rows, ["policy"], ["failure_success", "average", "turnover"])
     out.insert(1, "data", [" + ".join(policies[p].get("sources") or []) for p in out["policy"]])
     out.insert(2, "failure_episodes", rows.groupby("policy", sort=False)["failure_episodes"].mean().to_numpy())
@@ -199,7 +208,7 @@ def table1(df: pd.DataFrame, base_policy: str, policies: dict[str, dict]) -> pd.
     _add_ci(out, "policy", "failure_success", sums[["failure_successes", "failure_episodes"]].rename(columns=kn))
     _add_ci(out, "policy", "average", _counts(df, "policy"))
     _add_ci(out, "policy", "turnover", sums[["turned", "never"]].rename(columns=kn))
-    primary = next(iter(primaries(policies, tuned=False)), None)
+    primary = next((p for p in primaries(policies) if p in set(rows["policy"])), None)
     failed = base_failures(df, base_policy)
     cmp = [compare(df, primary, p, failed) if primary and p != primary else {} for p in out["policy"]]
     for col, key in (("diff_vs_primary", "diff"), ("diff_ci_lo", "ci_lo"), ("diff_ci_hi", "ci_hi"),

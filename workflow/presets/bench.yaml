@@ -1,8 +1,9 @@
 # Preset 'bench': the measured experiment on one 2-core machine (snakemake --config preset=bench, in its own working
 # directory; resumable: rerun the same command after an interruption). The paper's protocol at the scale of a CPU:
-# a base policy that succeeds on its seen objects, failure-driven hard objects over a pool of 9 (seen, unseen ID,
-# OOD), 16 augmented episodes per method and hard pair (32 MimicGen-style attempts), 3 training seeds, 10 rollouts
-# per (policy, training seed, object) at placements every policy shares. Outcome: benchmarks/results/bench/.
+# a base policy that succeeds on its seen objects, failure-driven hard objects over a pool of 8 (seen, unseen ID,
+# OOD), 16 augmented episodes per method and hard pair (32 MimicGen-style attempts), each method's policy continued
+# from the base on original + that method's episodes, 3 training seeds, 10 rollouts per (policy, training seed,
+# object) at placements every policy shares. Outcome: benchmarks/results/bench/.
 # The scripted expert is left out: it does not depend on the training seed (the default run and the tests check it).
 objects:
   robosuite_assets: [bottle, can, cereal, lemon, milk, bread]
@@ -11,7 +12,6 @@ scene:
   fps: 20
   horizon: 600
   max_attempts: 5
-  expert_noise: 0.2
   geometry:
     region_x: [-0.21, -0.15]
     region_y: [-0.20, -0.14]
@@ -36,23 +36,21 @@ datasets:
   swap: [original, hard_pose6daug]
   mimicgen: [original, hard_mimicgen]
   edit2d: [original, hard_edit2d]
-  hard: [hard_pose6daug]
 training:
   policy: groot_style
   params: {image_size: 64, d_model: 64, n_layers: 2, chunk: 16, steps: 6000, batch_size: 32, lr: 0.001, shift_px: 4}
   seeds: [0, 1, 2]
   policies:
     base: {dataset: original}
-    swap: {dataset: swap}
-    mimicgen: {dataset: mimicgen}
-    edit2d: {dataset: edit2d}
-    swap_ft: {dataset: hard, init: base, params: {steps: 1500}}
+    swap: {dataset: swap, init: base, params: {steps: 2000}}
+    mimicgen: {dataset: mimicgen, init: base, params: {steps: 2000}}
+    edit2d: {dataset: edit2d, init: base, params: {steps: 2000}}
 evaluation:
   base_policy: base
-  # seen (rs_can, bottle_0, cup_0), unseen ID (can_1, bottle_1, cup_1), OOD (can_3, jar_3, bottle_3)
-  objects: [rs_can, bottle_0, cup_0, can_1, bottle_1, cup_1, can_3, jar_3, bottle_3]
+  # seen (rs_can, bottle_0, cup_0, jar_0), unseen ID (can_1, cup_1), OOD (can_3, jar_3)
+  objects: [rs_can, bottle_0, cup_0, jar_0, can_1, cup_1, can_3, jar_3]
   seeds: [0] # one job of 10 rollouts per (policy, training seed, object)
-  params: {n: 10, horizon: 400, replan: 8, videos: 1}
+  params: {n: 10, horizon: 400, replan: 8, videos: 0}
 episodes:
   ep000: {object: rs_can, seed: 0}
   ep001: {object: can_0, seed: 1}

@@ -382,6 +382,13 @@ properties:
           cameras: {type: array, items: {type: string, pattern: "^[A-Za-z0-9_-]+$"}, minItems: 1, uniqueItems: true, default: [left, right, wrist], description: Views the policy sees.}
           action_space: {enum: [absolute, delta], default: absolute, description: "What the policy predicts: absolute (the dataset's action, end-effector pose targets, converted to the env's OSC_POSE deltas against the pose at each executed step) or delta (the dataset's env_action, the env's own action)."}
           image_size: {type: integer, minimum: 16, maximum: 512, default: 64, description: "Images are resized to this square size (pixels; a multiple of 16)."}
+          crop:
+            type: object
+            default: {}
+            description: >-
+              camera -> [x0, y0, x1, y1], fractions of the frame: the part of that view the policy sees (cropped before
+              the resize, in training and rollouts alike); views not listed are seen whole.
+            additionalProperties: {type: array, items: {type: number, minimum: 0, maximum: 1}, minItems: 4, maxItems: 4}
           d_model: {type: integer, minimum: 8, maximum: 4096, default: 128, description: Transformer width (a multiple of n_heads).}
           n_heads: {type: integer, minimum: 1, maximum: 64, default: 4, description: Attention heads.}
           n_layers: {type: integer, minimum: 1, maximum: 48, default: 2, description: Transformer layers of the action head.}
@@ -466,6 +473,7 @@ properties:
           n: {type: integer, minimum: 1, maximum: 100000, default: 2, description: Rollouts per job.}
           horizon: {type: integer, minimum: 1, maximum: 100000, default: 400, description: Most control steps of a rollout.}
           replan: {type: integer, minimum: 1, maximum: 256, default: 8, description: Actions executed per predicted chunk (at most training.params.chunk).}
+          noise: {type: number, minimum: 0, maximum: 10, default: 0.0, description: "The groot_style policy's initial-noise scale when it samples an action chunk: 1 draws from the learned distribution, 0 integrates the flow from the noise's centre (deterministic; measured better in closed loop, README 'Measured')."}
           videos: {type: integer, minimum: 0, maximum: 100000, default: 1, description: Rollouts of each job kept as video (at most n).}
           early_stop: {type: boolean, default: true, description: Stop a rollout once the object fell off the counter or was knocked over (the column stop says why each rollout ended).}
           width: {type: integer, minimum: 16, maximum: 2048, description: Image width (pixels; default render.width).}

@@ -15,6 +15,7 @@ rule dataset_part:
     benchmark:
         "results/benchmarks/dataset_part/{source}.tsv"
     threads: 1
+    priority: 10  # on the path to the base policy's rollouts and the failure-driven pairs
     resources:
         mem_mb=4000,
         runtime=30,
@@ -38,6 +39,7 @@ rule dataset:
     benchmark:
         "results/benchmarks/dataset/{name}.tsv"
     threads: 1
+    priority: 10  # on the path to the base policy's rollouts and the failure-driven pairs
     resources:
         mem_mb=4000,
         runtime=30,

@@ -12,6 +12,7 @@ rule episode:
     benchmark:
         "results/benchmarks/episode/{ep}.tsv"
     threads: 1
+    priority: 10  # on the path to the base policy's rollouts and the failure-driven pairs
     resources:
         mem_mb=3000,
         runtime=20,

@@ -13,6 +13,7 @@ rule rollout:
     benchmark:
         "results/benchmarks/rollout/{policy}/{tseed}/{obj}/{rseed}.tsv"
     threads: 1
+    priority: 10  # on the path to the base policy's rollouts and the failure-driven pairs
     resources:
         mem_mb=3000,
         runtime=60,
@@ -45,6 +46,7 @@ checkpoint hard_objects:
     benchmark:
         "results/benchmarks/hard_objects.tsv"
     threads: 1
+    priority: 10  # on the path to the base policy's rollouts and the failure-driven pairs
     resources:
         mem_mb=1000,
         runtime=5,

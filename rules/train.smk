@@ -16,6 +16,7 @@ rule train:
     benchmark:
         "results/benchmarks/train/{policy}/{tseed}.tsv"
     threads: 1  # the small model gains little from a second thread, and parallel trainings then spin on each other
+    priority: 10  # on the path to the base policy's rollouts and the failure-driven pairs
     resources:
         mem_mb=8000,
         runtime=120,

@@ -45,6 +45,9 @@ training:
     swap: {dataset: swap, init: base, params: {steps: 2000}}
     mimicgen: {dataset: mimicgen, init: base, params: {steps: 2000}}
     edit2d: {dataset: edit2d, init: base, params: {steps: 2000}}
+    # the control: the base policy continued as long on the original episodes alone (what fine-tuning does without
+    # augmented episodes)
+    base_ft: {dataset: original, init: base, params: {steps: 2000}}
 evaluation:
   base_policy: base
   # seen (rs_can, bottle_0, cup_0, jar_0), unseen ID (can_1, cup_1), OOD (can_3, jar_3)

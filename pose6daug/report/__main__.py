@@ -28,7 +28,7 @@ from pose6daug.report.tables import (
     comparisons,
     load_rollouts,
     per_object,
-    primaries,
+    first_primary,
     progress_table,
     rollout_paths,
     table1,
@@ -122,7 +122,7 @@ def main(argv=None) -> int:
             why = {o: f"success {rates[o]:.0%} <= {args.hard_threshold:.0%}" for o in hard}
         t2 = table2(df, args.base, hard, policies) if hard else pd.DataFrame()
         cmp = comparisons(df, args.base, hard, policies)
-        primary = next((p for p in primaries(policies) if p in set(t1["policy"])), None)
+        primary = first_primary(policies, t1["policy"])
         diff = f"{primary} − policy"
         cols = {"diff_vs_primary": diff, "diff_ci_lo": f"{diff}_ci_lo", "diff_ci_hi": f"{diff}_ci_hi"}
         t1_md = t1.rename(columns=cols) if primary else t1.drop(columns=[*cols, "p_mcnemar"], errors="ignore")

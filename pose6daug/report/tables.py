@@ -171,6 +171,13 @@ def primaries(policies: dict[str, dict], tuned: bool | None = None) -> list[str]
             and (tuned is None or bool(c.get("init")) == tuned)]  # fmt: skip
 
 
+def first_primary(policies: dict[str, dict], among) -> str | None:
+    """The first of :func:`primaries` that is one of ``among`` (Table 1's rows): the policy its ``diff_vs_primary``
+    compares every row with."""
+    among = set(among)
+    return next((p for p in primaries(policies) if p in among), None)
+
+
 def table1_policies(policies: dict[str, dict], base_policy: str) -> list[str]:
     """Table 1's policies, in ``policies`` order: the trained policies whose data hold all of the base policy's
     (the original episodes, plus a method's episodes for the hard pairs), trained from scratch or continued from
@@ -208,7 +215,7 @@ def table1(df: pd.DataFrame, base_policy: str, policies: dict[str, dict]) -> pd.
     _add_ci(out, "policy", "failure_success", sums[["failure_successes", "failure_episodes"]].rename(columns=kn))
     _add_ci(out, "policy", "average", _counts(df, "policy"))
     _add_ci(out, "policy", "turnover", sums[["turned", "never"]].rename(columns=kn))
-    primary = next((p for p in primaries(policies) if p in set(rows["policy"])), None)
+    primary = first_primary(policies, rows["policy"])
     failed = base_failures(df, base_policy)
     cmp = [compare(df, primary, p, failed) if primary and p != primary else {} for p in out["policy"]]
     for col, key in (("diff_vs_primary", "diff"), ("diff_ci_lo", "ci_lo"), ("diff_ci_hi", "ci_hi"),

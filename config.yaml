@@ -72,7 +72,7 @@ training:
   policy: groot_style
   # absolute end-effector targets (action_space: absolute, the default) and the patchify image encoder: about
   # 50 ms per step on one core; success grows with steps far more than with episodes (README, "Measured")
-  params: {image_size: 64, d_model: 64, n_layers: 2, chunk: 16, steps: 5000, batch_size: 32, lr: 0.001, shift_px: 4}
+  params: {image_size: 64, d_model: 64, n_layers: 2, chunk: 16, steps: 8000, batch_size: 32, lr: 0.001, shift_px: 4}
   seeds: [0]
   policies:
     base: {dataset: original} # Tables 1 and 2: the baseline

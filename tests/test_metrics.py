@@ -11,7 +11,7 @@ import pytest
 
 from pose6daug.report.__main__ import _md
 from pose6daug.report.hard_objects import hard_objects, pair_sources
-from pose6daug.report.stats import mcnemar_exact, wilson
+from pose6daug.report.stats import mcnemar_exact, stratified_wilson, wilson
 from pose6daug.report.tables import (
     appendix_table,
     primaries,
@@ -211,7 +211,10 @@ def test_table1_counts_and_intervals_behind_each_cell():
     assert base_failures == 26 and (t1["failure_success_n"] == base_failures).all()
     assert (t1.loc["aug", "failure_success_ci_lo"], t1.loc["aug", "failure_success_ci_hi"]) == wilson(5, 26)
     assert t1.loc["aug", "average_n"] == 32
-    assert (t1.loc["aug", "average_ci_lo"], t1.loc["aug", "average_ci_hi"]) == wilson(11, 32)
+    # the mean of the ID and OOD rates, each over its split's pooled rollouts
+    ks = [int(df[(df["policy"] == "aug") & (df["object_split"] == s)]["success"].sum()) for s in ("id", "ood")]
+    ns = [int(((df["policy"] == "aug") & (df["object_split"] == s)).sum()) for s in ("id", "ood")]
+    assert (t1.loc["aug", "average_ci_lo"], t1.loc["aug", "average_ci_hi"]) == stratified_wilson(ks, ns)
     # turnover is over objects: b and c never succeed under base, on each of the two seeds; b turns over once
     assert t1.loc["aug", "turnover_n"] == 4 and t1.loc["base", "turnover_n"] == 0
     assert (t1.loc["aug", "turnover_ci_lo"], t1.loc["aug", "turnover_ci_hi"]) == wilson(1, 4)
@@ -246,7 +249,7 @@ def test_appendix_and_progress_intervals_pool_the_rollouts():
     s = appendix_table(df).set_index("policy").loc["base"]
     assert (s["id_n"], s["ood_n"], s["average_n"]) == (16, 16, 32)
     assert (s["id_ci_lo"], s["id_ci_hi"]) == wilson(4, 16) and (s["ood_ci_lo"], s["ood_ci_hi"]) == wilson(2, 16)
-    assert (s["average_ci_lo"], s["average_ci_hi"]) == wilson(6, 32)
+    assert (s["average_ci_lo"], s["average_ci_hi"]) == stratified_wilson([4, 2], [16, 16])
     rows = [{"policy": "p", "train_seed": seed, "grasped": g, "lifted": False, "reached_cabinet": False,
              "success": False} for seed, gs in ((0, [1, 1, 1, 0]), (1, [1, 0, 0, 0])) for g in map(bool, gs)]  # fmt: skip
     t = progress_table(pd.DataFrame(rows)).set_index("policy").loc["p"]

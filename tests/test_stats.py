@@ -4,7 +4,14 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from pose6daug.report.stats import compare, mcnemar_exact, paired_bootstrap, paired_units, wilson
+from pose6daug.report.stats import (
+    compare,
+    mcnemar_exact,
+    paired_bootstrap,
+    paired_units,
+    stratified_wilson,
+    wilson,
+)
 
 
 def test_wilson_matches_known_intervals():
@@ -14,6 +21,20 @@ def test_wilson_matches_known_intervals():
     assert wilson(10, 10) == pytest.approx((0.7225, 1.0), abs=1e-4)
     assert wilson(1, 2) == pytest.approx((0.0945, 0.9055), abs=1e-4)
     assert all(np.isnan(wilson(0, 0)))
+
+
+def test_the_interval_of_a_mean_of_rates_holds_the_mean_when_the_pooled_one_does_not():
+    assert stratified_wilson([3], [10]) == pytest.approx(wilson(3, 10))
+    assert stratified_wilson([3, 5], [10, 0]) == pytest.approx(wilson(3, 10))  # an empty stratum is left out
+    # ID 70 of 180 and OOD 3 of 60 (a bench-like split): the average of the rates is 0.219, the pooled rate 0.304
+    mean = (70 / 180 + 3 / 60) / 2
+    lo, hi = stratified_wilson([70, 3], [180, 60])
+    assert lo < mean < hi and not wilson(73, 240)[0] < mean < wilson(73, 240)[1]
+    # by hand: var = (0.25 * 0.75 / 16 + 0.125 * 0.875 / 16) / 4, n_eff = p (1 - p) / var with p = 0.1875
+    n_eff = 0.1875 * 0.8125 / ((0.25 * 0.75 / 16 + 0.125 * 0.875 / 16) / 4)
+    assert stratified_wilson([4, 2], [16, 16]) == pytest.approx(wilson(0.1875 * n_eff, n_eff))
+    assert stratified_wilson([0, 0], [8, 8]) == pytest.approx(wilson(0, 16))  # no variance: all the trials
+    assert all(np.isnan(stratified_wilson([], [])))
 
 
 def test_mcnemar_exact_is_the_binomial_test_on_discordant_pairs():

@@ -77,8 +77,9 @@ def _md(df: pd.DataFrame) -> str:
 
 CI_NOTE = (
     "Each rate reads mean ± std over training seeds, then [the Wilson 95% interval] of the successes pooled over "
-    "the rollouts of all training seeds behind the cell; the `n` after it counts those rollouts (for ID / OOD / "
-    "average: the rollouts of the split's objects, both splits for the average)."
+    "the rollouts of all training seeds behind the cell; the `n` after it counts those rollouts (for ID / OOD: "
+    "the rollouts of the split's objects). The average is the mean of the ID and OOD rates: its interval is that "
+    "mean's (a Wilson interval at the effective number of rollouts), its `n` both splits' rollouts."
 )
 
 
@@ -131,9 +132,9 @@ def main(argv=None) -> int:
             "",
             f"Policies trained on the listed data (the base policy's, plus a method's), from scratch or continued "
             f"from `{args.base}` (`init`). `failure_success`: success on the "
-            f"{int(t1['failure_episodes'].max()) if len(t1) else 0} rollouts per training seed (same placements) on "
-            f"which `{args.base}` failed (its `n`: those of all training seeds); `average`: mean of ID and OOD success "
-            f"over all rollouts; `turnover`: share of the objects `{args.base}` never succeeded on that now succeed at "
+            f"{int(t1['failure_episodes'].max()) if len(t1) else 0} rollouts of all training seeds (same placements) "
+            f"on which `{args.base}` failed; `average`: mean of the ID and OOD success rates (its interval: of that "
+            f"mean, its `n`: all rollouts); `turnover`: share of the objects `{args.base}` never succeeded on that now succeed at "
             f"least once (its interval and `n` are over those objects, per training seed). {CI_NOTE}"
             + (
                 f" `{diff}`: the success of `{primary}` (the first such policy trained on Pose6DAug data) "

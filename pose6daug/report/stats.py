@@ -27,6 +27,24 @@ def wilson(k: float, n: float, z: float = 1.96) -> tuple[float, float]:
     return float(max(0.0, centre - half)), float(min(1.0, centre + half))
 
 
+def stratified_wilson(ks, ns, z: float = 1.96) -> tuple[float, float]:
+    """Interval of the equally weighted mean of several proportions (``ks[i]`` successes in ``ns[i]`` trials; the
+    strata with no trials are left out), e.g. the average of the ID and OOD success rates: the Wilson interval at
+    the effective sample size ``p (1 - p) / var`` of the mean ``p`` of the strata's rates (``var``: the sum of
+    their binomial variances, each weighted by the square of its weight), the weighted Wilson interval of survey
+    statistics (Kish's design effect).  One stratum gives :func:`wilson`; the mean always lies inside.  With the
+    mean at 0 or 1 (no variance) the effective size is the total number of trials."""
+    kn = [(float(k), float(n)) for k, n in zip(ks, ns) if n > 0]
+    if not kn:
+        return np.nan, np.nan
+    rates = np.array([k / n for k, n in kn])
+    sizes = np.array([n for _, n in kn])
+    p = float(rates.mean())
+    var = float((rates * (1 - rates) / sizes).sum()) / len(kn) ** 2
+    n_eff = p * (1 - p) / var if var > 0 else float(sizes.sum())
+    return wilson(p * n_eff, n_eff, z)
+
+
 def mcnemar_exact(a_only: int, b_only: int) -> float:
     """Two-sided exact McNemar test: the binomial test of ``a_only`` successes in ``a_only + b_only`` discordant
     pairs at probability 1/2; 1 when there are no discordant pairs."""

@@ -15,11 +15,12 @@ of rollouts that grasped, lifted, reached the cabinet, succeeded: where success 
 Every rate column ``<x>`` (``<x>_mean``, ``<x>_std`` over training seeds) also has ``<x>_ci_lo`` / ``<x>_ci_hi``,
 the Wilson 95% interval (:func:`pose6daug.report.stats.wilson`) of the successes pooled over the rollouts of all
 training seeds behind the cell, and ``<x>_n``, the number of those rollouts.  For ID, OOD and average (means of
-per-object rates) the interval is of the pooled successes over the pooled rollouts of the split's objects (average:
-of both splits), not of the mean of rates itself.  Turnover is a share of objects: ``turnover_n`` counts the
-(object, training seed) pairs the base policy never succeeded on, and its interval is over those.  Paired
-comparisons of two policies on the same placements (:func:`comparisons`, Table 1's ``diff_vs_primary``, Table 2's
-``recovery_<p>_ci_*``) use :func:`pose6daug.report.stats.compare`.
+per-object rates) the interval is of the pooled successes over the pooled rollouts of the split's objects; the
+average's is the interval of the mean of the two split rates (:func:`pose6daug.report.stats.stratified_wilson`),
+so it holds the average even when the splits have different numbers of rollouts.  Turnover is a share of
+objects: ``turnover_n`` counts the (object, training seed) pairs the base policy never succeeded on, and its
+interval is over those.  Paired comparisons of two policies on the same placements (:func:`comparisons`, Table 1's
+``diff_vs_primary``, Table 2's ``recovery_<p>_ci_*``) use :func:`pose6daug.report.stats.compare`.
 
     python -m pose6daug.report --rollouts results/rollouts/base/0/rs_can/0.parquet ... --base base \\
         --policies '{"base": {...}}' --hard results/hard/targets.json --out-dir results/report
@@ -35,7 +36,7 @@ import numpy as np
 import pandas as pd
 
 from pose6daug.core.methods import HARD_PREFIX
-from pose6daug.report.stats import PAIR_KEY, compare, wilson
+from pose6daug.report.stats import PAIR_KEY, compare, stratified_wilson, wilson
 
 log = logging.getLogger("pose6daug.report.tables")
 
@@ -98,11 +99,28 @@ def _add_ci(out: pd.DataFrame, key: str, col: str, counts: pd.DataFrame) -> None
     out.insert(at, f"{col}_ci_lo", [lo for lo, _ in ci])
 
 
+def _add_average_ci(out: pd.DataFrame, df: pd.DataFrame) -> None:
+    """Insert ``average_ci_lo``, ``average_ci_hi`` and ``average_n`` (all the policy's rollouts) after
+    ``average_std``: the interval of the mean of the ID and OOD rates, each over its split's pooled rollouts
+    (:func:`pose6daug.report.stats.stratified_wilson`)."""
+    splits = [
+        _counts(df[df["object_split"] == s], "policy").reindex(out["policy"]).fillna(0) for s in ("id", "ood")
+    ]
+    ci = [
+        stratified_wilson([c.loc[p, "k"] for c in splits], [c.loc[p, "n"] for c in splits]) for p in out["policy"]
+    ]
+    at = out.columns.get_loc("average_std") + 1
+    out.insert(at, "average_n", sum(c["n"] for c in splits).astype(int).to_numpy())
+    out.insert(at, "average_ci_hi", [hi for _, hi in ci])
+    out.insert(at, "average_ci_lo", [lo for lo, _ in ci])
+
+
 def _add_split_ci(out: pd.DataFrame, df: pd.DataFrame) -> None:
-    """Wilson intervals of ``id``, ``ood`` (rollouts of the split's objects) and ``average`` (all rollouts)."""
+    """Wilson intervals of ``id``, ``ood`` (rollouts of the split's objects) and ``average``
+    (:func:`_add_average_ci`)."""
     for split in ("id", "ood"):
         _add_ci(out, "policy", split, _counts(df[df["object_split"] == split], "policy"))
-    _add_ci(out, "policy", "average", _counts(df, "policy"))
+    _add_average_ci(out, df)
 
 
 def appendix_table(df: pd.DataFrame) -> pd.DataFrame:
@@ -189,7 +207,8 @@ def table1_policies(policies: dict[str, dict], base_policy: str) -> list[str]:
 def table1(df: pd.DataFrame, base_policy: str, policies: dict[str, dict]) -> pd.DataFrame:
     """Table 1: the :func:`table1_policies`, by the method that augmented their data: success on the base
     policy's failure episodes, on all episodes (average of ID and OOD), and turnover (mean, std over seeds; Wilson
-    intervals and counts as the module says; ``failure_success_n``: the failure episodes of all training seeds).
+    intervals and counts as the module says; ``failure_episodes`` and ``failure_success_n``: the failure episodes
+    of all training seeds).
 
     ``diff_vs_primary`` (``diff_ci_lo``, ``diff_ci_hi``, ``p_mcnemar``): the first of :func:`primaries` in
     Table 1 minus the row's policy on the failure episodes (:func:`pose6daug.report.stats.compare`);
@@ -209,11 +228,11 @@ def table1(df: pd.DataFrame, base_policy: str, policies: dict[str, dict]) -> pd.
     rows = rows[rows["policy"].isin(members)]
     out = _mean_std(rows, ["policy"], ["failure_success", "average", "turnover"])
     out.insert(1, "data", [" + ".join(policies[p].get("sources") or []) for p in out["policy"]])
-    out.insert(2, "failure_episodes", rows.groupby("policy", sort=False)["failure_episodes"].mean().to_numpy())
+    out.insert(2, "failure_episodes", rows.groupby("policy", sort=False)["failure_episodes"].sum().to_numpy())
     sums = rows.groupby("policy", sort=False)[["failure_successes", "failure_episodes", "turned", "never"]].sum()
     kn = {"failure_successes": "k", "failure_episodes": "n", "turned": "k", "never": "n"}
     _add_ci(out, "policy", "failure_success", sums[["failure_successes", "failure_episodes"]].rename(columns=kn))
-    _add_ci(out, "policy", "average", _counts(df, "policy"))
+    _add_average_ci(out, df)
     _add_ci(out, "policy", "turnover", sums[["turned", "never"]].rename(columns=kn))
     primary = first_primary(policies, rows["policy"])
     failed = base_failures(df, base_policy)

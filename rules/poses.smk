@@ -1,10 +1,10 @@
 rule poses:
     """The object's 6D pose trajectory of a source episode: simulator truth and kinematic rigid coupling, the grasp
-    interval, the error of one against the other, and the gripper's finger-pad points per frame (computed once,
-    shared by every target and seed, so the swap itself needs no simulator)."""
+    interval, the error of one against the other, and the gripper's finger-pad points per frame (as the episode
+    records them; computed once, shared by every target and seed, so the swap itself needs no simulator).  It reads
+    the episode alone."""
     input:
         ep=rules.episode.output.ep,
-        source=get_episode_object_dir,
     output:
         poses=directory("results/poses/{ep}"),
     log:
@@ -18,5 +18,5 @@ rule poses:
     conda:
         "../envs/sim.yaml"
     shell:
-        "python -m pose6daug.swap.poses --episode {input.ep} --object-dir {input.source} --out {output.poses}"
+        "python -m pose6daug.swap.poses --episode {input.ep} --out {output.poses}"
         " > {log} 2>&1"

@@ -255,3 +255,30 @@ def test_penetration_measures_fingers_inside_a_too_wide_target(expert_rollout, o
     wide = penetration_depths(pads, T_obj, wide_v, wide_f, frames)
     assert own.max() < 0.006  # soft contacts only
     assert wide.min() > 0.02  # the closed fingers would be centimetres inside a 12 cm box
+
+
+def test_the_panda_default_pads_follow_the_simulated_fingers(expert_rollout):
+    """The documented default for an episode without a gripper record (the Panda pads about ``T_world_eef`` at the
+    recorded opening) lies within 2 mm of the pads MuJoCo poses while the fingers are free.  Closed on the
+    object, the fingers' gap is still right, but the pair sits off-centre by up to 6 mm (each finger joint gives
+    way on its own; the opening records only their difference): why the recorders write ``gripper.npz``."""
+    from pose6daug.sim.gripper import closing_axis_eef, closing_axis_from_pads, default_pads, pad_points
+
+    env, traj = expert_rollout
+    states = np.stack(traj["sim_state"].to_numpy())[::10]
+    T_eef = np.stack(traj["T_world_eef"].to_numpy())[::10]
+    sim = pad_points(env, states)
+    pads, axis = default_pads(T_eef, traj["gripper_opening_m"].to_numpy()[::10])
+    half = sim.shape[1] // 2
+    free = ~traj["gripper_closed"].to_numpy()[::10]
+    for side in (slice(0, half), slice(half, None)):  # the same grid of each pad box, as point sets
+        gap = np.linalg.norm(pads[:, side, None] - sim[:, None, side], axis=-1).min(-1).max(-1)
+        assert gap[free].max() < 2e-3 and gap.max() < 6e-3
+    width = np.linalg.norm(pads[:, :half].mean(1) - pads[:, half:].mean(1), axis=-1)
+    np.testing.assert_allclose(
+        width, np.linalg.norm(sim[:, :half].mean(1) - sim[:, half:].mean(1), axis=-1), atol=5e-4
+    )
+    env.sim.set_state_from_flattened(states[0])
+    env.sim.forward()
+    np.testing.assert_allclose(closing_axis_from_pads(sim[0], T_eef[0]), closing_axis_eef(env), atol=1e-4)
+    np.testing.assert_allclose(axis, closing_axis_eef(env), atol=1e-4)

@@ -5,7 +5,7 @@ import pytest
 import trimesh
 
 from pose6daug.core.contract import load_episode
-from pose6daug.core.geometry import inv_T, make_T, rot_z
+from pose6daug.core.geometry import T_obj_canon_at_rest, inv_T, make_T, rot_z, transform_points
 from pose6daug.swap.pose_files import load_poses
 from pose6daug.swap.poses import grasp_interval, kinematic_trajectory, seat_on_support
 
@@ -65,3 +65,80 @@ def test_poses_of_a_recorded_episode(workflow_run):
 def test_load_poses_rejects_an_unknown_source(tmp_path):
     with pytest.raises(ValueError, match="'kinematic' or 'sim'"):
         load_poses(tmp_path, "magic")
+
+
+def test_the_canonical_frame_at_rest_needs_no_origin_convention():
+    box = trimesh.creation.box([0.04, 0.06, 0.1])
+    canon = np.asarray(box.vertices) + [0, 0, 0.05]  # base at the origin, z up
+    # a canonical mesh resting upright, at any heading: the identity
+    np.testing.assert_allclose(
+        T_obj_canon_at_rest(canon, make_T(rot_z(0.7), [0.3, 0.1, 0.9])), np.eye(4), atol=1e-12
+    )
+    # the same box with its origin at its centre: the canonical origin is 5 cm below it
+    centred = np.asarray(box.vertices)
+    np.testing.assert_allclose(
+        T_obj_canon_at_rest(centred, np.eye(4)), make_T(np.eye(3), [0, 0, -0.05]), atol=1e-12
+    )
+    # lying on its side (object z along world -y): canonical z is the world's up, the base the face it lies on
+    R = trimesh.transformations.rotation_matrix(np.pi / 2, [1, 0, 0])[:3, :3]
+    T_world_obj = make_T(R, [0.2, 0.0, 0.83])
+    T = T_world_obj @ T_obj_canon_at_rest(centred, T_world_obj)
+    np.testing.assert_allclose(T[:3, 2], [0, 0, 1], atol=1e-12)
+    p = transform_points(inv_T(T_obj_canon_at_rest(centred, T_world_obj)), centred)
+    assert p[:, 2].min() == pytest.approx(0.0, abs=1e-12) and p[:, 2].max() == pytest.approx(0.06)
+
+
+def _reframed_copy(src, dst, M):
+    """A copy of episode folder ``src`` whose object mesh has another origin and axes (``T_canon_obj = M``), with
+    no listed supports and no recorded gripper: what someone else's episode may look like."""
+    import json
+    import shutil
+
+    import pandas as pd
+
+    shutil.copytree(src, dst)
+    mesh = trimesh.load(dst / "object_mesh.glb", force="mesh", process=False)
+    mesh.apply_transform(inv_T(M))
+    mesh.export(dst / "object_mesh.glb")
+    traj = pd.read_parquet(dst / "trajectory.parquet")
+    traj["T_world_obj"] = [(np.asarray(m).reshape(4, 4) @ M).reshape(16).tolist() for m in traj["T_world_obj"]]
+    traj.to_parquet(dst / "trajectory.parquet", index=False)
+    meta = json.loads((dst / "meta.json").read_text())
+    del meta["supports"]
+    (dst / "meta.json").write_text(json.dumps(meta))
+    (dst / "gripper.npz").unlink()
+
+
+@pytest.mark.slow
+def test_an_episode_with_another_mesh_origin_and_no_supports_swaps_alike(workflow_run, tmp_path):
+    """The poses and the swap plan of an episode whose mesh origin is its centre (axes turned), without supports or
+    gripper record, match those of the original: the base comes from the mesh and pose, the support from depth,
+    the pads from the Panda default."""
+    from pose6daug.core.settings import SwapParams
+    from pose6daug.swap.pose_files import write_poses
+    from pose6daug.swap.poses import compute_poses, gripper_geometry
+    from pose6daug.swap.plan import plan_target
+
+    wd = workflow_run["dir"] / "results"
+    orig = load_episode(wd / "episodes" / "t000")
+    M = make_T(rot_z(0.9), [0.004, -0.003, 0.04])  # the new object frame in the canonical one
+    _reframed_copy(wd / "episodes" / "t000", tmp_path / "ep", M)
+    ep = load_episode(tmp_path / "ep")
+    assert ep.gripper is None and "supports" not in ep.meta
+    poses = compute_poses(ep)
+    counter = next(s["z"] for s in orig.meta["supports"] if s["name"] == "counter")
+    assert poses["supports"][0]["z"] == pytest.approx(counter, abs=0.003)  # estimated from depth
+    floor = next(s["z"] for s in orig.meta["supports"] if s["name"] == "cabinet_floor")
+    assert poses["supports"][-1]["z"] == pytest.approx(floor, abs=0.005)
+    ref = compute_poses(orig)
+    np.testing.assert_allclose(poses["T_world_obj_kinematic"] @ inv_T(M), ref["T_world_obj_kinematic"], atol=6e-3)
+    g, g_ref = gripper_geometry(ep), gripper_geometry(orig)
+    assert np.abs(g["pads_world"] - g_ref["pads_world"]).max() < 1.5e-3  # the Panda default, about T_world_eef
+    np.testing.assert_allclose(g["closing_axis_eef"], g_ref["closing_axis_eef"], atol=1e-3)
+    write_poses(tmp_path / "poses", poses | g, "t000")
+    params = SwapParams(pose_source="sim", rotation_deg=0.0, shift_m=0.0, flip_prob=0.0, rescale=False)
+    a = plan_target(tmp_path / "ep", tmp_path / "poses", wd / "objects" / "box_0", 0, params)
+    b = plan_target(wd / "episodes" / "t000", wd / "poses" / "t000", wd / "objects" / "box_0", 0, params)
+    np.testing.assert_allclose(a.T_world_tgt, b.T_world_tgt, atol=1e-9)
+    np.testing.assert_allclose(a.vertices, b.vertices, atol=1e-9)
+    assert a.grasp.fingertip_canon == pytest.approx(b.grasp.fingertip_canon, abs=1e-9)

@@ -41,6 +41,7 @@ from pose6daug.core.settings import MimicGenParams, SceneParams
 from pose6daug.objects import load_object
 from pose6daug.sim import jit
 from pose6daug.sim.episode import frame_row, render_states
+from pose6daug.sim.gripper import record_gripper
 from pose6daug.sim.scene import CAMERAS, make_env
 from pose6daug.swap.perturb import approach_xy, draw_perturbation, perturbation_rng, perturbation_rotation
 from pose6daug.swap.pose_files import load_poses
@@ -211,7 +212,9 @@ def run_attempt(ep_dir, poses_dir, target_dir, attempt: int, params: MimicGenPar
             t1 = time.process_time()
             H, W = ep.meta["image_size"]
             cameras = {c: CAMERAS[c] for c in ep.cameras}
-            frames, K, T_cam_world = render_states(env, np.stack(traj["sim_state"].to_numpy()), cameras, W, H)
+            states = np.stack(traj["sim_state"].to_numpy())
+            frames, K, T_cam_world = render_states(env, states, cameras, W, H)
+            gripper = record_gripper(env, states)
             record["cpu_seconds"]["render"] = time.process_time() - t1
             meta = augmented_meta(ep, target, tgt_v, attempt, "mimicgen")
             meta.update(
@@ -222,7 +225,7 @@ def run_attempt(ep_dir, poses_dir, target_dir, attempt: int, params: MimicGenPar
                     "software": dict(ep.meta.get("software", {}), pose6daug=pose6daug.__version__),
                 }
             )
-            write_episode_files(tmp, Episode(None, meta, K, T_cam_world, frames, traj), target.mesh_path)
+            write_episode_files(tmp, Episode(None, meta, K, T_cam_world, frames, traj, gripper), target.mesh_path)
             write_json(tmp / "qc.json", {"pass": True, "reasons": [], "note": "executed in physics: task success"})
         else:
             traj.drop(columns=["sim_state"]).assign(

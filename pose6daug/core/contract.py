@@ -23,8 +23,12 @@ from pose6daug.core.video import write_preview
 LABEL_BACKGROUND, LABEL_ROBOT, LABEL_OBJECT, LABEL_FIXTURE = 0, 1, 2, 3
 
 MATRIX_COLUMNS = ("T_world_eef", "T_world_obj")
-VECTOR_COLUMNS = ("action", "joint_pos", "sim_state")
+VECTOR_COLUMNS = ("action", "joint_pos")
+# ``sim_state``: the simulator state for exact replay, where a simulator made the episode (a real rig has none)
+OPTIONAL_VECTOR_COLUMNS = ("sim_state",)
 REQUIRED_COLUMNS = MATRIX_COLUMNS + VECTOR_COLUMNS + ("gripper_opening_m", "gripper_closed")
+# The gripper's geometry, recorded with the episode where it is known (pose6daug.sim.gripper)
+GRIPPER_FILE = "gripper.npz"
 
 
 @dataclass
@@ -42,6 +46,9 @@ class Episode:
     T_cam_world: dict[str, np.ndarray]  # camera -> (T, 4, 4)
     frames: dict[str, CameraFrames]
     trajectory: pd.DataFrame
+    # ``pads_world (T, P, 3)``: points on the finger pads, left pad first; ``closing_axis_eef (3,)``; None when the
+    # episode records no gripper geometry (the swap then takes the Panda default, pose6daug.sim.gripper)
+    gripper: dict | None = None
 
     @property
     def cameras(self) -> list[str]:
@@ -85,6 +92,12 @@ def write_episode_files(
     for col in MATRIX_COLUMNS:
         table[col] = [np.asarray(m, np.float64).reshape(16).tolist() for m in table[col]]
     table.to_parquet(folder / "trajectory.parquet", index=False)
+    if ep.gripper is not None:
+        np.savez(
+            folder / GRIPPER_FILE,
+            pads_world=np.asarray(ep.gripper["pads_world"], np.float32),
+            closing_axis_eef=np.asarray(ep.gripper["closing_axis_eef"], np.float64),
+        )
     shutil.copyfile(object_mesh, folder / "object_mesh.glb")
     if preview:
         views = preview_views if preview_views is not None else [ep.frames[c].rgb for c in ep.cameras]
@@ -167,7 +180,7 @@ def _check_meta(path: Path, meta) -> None:
 
 def _check_columns(path: Path, traj: pd.DataFrame) -> None:
     """The trajectory's vector and scalar columns: finite numbers, one vector length per column."""
-    for col in VECTOR_COLUMNS:
+    for col in VECTOR_COLUMNS + tuple(c for c in OPTIONAL_VECTOR_COLUMNS if c in traj.columns):
         try:
             v = np.stack(traj[col].to_numpy()).astype(np.float64)
         except (ValueError, TypeError):
@@ -229,6 +242,7 @@ def load_episode(ep_dir: str | os.PathLike, frames: bool = True) -> Episode:
         if T_cam_world[c].shape != (T, 4, 4):
             _fail(cams_path, f"T_cam_world_{c} must be ({T}, 4, 4) for {T} frames, got {T_cam_world[c].shape}")
         check_rigid(T_cam_world[c], f"{cams_path}: T_cam_world_{c}")
+    gripper = _load_gripper(ep_dir / GRIPPER_FILE, T) if (ep_dir / GRIPPER_FILE).exists() else None
     out = {}
     if frames:
         H, W = meta["image_size"]
@@ -248,4 +262,21 @@ def load_episode(ep_dir: str | os.PathLike, frames: bool = True) -> Episode:
                 if arr.dtype != dtype:
                     _fail(p, f"array {name!r} must be {np.dtype(dtype).name}, got {arr.dtype}")
             out[c] = f
-    return Episode(ep_dir, meta, K, T_cam_world, out, traj)
+    return Episode(ep_dir, meta, K, T_cam_world, out, traj, gripper)
+
+
+def _load_gripper(path: Path, T: int) -> dict:
+    """``gripper.npz``: ``pads_world (T, P, 3)`` finite points (P even: the left pad's, then the right one's) and
+    ``closing_axis_eef (3,)`` a unit vector."""
+    z = load_npz(path)
+    for key in ("pads_world", "closing_axis_eef"):
+        if key not in z:
+            _fail(path, f"missing array {key!r} (has {sorted(z)})")
+    pads, axis = z["pads_world"].astype(np.float64), z["closing_axis_eef"].astype(np.float64)
+    if pads.ndim != 3 or pads.shape[0] != T or pads.shape[2] != 3 or pads.shape[1] % 2 or not pads.shape[1]:
+        _fail(path, f"array 'pads_world' must be ({T}, P, 3) with P even (left pad, then right), got {pads.shape}")
+    if not np.all(np.isfinite(pads)):
+        _fail(path, "array 'pads_world' holds non-finite values")
+    if axis.shape != (3,) or not np.all(np.isfinite(axis)) or abs(np.linalg.norm(axis) - 1) > 1e-3:
+        _fail(path, f"array 'closing_axis_eef' must be a unit 3-vector, got {axis.tolist()}")
+    return {"pads_world": pads, "closing_axis_eef": axis}

@@ -152,3 +152,23 @@ def check_rigid(T: np.ndarray, where: str, tol: float = 1e-3) -> None:
             f"{where}: matrix {i} is not a rigid transform (|R^T R - I| {ortho[i]:.3g}, det {det[i]:.3g}, "
             f"bottom row {M[i, 3].round(4).tolist()})"
         )
+
+
+def T_obj_canon_at_rest(vertices_obj: np.ndarray, T_world_obj: np.ndarray) -> np.ndarray:
+    """The canonical frame (DESIGN.md section 2) of a mesh in the object frame ``obj`` (any origin, any axes), as
+    the object rests at ``T_world_obj``: z along the world's up, x along the object's own x axis made horizontal
+    (its y axis where x points up), origin at the centre of the bottom face of the bounding box in those axes.
+    A mesh already in its canonical frame and resting upright gives the identity, so the swap treats the
+    project's episodes and anyone else's alike."""
+    R = np.asarray(T_world_obj, float)[:3, :3]
+    up = R.T @ np.array([0.0, 0.0, 1.0])  # world up, in the object frame
+    x = np.array([1.0, 0.0, 0.0])
+    if abs(x @ up) > 0.9:
+        x = np.array([0.0, 1.0, 0.0])
+    x = x - (x @ up) * up
+    x /= np.linalg.norm(x)
+    R_obj_canon = np.stack([x, np.cross(up, x), up], axis=1)
+    p = np.asarray(vertices_obj, float) @ R_obj_canon  # the vertices in the canonical axes
+    lo, hi = p.min(0), p.max(0)
+    origin = R_obj_canon @ np.array([(lo[0] + hi[0]) / 2, (lo[1] + hi[1]) / 2, lo[2]])
+    return make_T(R_obj_canon, origin)

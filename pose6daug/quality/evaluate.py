@@ -45,8 +45,8 @@ from pose6daug.quality.measures import (
     temporal_changes,
 )
 from pose6daug.quality.simulator import physics_replay, simulator_reference, target_env
-from pose6daug.sim.gripper import pad_points
 from pose6daug.swap.grasp import penetration_depths
+from pose6daug.swap.poses import gripper_geometry
 
 log = logging.getLogger("pose6daug.quality.evaluate")
 
@@ -82,7 +82,7 @@ def evaluate(aug_dir, source_dir, target_dir, method: str, params: QualityParams
         pen = None  # a 2D edit has no 3D object
         if m.object_3d:
             pen = penetration_depths(
-                pad_points(env, ep.vectors("sim_state")),
+                gripper_geometry(ep)["pads_world"].astype(np.float64),
                 ep.matrices("T_world_obj"),
                 np.asarray(mesh.vertices),
                 np.asarray(mesh.faces),

@@ -27,6 +27,7 @@ from pose6daug.core.state import robot_state
 from pose6daug.objects import load_object
 from pose6daug.sim import jit
 from pose6daug.sim.expert import ScriptedExpert
+from pose6daug.sim.gripper import record_gripper
 from pose6daug.sim.render import MultiCameraRenderer
 from pose6daug.sim.scene import CAMERAS, TASK, make_env
 
@@ -198,6 +199,7 @@ def record_episode(spec: dict, object_dir: str, out_dir: str) -> dict:
         render.get("shadows", True),
         render.get("reflections", False),
     )
+    gripper = record_gripper(env, np.stack(traj["sim_state"].to_numpy()))
     render_cpu = time.process_time() - t1
     meta = {
         "episode": spec["episode"],
@@ -231,7 +233,7 @@ def record_episode(spec: dict, object_dir: str, out_dir: str) -> dict:
         "cpu_seconds": {"simulate": sim_cpu, "render": render_cpu},
     }
     env.close()
-    write_episode(out_dir, Episode(None, meta, K, T_cam_world, frames, traj), info.mesh_path)
+    write_episode(out_dir, Episode(None, meta, K, T_cam_world, frames, traj, gripper), info.mesh_path)
     log.info(
         "wrote %s: %d frames, %d failed attempts, simulate %.1f s, render %.1f s CPU",
         out_dir,

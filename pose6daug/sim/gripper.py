@@ -1,28 +1,57 @@
-"""The Panda gripper's geometry in a simulator state: finger-pad points and the finger-closing axis.
+"""A gripper's geometry in a simulator state: finger-pad points and the finger-closing axis.
 
-The poses stage records both with the episode, so the swap and the quality checks need no simulator.
+Whatever makes an episode (the project's recorder, an importer replaying a dataset in *its own* model) records both
+with it (``gripper.npz``, DESIGN.md section 3), so the swap and the quality checks need no simulator.  An episode
+that records neither gets :func:`default_pads`: the Panda gripper's pads about ``T_world_eef``, opened as recorded.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+from pose6daug.core.geometry import T_from_pos_mat, transform_points
+
 PAD_GEOMS = ("gripper0_right_finger1_pad_collision", "gripper0_right_finger2_pad_collision")
 
+# The Panda gripper's finger pads in its eef-site frame (robosuite's PandaGripper, measured in its model): boxes of
+# half-sizes PANDA_PAD_HALF, centred at -/+ (opening / 2 + PANDA_PAD_OFFSET) along x (the closing axis points from
+# the right finger to the left one, -x) and PANDA_PAD_Z along z (the approach axis).
+PANDA_PAD_HALF = np.array([0.004, 0.008, 0.008])
+PANDA_PAD_OFFSET = 0.0035
+PANDA_PAD_Z = -0.0036
+PANDA_CLOSING_AXIS_EEF = np.array([-1.0, 0.0, 0.0])
 
-def pad_points(env, states: np.ndarray, n: int = 4) -> np.ndarray:
-    """Points (world) on the two finger pads of the Panda gripper, ``(T, 2 * n**3, 3)``, in recorded simulator
-    states ``(T, n_state)``."""
-    model, data = env.sim.model._model, env.sim.data._data
+
+def _grid(n: int) -> np.ndarray:
     g = np.linspace(-1, 1, n)
-    grid = np.stack(np.meshgrid(g, g, g, indexing="ij"), -1).reshape(-1, 3)
-    gids = [model.geom(name).id for name in PAD_GEOMS]
+    return np.stack(np.meshgrid(g, g, g, indexing="ij"), -1).reshape(-1, 3)
+
+
+def finger_pad_geoms(env) -> list[str]:
+    """The left and right finger-pad geoms of the env's first robot's gripper (robosuite's ``important_geoms``):
+    the first geom of each of ``left_fingerpad`` and ``right_fingerpad``."""
+    gripper = env.robots[0].gripper
+    gripper = gripper["right"] if isinstance(gripper, dict) else gripper
+    geoms = gripper.important_geoms
+    if not geoms.get("left_fingerpad") or not geoms.get("right_fingerpad"):
+        raise ValueError(f"gripper {type(gripper).__name__} names no finger-pad geoms (important_geoms: {geoms})")
+    return [geoms["left_fingerpad"][0], geoms["right_fingerpad"][0]]
+
+
+def pad_points(env, states: np.ndarray, n: int = 4, geoms=PAD_GEOMS) -> np.ndarray:
+    """Points (world) on the two finger pads, ``(T, 2 * n**3, 3)``, in recorded simulator states ``(T, n_state)``:
+    an ``n``-point grid over each pad geom's box (its half-sizes; a non-box geom: its bounding box), left pad first.
+    ``geoms``: the pad geoms' names (default: the Panda gripper of the project's scene)."""
+    model, data = env.sim.model._model, env.sim.data._data
+    grid = _grid(n)
+    gids = [model.geom(name).id for name in geoms]
+    half = [model.geom_size[i] if model.geom_type[i] == 6 else model.geom_aabb[i][3:] for i in gids]
     out = np.empty((len(states), 2 * len(grid), 3))
     for t, state in enumerate(states):
         env.sim.set_state_from_flattened(state)
         env.sim.forward()
         out[t] = np.concatenate(
-            [data.geom_xpos[i] + (grid * model.geom_size[i]) @ data.geom_xmat[i].reshape(3, 3).T for i in gids]
+            [data.geom_xpos[i] + (grid * h) @ data.geom_xmat[i].reshape(3, 3).T for i, h in zip(gids, half)]
         )
     return out
 
@@ -35,3 +64,45 @@ def closing_axis_eef(env) -> np.ndarray:
     right = d.body_xpos[m.body_name2id("gripper0_right_rightfinger")]
     a = env.T_world_eef()[:3, :3].T @ (left - right)
     return a / np.linalg.norm(a)
+
+
+def closing_axis_from_pads(pads_world: np.ndarray, T_world_eef: np.ndarray) -> np.ndarray:
+    """The finger-closing direction in the eef frame from one frame's pad points (:func:`pad_points`: left pad
+    first): from the right pad's centre to the left one's."""
+    half = len(pads_world) // 2
+    a = T_world_eef[:3, :3].T @ (pads_world[:half].mean(0) - pads_world[half:].mean(0))
+    n = np.linalg.norm(a)
+    if n < 1e-6:
+        raise ValueError("the two finger pads coincide: no closing axis")
+    return a / n
+
+
+def default_pads(T_world_eef: np.ndarray, opening_m: np.ndarray, n: int = 4) -> tuple[np.ndarray, np.ndarray]:
+    """``(pads_world (T, 2 n**3, 3), closing_axis_eef (3,))`` of the Panda gripper about ``T_world_eef (T, 4, 4)``
+    with the finger gap ``opening_m (T,)``: the documented default for an episode that records no gripper."""
+    grid = _grid(n) * PANDA_PAD_HALF
+    out = np.empty((len(T_world_eef), 2 * len(grid), 3))
+    for t, (T, o) in enumerate(zip(T_world_eef, np.asarray(opening_m, float))):
+        x = float(o) / 2 + PANDA_PAD_OFFSET
+        pads = np.concatenate([grid + [-x, 0.0, PANDA_PAD_Z], grid + [x, 0.0, PANDA_PAD_Z]])
+        out[t] = transform_points(T, pads)
+    return out, PANDA_CLOSING_AXIS_EEF.copy()
+
+
+def record_gripper(env, states: np.ndarray, geoms=PAD_GEOMS) -> dict:
+    """What an episode records of its gripper (``gripper.npz``): the pad points in every recorded state
+    (:func:`pad_points`, replayed in the episode's own model) and the closing axis in the eef frame, from the
+    first state's pads and eef pose."""
+    pads = pad_points(env, states, geoms=geoms)
+    env.sim.set_state_from_flattened(states[0])
+    env.sim.forward()
+    return {
+        "pads_world": pads.astype(np.float32),
+        "closing_axis_eef": closing_axis_from_pads(pads[0], eef_pose(env)),
+    }
+
+
+def eef_pose(env) -> np.ndarray:
+    """``T_world_eef`` of the env's first robot's eef site in the current state."""
+    sid = env.robots[0].eef_site_id["right"]
+    return T_from_pos_mat(env.sim.data.site_xpos[sid], env.sim.data.site_xmat[sid])

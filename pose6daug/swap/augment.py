@@ -107,7 +107,9 @@ def augment_episode(ep_dir, poses_dir, plates_dir, target_dir, seed: int, params
         plan.pads_world, T_world_tgt, src_v, src_f, frames_all[:: max(1, ep.n_frames // 30)]
     )
     lowest0 = transform_points(T_world_tgt[0], vertices)[:, 2].min()
-    support0 = min((s["z"] for s in ep.meta.get("supports", [])), key=lambda z: abs(z - lowest0), default=lowest0)
+    # the episode's supports, or those the poses stage estimated from its depth
+    supports = ep.meta.get("supports") or read_json(Path(poses_dir) / "poses.json").get("supports", [])
+    support0 = min((s["z"] for s in supports), key=lambda z: abs(z - lowest0), default=lowest0)
     reasons = list(record.pop("reasons"))
     if pen.max() > params.max_penetration_m + pen_src.max():
         reasons.append(
@@ -126,6 +128,8 @@ def augment_episode(ep_dir, poses_dir, plates_dir, target_dir, seed: int, params
     traj = ep.trajectory.copy()
     traj["T_world_obj"] = list(T_world_tgt)
     meta = augmented_meta(ep, target, vertices, seed, "pose6daug")
+    if supports:
+        meta["supports"] = supports
     qc = {
         "pass": not reasons,
         "reasons": reasons,

@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from pose6daug.core.contract import load_episode
+from pose6daug.core.geometry import T_obj_canon_at_rest, inv_T
 from pose6daug.core.io_utils import load_npz
 from pose6daug.core.settings import SwapParams
 from pose6daug.objects import load_object
@@ -24,7 +25,7 @@ class SwapPlan:
 
     ep: object  # pose6daug.core.contract.Episode
     target: object  # pose6daug.objects.ObjectInfo
-    T_world_tgt: np.ndarray  # (T, 4, 4) pose of the baked target mesh
+    T_world_tgt: np.ndarray  # (T, 4, 4) pose of the baked target mesh: the source's canonical frame
     onset: int
     release: int
     grasp: GraspGeometry
@@ -32,7 +33,7 @@ class SwapPlan:
     faces: np.ndarray
     visual: object  # the target's trimesh visual (texture), valid for ``vertices``
     record: dict
-    src_mesh: object
+    src_mesh: object  # the source's mesh in its canonical frame (pose ``T_world_tgt``)
     states: np.ndarray  # (T, n) source simulator states
     pads_world: np.ndarray  # (T, P, 3) points on the finger pads
 
@@ -48,6 +49,11 @@ def plan_target(ep_dir, poses_dir, target_dir, seed: int, params: SwapParams):
         raise ValueError(f"{poses_dir}/poses.npz: {len(T_world_obj)} poses for an episode of {ep.n_frames} frames")
     pads, closing_axis = load_gripper(poses_dir, ep.n_frames)
     src_mesh = load_mesh_file(Path(ep_dir) / "object_mesh.glb")
+    # the source in its canonical frame at rest (base at the origin, z up), whatever its mesh's origin: the
+    # target's canonical mesh takes the source's canonical pose
+    T_obj_canon = T_obj_canon_at_rest(np.asarray(src_mesh.vertices), T_world_obj[0])
+    src_mesh.apply_transform(inv_T(T_obj_canon))
+    T_world_obj = T_world_obj @ T_obj_canon
     tgt_mesh = target.load_mesh()
     states = np.stack(ep.trajectory["sim_state"].to_numpy())
     grasp = grasp_geometry(

@@ -24,7 +24,7 @@ def load_gripper(poses_dir, n_frames: int) -> tuple[np.ndarray, np.ndarray]:
     return pads, axis
 
 
-def write_poses(out_dir, poses: dict, episode: str, cpu_seconds: float | None = None) -> dict:
+def write_poses(out_dir, poses: dict, episode: str, cpu_seconds: float | None = None, gripper: str = "") -> dict:
     onset, release = (int(v) for v in poses["grasp"])
     grasped = slice(onset, release)
     summary = {
@@ -42,10 +42,12 @@ def write_poses(out_dir, poses: dict, episode: str, cpu_seconds: float | None = 
             "max": float(poses["error_deg"].max()),
             "grasped_max": float(poses["error_deg"][grasped].max()),
         },
+        "gripper": gripper,
+        "supports": poses.get("supports") or [],
         "cpu_seconds": cpu_seconds,
     }
     with atomic_dir(out_dir) as tmp:
-        np.savez(tmp / "poses.npz", **poses)
+        np.savez(tmp / "poses.npz", **{k: v for k, v in poses.items() if k != "supports"})
         write_json(tmp / "poses.json", summary)
     return summary
 

@@ -10,11 +10,11 @@ Two trajectories of ``T_world_obj (T, 4, 4)``:
 
 The per-frame error of the kinematic trajectory against the truth is reported in millimetres and degrees.
 
-The poses stage also replays the recorded states once to store the gripper's finger-pad points per frame and the
-finger-closing axis, so that the swap needs no simulator.
+The poses stage also stores the gripper's finger-pad points per frame and the finger-closing axis, as the episode
+records them (or the Panda default about ``T_world_eef``), so that the swap needs no simulator.  It reads nothing
+but the episode: it assumes no scene.
 
-    python -m pose6daug.swap.poses --episode results/episodes/ep000 --object-dir results/objects/rs_can \
-        --out results/poses/ep000
+    python -m pose6daug.swap.poses --episode results/episodes/ep000 --out results/poses/ep000
 """
 
 from __future__ import annotations
@@ -26,11 +26,10 @@ import time
 
 import numpy as np
 
-from pose6daug.core.contract import load_episode
-from pose6daug.core.geometry import inv_T, rotation_angle_deg, transform_points
-from pose6daug.core.settings import SceneParams
-from pose6daug.sim.gripper import closing_axis_eef, pad_points
-from pose6daug.sim.scene import make_env
+from pose6daug.core.contract import GRIPPER_FILE, load_episode
+from pose6daug.core.geometry import T_obj_canon_at_rest, inv_T, rotation_angle_deg, transform_points
+from pose6daug.sim.gripper import default_pads
+from pose6daug.swap.support import episode_supports
 from pose6daug.swap.pose_files import write_poses
 
 log = logging.getLogger("pose6daug.swap.poses")
@@ -121,7 +120,12 @@ def pose_errors(T_est: np.ndarray, T_ref: np.ndarray) -> tuple[np.ndarray, np.nd
 
 
 def compute_poses(ep) -> dict:
-    """Both trajectories, the grasp interval and the errors of an episode (``pose6daug.core.contract.Episode``)."""
+    """Both trajectories, the grasp interval and the errors of an episode (``pose6daug.core.contract.Episode``).
+
+    The episode's mesh may have any origin: the kinematic trajectory is made in the mesh's canonical frame at rest
+    (``T_obj_canon``, :func:`~pose6daug.core.geometry.T_obj_canon_at_rest`: base at the origin, z up at the first
+    frame), where levelling and seating a released object are defined, and returned in the episode's object
+    frame.  The supports are the episode's own, or estimated from its depth (needs its frames)."""
     import trimesh
 
     traj = ep.trajectory
@@ -129,51 +133,58 @@ def compute_poses(ep) -> dict:
     T_world_eef = ep.matrices("T_world_eef")
     onset, release = grasp_interval(traj["gripper_closed"].to_numpy(), traj["gripper_opening_m"].to_numpy())
     mesh = trimesh.load(ep.dir / "object_mesh.glb", force="mesh", process=False)
-    T_world_obj_kin, T_eef_obj = kinematic_trajectory(
-        T_world_eef, T_world_obj_sim[0], onset, release, np.asarray(mesh.vertices), ep.meta.get("supports")
+    vertices = np.asarray(mesh.vertices)
+    T_obj_canon = T_obj_canon_at_rest(vertices, T_world_obj_sim[0])
+    canon = transform_points(inv_T(T_obj_canon), vertices)
+    T_world_canon_sim = T_world_obj_sim @ T_obj_canon
+    supports = ep.meta.get("supports")
+    if not supports:
+        # under the object where it starts, and where the hand lets it go (before it is seated: that needs these)
+        rest, _ = kinematic_trajectory(T_world_eef, T_world_canon_sim[0], onset, release)
+        supports = episode_supports(ep, canon, rest, [0, ep.n_frames - 1])
+    T_world_canon_kin, T_eef_canon = kinematic_trajectory(
+        T_world_eef, T_world_canon_sim[0], onset, release, canon, supports
     )
+    T_world_obj_kin = T_world_canon_kin @ inv_T(T_obj_canon)
     err_mm, err_deg = pose_errors(T_world_obj_kin, T_world_obj_sim)
     return {
         "T_world_obj_sim": T_world_obj_sim,
         "T_world_obj_kinematic": T_world_obj_kin,
-        "T_eef_obj": T_eef_obj,
+        "T_eef_obj": T_eef_canon @ inv_T(T_obj_canon),
+        "T_obj_canon": T_obj_canon,
         "grasp": np.array([onset, release]),
         "error_mm": err_mm,
         "error_deg": err_deg,
+        "supports": supports,
     }
 
 
-def gripper_geometry(ep, object_dir) -> dict:
-    """Finger-pad points per frame (world) and the finger-closing axis (eef frame), from the recorded simulator
-    states replayed in the scene with the episode's object."""
-
-    env = make_env(object_dir, seed=0, scene=SceneParams.from_dict(ep.meta.get("scene")))
-    env.reset()
-    states = ep.vectors("sim_state")
-    if states.shape[1] != env.sim.get_state().flatten().shape[0]:
-        raise ValueError(
-            f"{ep.dir}/trajectory.parquet: sim_state has {states.shape[1]} values, the scene with {object_dir} "
-            f"has {env.sim.get_state().flatten().shape[0]}"
-        )
-    pads = pad_points(env, states)
-    env.sim.set_state_from_flattened(states[0])
-    env.sim.forward()
-    axis = closing_axis_eef(env)
-    env.close()
+def gripper_geometry(ep) -> dict:
+    """Finger-pad points per frame (world) and the finger-closing axis (eef frame): the episode's own record
+    (``gripper.npz``, made when the episode was made, in its own model), else the documented default, the Panda
+    gripper's pads about the recorded ``T_world_eef`` at the recorded opening (:func:`default_pads`).  No
+    simulator: nothing is replayed here."""
+    if ep.gripper is not None:
+        g = ep.gripper
+        return {"pads_world": g["pads_world"].astype(np.float32), "closing_axis_eef": g["closing_axis_eef"]}
+    log.warning("%s: no %s; the Panda gripper about T_world_eef stands in for its gripper", ep.dir, GRIPPER_FILE)
+    pads, axis = default_pads(ep.matrices("T_world_eef"), ep.trajectory["gripper_opening_m"].to_numpy())
     return {"pads_world": pads.astype(np.float32), "closing_axis_eef": axis}
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--episode", required=True, help="source episode folder")
-    ap.add_argument("--object-dir", required=True, help="library entry of the episode's object")
     ap.add_argument("--out", required=True)
     args = ap.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s %(levelname)s %(message)s")
     t0 = time.process_time()
     ep = load_episode(args.episode, frames=False)
-    poses = compute_poses(ep) | gripper_geometry(ep, args.object_dir)
-    summary = write_poses(args.out, poses, ep.meta["episode"], time.process_time() - t0)
+    if not ep.meta.get("supports"):  # estimated from depth: the frames are needed
+        ep = load_episode(args.episode)
+    poses = compute_poses(ep) | gripper_geometry(ep)
+    gripper = "recorded" if ep.gripper is not None else "default: the Panda gripper about T_world_eef"
+    summary = write_poses(args.out, poses, ep.meta["episode"], time.process_time() - t0, gripper=gripper)
     log.info(
         "%s: grasp frames %d-%d, kinematic vs simulator: mean %.1f mm / %.2f deg, max %.1f mm / %.2f deg",
         args.episode,

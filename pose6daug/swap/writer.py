@@ -39,7 +39,7 @@ def write_augmented_files(
     original = {c: ep.frames[c].rgb for c in ep.cameras}
     augmented = {c: frames[c].rgb for c in ep.cameras}
     views = list(original.values()) + list(augmented.values()) if preview else None
-    episode = Episode(None, meta, ep.K, ep.T_cam_world, frames, traj)
+    episode = Episode(None, meta, ep.K, ep.T_cam_world, frames, traj, ep.gripper)  # the source's robot states
     write_episode_files(tmp, episode, glb, preview_views=views, preview=preview)
     glb.unlink()
     # zlib level 1: a quarter of the default's CPU for 10% more bytes

@@ -129,13 +129,15 @@ def render_states(
     height: int,
     shadows: bool = True,
     reflections: bool = False,
+    labels: np.ndarray | None = None,
 ):
-    """Render every camera at every recorded simulator state: frames and (K, T_cam_world) per camera."""
+    """Render every camera at every recorded simulator state: frames and (K, T_cam_world) per camera (``labels``:
+    each geom's segmentation label, :class:`~pose6daug.sim.render.MultiCameraRenderer`)."""
 
     model, data = env.sim.model._model, env.sim.data._data
     buf = {c: ([], [], []) for c in cameras}
     T_cam_world = {c: [] for c in cameras}
-    with MultiCameraRenderer(model, cameras, width, height, shadows=shadows, reflections=reflections) as r:
+    with MultiCameraRenderer(model, cameras, width, height, shadows, reflections, labels) as r:
         K = r.intrinsics()
         for s in states:
             env.sim.set_state_from_flattened(s)

@@ -48,7 +48,10 @@ class MultiCameraRenderer:
         height: int,
         shadows: bool = True,
         reflections: bool = False,
+        labels: np.ndarray | None = None,
     ):
+        """``labels``: the segmentation label of every geom (ngeom,) uint8; default: :func:`geom_labels`, the
+        project's scene's naming."""
         ensure_jit_warm()  # see pose6daug.sim.jit: no numba compilation once a context exists
         from mujoco.rendering.classic.gl_context import GLContext
 
@@ -84,7 +87,7 @@ class MultiCameraRenderer:
         self._cam = mujoco.MjvCamera()
         self._cam.type = mujoco.mjtCamera.mjCAMERA_FIXED
         self._rect = mujoco.MjrRect(0, 0, width, height)
-        self._labels = geom_labels(model)
+        self._labels = geom_labels(model) if labels is None else np.asarray(labels, np.uint8)
         extent = model.stat.extent
         self._near, self._far = model.vis.map.znear * extent, model.vis.map.zfar * extent
 

@@ -51,7 +51,10 @@ def plan_target(ep_dir, poses_dir, target_dir, seed: int, params: SwapParams):
     src_mesh = load_mesh_file(Path(ep_dir) / "object_mesh.glb")
     # the source in its canonical frame at rest (base at the origin, z up), whatever its mesh's origin: the
     # target's canonical mesh takes the source's canonical pose
-    T_obj_canon = T_obj_canon_at_rest(np.asarray(src_mesh.vertices), T_world_obj[0])
+    with np.load(Path(poses_dir) / "poses.npz") as z:  # the poses stage's; else from the first pose
+        T_obj_canon = z["T_obj_canon"] if "T_obj_canon" in z else None
+    if T_obj_canon is None:
+        T_obj_canon = T_obj_canon_at_rest(np.asarray(src_mesh.vertices), T_world_obj[0])
     src_mesh.apply_transform(inv_T(T_obj_canon))
     T_world_obj = T_world_obj @ T_obj_canon
     tgt_mesh = target.load_mesh()

@@ -4,7 +4,7 @@ Two trajectories of ``T_world_obj (T, 4, 4)``:
 
 * ``sim``: the simulator's truth, as recorded;
 * ``kinematic``: rigid coupling, which needs no simulator: the grasp interval comes from the gripper state, the
-  object is static at its initial pose before the grasp, follows ``T_world_eef(t) @ T_eef_obj`` while grasped (with
+  object is static before the grasp, where it sits when the gripper is told to close, follows ``T_world_eef(t) @ T_eef_obj`` while grasped (with
   ``T_eef_obj`` taken at grasp onset), and rests after release where it was let go, re-seated on the support below
   it when the episode records its support surfaces.
 
@@ -134,16 +134,19 @@ def compute_poses(ep) -> dict:
     onset, release = grasp_interval(traj["gripper_closed"].to_numpy(), traj["gripper_opening_m"].to_numpy())
     mesh = trimesh.load(ep.dir / "object_mesh.glb", force="mesh", process=False)
     vertices = np.asarray(mesh.vertices)
-    T_obj_canon = T_obj_canon_at_rest(vertices, T_world_obj_sim[0])
+    # where the object sits when the gripper is told to close: settled (a recording may begin with it dropping
+    # onto its support, robosuite's placements do) and not yet squeezed
+    at_rest = int(np.argmax(traj["gripper_closed"].to_numpy().astype(bool)))
+    T_obj_canon = T_obj_canon_at_rest(vertices, T_world_obj_sim[at_rest])
     canon = transform_points(inv_T(T_obj_canon), vertices)
     T_world_canon_sim = T_world_obj_sim @ T_obj_canon
     supports = ep.meta.get("supports")
     if not supports:
         # under the object where it starts, and where the hand lets it go (before it is seated: that needs these)
-        rest, _ = kinematic_trajectory(T_world_eef, T_world_canon_sim[0], onset, release)
-        supports = episode_supports(ep, canon, rest, [0, ep.n_frames - 1])
+        rest, _ = kinematic_trajectory(T_world_eef, T_world_canon_sim[at_rest], onset, release)
+        supports = episode_supports(ep, canon, rest, [at_rest, ep.n_frames - 1])
     T_world_canon_kin, T_eef_canon = kinematic_trajectory(
-        T_world_eef, T_world_canon_sim[0], onset, release, canon, supports
+        T_world_eef, T_world_canon_sim[at_rest], onset, release, canon, supports
     )
     T_world_obj_kin = T_world_canon_kin @ inv_T(T_obj_canon)
     err_mm, err_deg = pose_errors(T_world_obj_kin, T_world_obj_sim)

@@ -1,0 +1,340 @@
+"""Import one demonstration of a robosuite, robomimic or MimicGen HDF5 file as a source episode (rule
+``import_hdf5``): replayed in the dataset's *own* environment, rebuilt from its env args and its model XML, as
+robomimic's ``dataset_states_to_obs`` does, and rendered in the chosen cameras with depth and labels.
+
+The file's layout (robosuite's ``collect_human_demonstrations`` / robomimic / MimicGen):
+
+* ``data`` attributes: ``env_args`` (robomimic, MimicGen: JSON with ``env_name`` and ``env_kwargs``) or ``env`` and
+  ``env_info`` (robosuite: the env name, and JSON with its ``robots`` and ``controller_configs``);
+* ``data/<demo>``: attribute ``model_file`` (the MJCF of the demo's task instance), datasets ``states`` (T, n)
+  (MuJoCo states flattened as ``[time, qpos, qvel]``, each before the step's action) and ``actions`` (T, a);
+* MimicGen adds ``data/<demo>/datagen_info``: ``eef_pose`` (T, 4, 4), ``gripper_action`` (T, 1),
+  ``object_poses/<name>`` (T, 4, 4) and ``subtask_term_signals/<name>`` (T,).  Where present, the gripper action
+  gives the grasp, the object names pick the object body, and the subtask boundaries are kept in ``meta.json``.
+
+What the episode records, from the replay (DESIGN.md section 3): every camera's ``K`` and ``T_cam_world`` per frame,
+RGB, metric depth and labels (robot, object and fixtures, from the model's body tree), the eef pose (robosuite's
+eef site), the gripper opening (its two finger joints) and closing command (the action's last entry > 0), the
+object body's pose, the finger-pad points (``gripper.npz``), the object's mesh from its geoms in its body frame, and
+the supports (the top faces of the model's fixed boxes).  The resolved model XML is kept as ``source_model.xml``.
+
+    python -m pose6daug.sources.hdf5 --spec '{"episode": "lift0", "hdf5": "demo.hdf5", "demo": "demo_1", ...}' \\
+        --out results/episodes/lift0
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import sys
+import tempfile
+import time
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+import pose6daug
+from pose6daug.core import runtime
+from pose6daug.core.contract import Episode, write_episode_files
+from pose6daug.core.io_utils import atomic_dir
+from pose6daug.sim.episode import render_states
+from pose6daug.sim.gripper import eef_pose, finger_pad_geoms, record_gripper
+from pose6daug.sim.scene import quat_wxyz_look_at
+from pose6daug.sources.model import (
+    T_world_body,
+    body_id,
+    free_bodies,
+    model_supports,
+    object_mesh,
+    resolve_assets,
+    subtree,
+    tree_labels,
+)
+
+log = logging.getLogger("pose6daug.sources.hdf5")
+
+SEGMENTATION = {"background": 0, "robot": 1, "object": 2, "fixture": 3}
+
+
+def list_demos(path) -> list[str]:
+    """The demos of an HDF5 file (``data/<demo>`` groups), in natural order (demo_2 before demo_10)."""
+    import h5py
+
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"{path}: HDF5 file not found")
+    with h5py.File(path, "r") as f:
+        if "data" not in f:
+            raise ValueError(f"{path}: no 'data' group (not a robosuite / robomimic demonstration file)")
+        names = [k for k in f["data"] if isinstance(f["data"][k], h5py.Group)]
+    return sorted(names, key=lambda n: (len(n), n))
+
+
+def env_args(attrs, path) -> tuple[str, dict]:
+    """``(env_name, env_kwargs)`` from the ``data`` attributes: robomimic's ``env_args`` or robosuite's ``env`` +
+    ``env_info``."""
+    if "env_args" in attrs:
+        try:
+            args = json.loads(attrs["env_args"])
+            return args["env_name"], dict(args.get("env_kwargs") or {})
+        except (json.JSONDecodeError, KeyError, TypeError) as e:
+            raise ValueError(f"{path}: data.attrs['env_args'] is not robomimic's env args JSON ({e})") from None
+    if "env" in attrs:
+        info = {}
+        if "env_info" in attrs:
+            try:
+                info = json.loads(attrs["env_info"])
+            except json.JSONDecodeError as e:
+                raise ValueError(f"{path}: data.attrs['env_info'] is not JSON ({e})") from None
+        info.pop("env_name", None)
+        return str(attrs["env"]), info
+    raise ValueError(
+        f"{path}: data has no env args (attribute 'env_args' as robomimic writes it, or 'env' and 'env_info' as "
+        f"robosuite's collection script does)"
+    )
+
+
+def read_demo(path, demo: str) -> dict:
+    """Everything the import reads from the file for one demo, checked (errors name the file and the field)."""
+    import h5py
+
+    path = Path(path)
+    demos = list_demos(path)
+    with h5py.File(path, "r") as f:
+        name, kwargs = env_args(f["data"].attrs, path)
+        if demo not in demos:
+            raise ValueError(
+                f"{path}: no demo data/{demo}; the file has {demos[:10]}{' ...' if len(demos) > 10 else ''}"
+            )
+        g = f["data"][demo]
+        if "model_file" not in g.attrs:
+            raise ValueError(f"{path}: data/{demo} has no attribute 'model_file' (the MJCF its states belong to)")
+        for key in ("states", "actions"):
+            if key not in g:
+                raise ValueError(f"{path}: data/{demo} has no dataset {key!r}")
+        states, actions = np.asarray(g["states"], np.float64), np.asarray(g["actions"], np.float64)
+        if states.ndim != 2 or actions.ndim != 2 or len(states) != len(actions) or not len(states):
+            raise ValueError(
+                f"{path}: data/{demo}: 'states' {states.shape} and 'actions' {actions.shape} must be (T, n) and "
+                "(T, a) with the same T > 0"
+            )
+        datagen = None
+        if "datagen_info" in g:
+            d = g["datagen_info"]
+            datagen = {
+                "gripper_action": np.asarray(d["gripper_action"]).reshape(len(states), -1)
+                if "gripper_action" in d
+                else None,
+                "objects": list(d["object_poses"]) if "object_poses" in d else [],
+                "subtasks": {
+                    k: np.asarray(d["subtask_term_signals"][k]).reshape(-1)
+                    for k in d.get("subtask_term_signals", {})
+                },
+            }
+        xml = g.attrs["model_file"]
+    xml = xml.decode() if isinstance(xml, bytes) else str(xml)
+    return {
+        "env_name": name,
+        "env_kwargs": kwargs,
+        "xml": xml,
+        "states": states,
+        "actions": actions,
+        "datagen": datagen,
+    }
+
+
+def make_source_env(env_name: str, env_kwargs: dict, where: str):
+    """The dataset's environment, camera-less (rendering is the import's own), with its robots and controller.
+    A controller config of another robosuite version gives way to the BASIC composite controller: replaying
+    states does not use it."""
+    import robosuite as suite
+    from robosuite.controllers import load_composite_controller_config
+
+    kw = {k: v for k, v in env_kwargs.items() if k not in ("has_renderer", "has_offscreen_renderer", "use_camera_obs",
+                                                          "camera_names", "camera_heights", "camera_widths",
+                                                          "camera_depths", "camera_segmentations", "renderer")}  # fmt: skip
+    kw.update(has_renderer=False, has_offscreen_renderer=False, use_camera_obs=False, ignore_done=True)
+    if env_name not in suite.ALL_ENVIRONMENTS:
+        raise ValueError(f"{where}: unknown robosuite environment {env_name!r}")
+    try:
+        return suite.make(env_name, **kw)
+    except Exception as e:  # noqa: BLE001 - robosuite raises many kinds for a foreign controller config
+        if "controller_configs" not in kw:
+            raise ValueError(f"{where}: robosuite cannot make {env_name!r} with {sorted(kw)} ({e})") from None
+        log.warning("%s: controller config not usable here (%s); the BASIC controller stands in", where, e)
+        kw["controller_configs"] = load_composite_controller_config(controller="BASIC")
+        return suite.make(env_name, **kw)
+
+
+def add_cameras(xml: str, cameras: list) -> tuple[str, dict[str, str]]:
+    """The model XML with the added cameras (entries ``{"name", "pos", "lookat", "fovy"}`` of ``cameras``) in its
+    world body, and the map from each episode camera to its MuJoCo camera (a string entry names one of the
+    model's own)."""
+    root = ET.fromstring(xml)
+    world = root.find("worldbody")
+    out = {}
+    for c in cameras:
+        if isinstance(c, str):
+            out[c] = c
+            continue
+        q = quat_wxyz_look_at(np.asarray(c["pos"], float), np.asarray(c["lookat"], float))
+        ET.SubElement(world, "camera", name=c["name"], mode="fixed", pos=" ".join(map(str, c["pos"])),
+                      quat=" ".join(map(str, q)), fovy=str(c.get("fovy", 45.0)))  # fmt: skip
+        out[c["name"]] = c["name"]
+    return ET.tostring(root, encoding="unicode"), out
+
+
+def moving_body(model, data, states, env, closed: np.ndarray, where: str) -> int:
+    """The body that moves with the gripper: of the free bodies that move more than 1 cm over the demo, the one whose
+    position in the eef frame varies least while the gripper is closed."""
+    names = free_bodies(model)
+    ids = [body_id(model, n, where) for n in names]
+    pos, rel = {b: [] for b in ids}, {b: [] for b in ids}
+    for t in range(len(states)):
+        env.sim.set_state_from_flattened(states[t])
+        env.sim.forward()
+        e = eef_pose(env)
+        for b in ids:
+            pos[b].append(data.xpos[b].copy())
+            if closed[t]:
+                rel[b].append(np.linalg.solve(e, T_world_body(data, b))[:3, 3])
+    moving = [b for b in ids if np.ptp(np.array(pos[b]), 0).max() > 0.01]
+    if not moving:
+        raise ValueError(f"{where}: no free body moves with the gripper (free bodies: {names}); name object_body")
+    return min(moving, key=lambda b: float(np.linalg.norm(np.ptp(np.array(rel[b]), 0))))
+
+
+def import_demo(spec: dict, out_dir) -> dict:
+    """Replay, render and write one demo as an episode folder (nothing is written when anything fails)."""
+    t0 = time.process_time()
+    path, demo = Path(spec["hdf5"]), spec["demo"]
+    where = f"{path}: data/{demo}"
+    d = read_demo(path, demo)
+    states, actions = d["states"], d["actions"]
+    env = make_source_env(d["env_name"], d["env_kwargs"], str(path))
+    xml = resolve_assets(d["xml"], env, where=f"{where}.attrs['model_file']")
+    xml, cameras = add_cameras(xml, spec["cameras"])
+    env.reset_from_xml_string(xml)
+    n = env.sim.get_state().flatten().shape[0]
+    if states.shape[1] != n:
+        raise ValueError(
+            f"{where}/states: {states.shape[1]} values per state, but the model of its model_file has {n} "
+            "(states of another model?)"
+        )
+    model, data = env.sim.model._model, env.sim.data._data
+    missing = [c for c, m in cameras.items() if m not in [model.camera(i).name for i in range(model.ncam)]]
+    if missing:
+        known = [model.camera(i).name for i in range(model.ncam)]
+        raise ValueError(f"{where}: cameras {missing} are not in the model (its cameras: {known})")
+    dg = d["datagen"] or {}
+    command = dg.get("gripper_action") if dg.get("gripper_action") is not None else actions[:, -1:]
+    closed = command[:, -1] > 0
+    if not closed.any():
+        raise ValueError(
+            f"{where}: the gripper never closes (the last action entry is never > 0): no grasp to swap"
+        )
+    if spec.get("object_body"):
+        obj = body_id(model, spec["object_body"], where)
+    else:
+        named = [f"{o}_main" for o in dg.get("objects", [])] + list(dg.get("objects", []))
+        hit = [n for n in named if n in free_bodies(model)]
+        obj = body_id(model, hit[0], where) if hit else moving_body(model, data, states, env, closed, where)
+    robot = env.robots[0]
+    gripper_q = robot._ref_gripper_joint_pos_indexes["right"]
+    rows = []
+    for t, s in enumerate(states):
+        env.sim.set_state_from_flattened(s)
+        env.sim.forward()
+        q = data.qpos[gripper_q]
+        rows.append(
+            {
+                "frame": t,
+                "time_s": t / env.control_freq,
+                "action": actions[t],
+                "joint_pos": np.asarray(data.qpos[robot._ref_joint_pos_indexes], np.float64),
+                "T_world_eef": eef_pose(env),
+                "gripper_opening_m": float(q[0] - q[-1]) if len(q) >= 2 else float(q[0]),
+                "gripper_closed": bool(closed[t]),
+                "T_world_obj": T_world_body(data, obj),
+                "sim_state": s,
+            }
+        )
+    success = bool(env._check_success())  # at the last state
+    jitter = np.ptp([r["T_world_obj"][:3, 3] for r in rows], 0).max()
+    if jitter < 0.005:
+        raise ValueError(f"{where}: object body {model.body(obj).name!r} never moves (by {jitter * 1000:.1f} mm)")
+    render = spec.get("render", {})
+    t1 = time.process_time()
+    frames, K, T_cam_world = render_states(
+        env, states, cameras, render.get("width", 128), render.get("height", 128), render.get("shadows", True),
+        render.get("reflections", False), labels=tree_labels(model, obj),
+    )  # fmt: skip
+    gripper = record_gripper(env, states, geoms=finger_pad_geoms(env))
+    env.sim.set_state_from_flattened(states[0])
+    env.sim.forward()
+    mesh = object_mesh(model, data, obj)
+    supports = model_supports(model, data, subtree(model, obj))
+    render_cpu = time.process_time() - t1
+    subtasks = {k: int(np.argmax(v > 0)) if (v > 0).any() else None for k, v in dg.get("subtasks", {}).items()}
+    meta = {
+        "episode": spec["episode"],
+        "task": spec.get("task") or d["env_name"],
+        "object_id": spec.get("object_id") or model.body(obj).name,
+        "object_category": spec.get("object_category", "unknown"),
+        "object_split": "id",
+        "object_body": model.body(obj).name,
+        "fps": float(env.control_freq),
+        "cameras": list(cameras),
+        "mujoco_cameras": cameras,
+        "image_size": [render.get("height", 128), render.get("width", 128)],
+        "n_frames": len(rows),
+        "success": success,
+        "segmentation_labels": SEGMENTATION,
+        "supports": supports,
+        "source": {
+            "kind": "mimicgen" if d["datagen"] else "robosuite/robomimic hdf5",
+            "file": str(path),
+            "demo": demo,
+            "env_name": d["env_name"],
+            "env_kwargs": d["env_kwargs"],
+            "subtask_term_frames": subtasks,
+        },
+        "software": {
+            "pose6daug": pose6daug.__version__,
+            "robosuite": __import__("robosuite").__version__,
+            "mujoco": __import__("mujoco").__version__,
+            "gl": runtime.configure_gl(),
+        },
+        "cpu_seconds": {"replay": t1 - t0, "render": render_cpu},
+    }
+    env.close()
+    ep = Episode(None, meta, K, T_cam_world, frames, pd.DataFrame(rows), gripper)
+    with atomic_dir(out_dir) as tmp, tempfile.TemporaryDirectory() as scratch:
+        glb = Path(scratch) / "object_mesh.glb"
+        mesh.export(glb)
+        write_episode_files(tmp, ep, glb)
+        (tmp / "source_model.xml").write_text(xml)
+    log.info("%s -> %s: %d frames, object %s, %.1f s CPU", where, out_dir, len(rows), meta["object_body"],
+             time.process_time() - t0)  # fmt: skip
+    return meta
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--spec", required=True, help="the episode's import spec as JSON (what the workflow passes)")
+    ap.add_argument("--out", required=True)
+    args = ap.parse_args(argv)
+    logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s %(levelname)s %(message)s")
+    try:
+        import_demo(json.loads(args.spec), args.out)
+    except (ValueError, FileNotFoundError) as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

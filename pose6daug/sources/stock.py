@@ -17,6 +17,10 @@ from pathlib import Path
 
 import numpy as np
 
+from pose6daug.core import runtime
+
+runtime.configure_gl()  # before robosuite imports mujoco
+
 GAIN = 12.0  # OSC_POSE delta command per metre of position error
 
 

@@ -1,0 +1,180 @@
+"""Demonstrations the project did not make: robosuite's stock Lift and PickPlaceCan, recorded with a scripted grasp
+through robosuite's own collection path (DataCollectionWrapper, gather_demonstrations_as_hdf5), imported, swapped,
+and checked against MuJoCo's own render of the swap in that stock model."""
+
+import json
+
+import h5py
+import numpy as np
+import pytest
+import trimesh
+
+from pose6daug.core.contract import LABEL_OBJECT, load_episode
+from pose6daug.core.geometry import inv_T, transform_points
+from pose6daug.core.settings import SwapParams
+
+CAMERAS = ["agentview", "robot0_eye_in_hand", {"name": "side", "pos": [0.6, -0.9, 1.4], "lookat": [0, 0, 0.85]}]
+STOCK = {"lift": ("Lift", None), "pickplace": ("PickPlaceCan", None)}
+
+
+def _spec(name, path, demo="demo_1", **kw):
+    return {"episode": name, "hdf5": str(path), "demo": demo, "cameras": CAMERAS,
+            "render": {"width": 96, "height": 96}, **kw}  # fmt: skip
+
+
+@pytest.fixture(scope="session")
+def stock_demos(tmp_path_factory):
+    """One scripted demo of each stock task, as robosuite's collection script writes them."""
+    from pose6daug.sources.stock import record
+
+    root = tmp_path_factory.mktemp("stock")
+    return {k: record(env, [0], root / k) for k, (env, _) in STOCK.items()}
+
+
+@pytest.fixture(scope="session")
+def imported(stock_demos, tmp_path_factory):
+    """Each stock demo imported, its poses and plates made, and a library can swapped in."""
+    from pose6daug.objects.library import build_object, library_specs
+    from pose6daug.plan.config import validate_config
+    from pose6daug.sources.hdf5 import import_demo
+    from pose6daug.swap.augment import augment_episode
+    from pose6daug.swap.plates import main as plates_main
+    from pose6daug.swap.poses import main as poses_main
+
+    root = tmp_path_factory.mktemp("imported")
+    objects = {"robosuite_assets": [], "procedural": {"categories": ["can", "jar", "box"], "per_category": 2}}
+    specs = library_specs(validate_config({"objects": objects})["objects"])
+    out = {}
+    for k, path in stock_demos.items():
+        ep = root / "episodes" / k
+        import_demo(_spec(k, path), ep)
+        assert poses_main(["--episode", str(ep), "--out", str(root / "poses" / k)]) == 0
+        assert plates_main(["--episode", str(ep), "--out", str(root / "plates" / k)]) == 0
+        for name in specs:  # the first library target the source grasp fits
+            target = root / "objects" / name
+            if not target.exists():
+                build_object(specs[name], target)
+            aug = root / "augmented" / k / name
+            res = augment_episode(ep, root / "poses" / k, root / "plates" / k, target, 0, SwapParams(), aug)
+            if res["qc"]["pass"]:
+                break
+        out[k] = {"episode": ep, "poses": root / "poses" / k, "augmented": aug, "result": res}
+    return out
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("task", list(STOCK))
+def test_an_imported_demo_is_an_episode_of_its_own_model(imported, stock_demos, task):
+    ep = load_episode(imported[task]["episode"])
+    with h5py.File(stock_demos[task], "r") as f:
+        states = np.asarray(f["data/demo_1/states"])
+        actions = np.asarray(f["data/demo_1/actions"])
+    assert ep.n_frames == len(states) and ep.meta["cameras"] == ["agentview", "robot0_eye_in_hand", "side"]
+    np.testing.assert_array_equal(ep.vectors("sim_state"), states)
+    np.testing.assert_array_equal(ep.vectors("action"), actions)
+    assert ep.meta["object_body"] == {"lift": "cube_main", "pickplace": "Can_main"}[task]  # found, not named
+    assert ep.meta["success"] and ep.gripper is not None
+    for c in ep.cameras:  # the object is labelled where it is seen, the robot in the wrist view
+        assert (ep.frames[c].seg[0] == LABEL_OBJECT).any() or c == "robot0_eye_in_hand"
+    # the eye-in-hand camera moves with the hand; the added and agentview cameras stay put
+    assert np.ptp(ep.T_cam_world["robot0_eye_in_hand"][:, :3, 3], 0).max() > 0.05
+    assert np.ptp(ep.T_cam_world["side"][:, :3, 3], 0).max() == 0.0
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("task", list(STOCK))
+def test_at_grasp_onset_the_pads_lie_on_the_gripped_objects_surface(imported, task):
+    ep = load_episode(imported[task]["episode"], frames=False)
+    with np.load(imported[task]["poses"] / "poses.npz") as z:
+        onset = int(z["grasp"][0])
+    mesh = trimesh.load(ep.dir / "object_mesh.glb", force="mesh")
+    pads = transform_points(inv_T(ep.matrices("T_world_obj")[onset]), ep.gripper["pads_world"][onset])
+    import open3d as o3d
+
+    scene = o3d.t.geometry.RaycastingScene()
+    scene.add_triangles(np.asarray(mesh.vertices, np.float32), np.asarray(mesh.faces, np.uint32))
+    half = len(pads) // 2
+    for side in (pads[:half], pads[half:]):  # distance to the surface of the object's mesh
+        dist = scene.compute_distance(o3d.core.Tensor(side.astype(np.float32))).numpy()
+        assert dist.min() < 0.005, f"{task}: a pad is {dist.min() * 1000:.1f} mm from the object"
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("task", list(STOCK))
+def test_the_swap_matches_mujocos_own_render_in_the_stock_model(imported, task):
+    from pose6daug.sources.reference import render_swap_reference
+
+    assert imported[task]["result"]["qc"]["pass"], imported[task]["result"]["qc"]["reasons"]
+    aug = load_episode(imported[task]["augmented"])
+    frames = np.arange(0, aug.n_frames, 4)
+    mesh = trimesh.load(aug.dir / "object_mesh.glb", force="mesh")
+    ref = render_swap_reference(imported[task]["episode"], aug.matrices("T_world_obj"), mesh, frames)
+    for c in aug.cameras:
+        ious = []
+        for a, b in zip(aug.frames[c].seg[frames] == LABEL_OBJECT, ref[c][2] == LABEL_OBJECT):
+            if a.any() or b.any():
+                ious.append((a & b).sum() / (a | b).sum())
+        assert np.median(ious) >= 0.9, f"{task}/{c}: median mask IoU {np.median(ious):.2f}"
+
+
+def _copy_demo(src, dst, edit):
+    """A copy of an HDF5 demo file with ``edit(file)`` applied."""
+    import shutil
+
+    shutil.copyfile(src, dst)
+    with h5py.File(dst, "a") as f:
+        edit(f)
+    return dst
+
+
+@pytest.mark.slow
+def test_bad_hdf5_input_names_the_file_and_field_and_writes_nothing(stock_demos, tmp_path):
+    from pose6daug.sources.hdf5 import import_demo
+
+    src = stock_demos["lift"]
+
+    def no_model(f):
+        del f["data/demo_1"].attrs["model_file"]
+
+    def no_env(f):
+        for k in ("env", "env_info"):
+            del f["data"].attrs[k]
+
+    def other_states(f):
+        s = np.asarray(f["data/demo_1/states"])
+        del f["data/demo_1/states"]
+        f["data/demo_1/states"] = s[:, :-3]
+
+    def never_closes(f):
+        a = np.asarray(f["data/demo_1/actions"])
+        a[:, -1] = -1
+        f["data/demo_1/actions"][...] = a
+
+    cases = [
+        (no_model, {}, "data/demo_1 has no attribute 'model_file'"),
+        (no_env, {}, "no env args"),
+        (other_states, {}, "states of another model"),
+        (never_closes, {}, "never closes"),
+        (lambda f: None, {"object_body": "teapot"}, "unknown object body 'teapot'.*cube_main"),
+        (lambda f: None, {"demo": "demo_9"}, "no demo data/demo_9"),
+    ]
+    for k, (edit, extra, message) in enumerate(cases):
+        path = _copy_demo(src, tmp_path / f"bad{k}.hdf5", edit)
+        out = tmp_path / f"ep{k}"
+        spec = _spec("bad", path) | extra
+        with pytest.raises(ValueError, match=message) as e:
+            import_demo(spec, out)
+        assert str(path) in str(e.value)
+        assert not out.exists() and not list(tmp_path.glob(f".ep{k}*"))
+
+
+def test_a_demo_file_lists_its_demos_in_natural_order(tmp_path):
+    from pose6daug.sources.hdf5 import list_demos
+
+    with h5py.File(tmp_path / "d.hdf5", "w") as f:
+        for n in ("demo_10", "demo_2", "demo_1"):
+            f.create_group(f"data/{n}")
+        f["data"].attrs["env_args"] = json.dumps({"env_name": "Lift", "env_kwargs": {}})
+    assert list_demos(tmp_path / "d.hdf5") == ["demo_1", "demo_2", "demo_10"]
+    with pytest.raises(FileNotFoundError, match="missing.hdf5"):
+        list_demos(tmp_path / "missing.hdf5")

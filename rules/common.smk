@@ -2,6 +2,7 @@
 # object library's specs.  The configuration was loaded and validated by the Snakefile.
 
 import json
+import re
 from pathlib import Path
 
 from pose6daug.core.methods import DATASET_SOURCES, HARD_PREFIX, METHODS
@@ -32,6 +33,12 @@ HARD_TARGETS = jobs.HARD_TARGETS
 
 def as_json(obj):
     return json.dumps(obj, sort_keys=True)
+
+
+def episode_ids(kind):
+    """A wildcard regex matching exactly the ids of one kind of episode (pose6daug.plan.jobs.episode_kind)."""
+    ids = jobs.episodes_of_kind(config, kind)
+    return "|".join(re.escape(e) for e in ids) if ids else "(?!)"
 
 
 def get_object_spec(wildcards):

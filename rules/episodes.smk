@@ -1,6 +1,8 @@
 rule episode:
     """A source episode: the scripted expert in the Counter-to-Cabinet scene, kept only if it succeeds,
     rendered in every camera from the recorded simulator states."""
+    wildcard_constraints:
+        ep=episode_ids("expert"),
     input:
         obj=get_episode_object_dir,
     output:
@@ -20,3 +22,56 @@ rule episode:
         "../envs/sim.yaml"
     shell:
         "python -m pose6daug.sim.episode --spec {params.spec:q} --object-dir {input.obj} --out {output.ep} > {log} 2>&1"
+
+
+rule import_hdf5:
+    """A source episode from a demo of a robosuite, robomimic or MimicGen HDF5 file: replayed in the dataset's own
+    environment (its env args and model XML), rendered in the chosen cameras with depth and labels."""
+    wildcard_constraints:
+        ep=episode_ids("hdf5"),
+    input:
+        hdf5=lambda wc: EPISODES[wc.ep]["hdf5"],
+    output:
+        ep=directory("results/episodes/{ep}"),
+    params:
+        spec=lambda wc: as_json(jobs.import_spec(config, wc.ep)),
+    log:
+        "results/logs/import_hdf5/{ep}.log",
+    benchmark:
+        "results/benchmarks/import_hdf5/{ep}.tsv"
+    threads: 1
+    priority: 10
+    resources:
+        mem_mb=3000,
+        runtime=20,
+    conda:
+        "../envs/sim.yaml"
+    shell:
+        "python -m pose6daug.sources.hdf5 --spec {params.spec:q} --out {output.ep} > {log} 2>&1"
+
+
+rule import_folder:
+    """A source episode from an episode folder in the contract made elsewhere (any simulator, a calibrated RGB-D
+    rig): validated, then copied as it is."""
+    wildcard_constraints:
+        ep=episode_ids("folder"),
+    input:
+        path=lambda wc: EPISODES[wc.ep]["path"],
+    output:
+        ep=directory("results/episodes/{ep}"),
+    params:
+        category=lambda wc: EPISODES[wc.ep].get("object_category", ""),
+    log:
+        "results/logs/import_folder/{ep}.log",
+    benchmark:
+        "results/benchmarks/import_folder/{ep}.tsv"
+    threads: 1
+    priority: 10
+    resources:
+        mem_mb=2000,
+        runtime=10,
+    conda:
+        "../envs/sim.yaml"
+    shell:
+        "python -m pose6daug.sources.folder --episode {wildcards.ep} --path {input.path:q}"
+        " --category {params.category:q} --out {output.ep} > {log} 2>&1"

@@ -38,7 +38,9 @@ checkpoint hard_objects:
         unseen=int(config["failure_driven"]["include_unseen"]),
         seen=lambda wc: json.dumps(jobs.policy_seen_objects(config, config["evaluation"]["base_policy"])),
         categories=lambda wc: json.dumps({o: OBJECTS[o]["category"] for o in jobs.eval_objects(config)}, sort_keys=True),
-        episodes=lambda wc: json.dumps({e: OBJECTS[s["object"]]["category"] for e, s in EPISODES.items()}),
+        # the expert's episodes: the failure-driven pairs are made, and their MimicGen-style episodes executed, in
+        # the project's scene
+        episodes=lambda wc: json.dumps({e: OBJECTS[EPISODES[e]["object"]]["category"] for e in jobs.episodes_of_kind(config, "expert")}),
         pairing=config["failure_driven"]["pairing"],
         per_object=config["failure_driven"]["per_object"],
     log:

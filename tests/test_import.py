@@ -169,7 +169,7 @@ def test_bad_hdf5_input_names_the_file_and_field_and_writes_nothing(stock_demos,
 
 
 def test_a_demo_file_lists_its_demos_in_natural_order(tmp_path):
-    from pose6daug.sources.hdf5 import list_demos
+    from pose6daug.sources.demos import list_demos
 
     with h5py.File(tmp_path / "d.hdf5", "w") as f:
         for n in ("demo_10", "demo_2", "demo_1"):

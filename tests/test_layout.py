@@ -11,7 +11,7 @@ import pytest
 PACKAGE = Path(__file__).resolve().parent.parent / "pose6daug"
 
 # Lowest first: a module may import from its own layer and from the layers before it.
-LAYERS = ["core", "objects", "sim", "swap", "baselines", "quality", "learn", "report", "plan"]
+LAYERS = ["core", "objects", "sim", "sources", "swap", "baselines", "quality", "learn", "report", "plan"]
 MAX_LINES = 400
 
 

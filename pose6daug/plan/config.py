@@ -57,9 +57,34 @@ def validate_config(config: dict, source: str = "config", schema: dict | None = 
             path = ".".join(map(str, e.absolute_path)) or "<top level>"
             lines.append(f"{source}: {path}: {e.message}")
         raise ConfigError("invalid configuration:\n  " + "\n  ".join(lines))
+    _expand_demos(config, source)
     _check_references(config, source)
     _check_settings(config, source)
     return config
+
+
+def _expand_demos(config: dict, source: str) -> None:
+    """Each ``episodes.<id>: {hdf5, demos: all | [...]}`` becomes one episode ``<id>_<demo>`` per demo (``all``: every
+    demo of the file, read now, relative to the working directory), in place and in order."""
+    out = {}
+    for ep, spec in config["episodes"].items():
+        if "demos" not in spec:
+            out[ep] = spec
+            continue
+        from pose6daug.sources.demos import list_demos
+
+        try:
+            demos = list_demos(spec["hdf5"]) if spec["demos"] == "all" else list(spec["demos"])
+        except (ValueError, FileNotFoundError, OSError) as e:
+            raise ConfigError(f"{source}: episodes.{ep}.hdf5: {e}") from None
+        rest = {k: v for k, v in spec.items() if k != "demos"}
+        for d in demos:
+            if not d.replace("_", "").replace("-", "").isalnum():
+                raise ConfigError(f"{source}: episodes.{ep}: demo {d!r} cannot be part of an episode id")
+            if f"{ep}_{d}" in config["episodes"]:
+                raise ConfigError(f"{source}: episodes.{ep}: episode {ep}_{d} is also listed on its own")
+            out[f"{ep}_{d}"] = dict(rest, demo=d)
+    config["episodes"] = out
 
 
 def _check_settings(config: dict, source: str) -> None:
@@ -199,7 +224,7 @@ def _check_references(config: dict, source: str) -> None:
         if o not in known:
             raise ConfigError(f"{source}: evaluation.objects: unknown object id {o!r}")
     for ep, spec in config["episodes"].items():
-        if spec["object"] not in known:
+        if jobs.episode_kind(spec) == "expert" and spec["object"] not in known:
             raise ConfigError(
                 f"{source}: episodes.{ep}.object: unknown object id {spec['object']!r}; "
                 f"known ids: {', '.join(sorted(known))}"

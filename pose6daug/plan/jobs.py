@@ -51,6 +51,37 @@ def batch_manifest(config: dict, ep: str, target: str, seed: int | str) -> str |
     return None if k is None else f"results/augmented/{ep}/batch_{k}.json"
 
 
+def episode_kind(spec: dict) -> str:
+    """``expert`` (the scripted expert in the project's scene: ``{object, seed}``), ``folder`` (an episode folder
+    made elsewhere: ``{path}``) or ``hdf5`` (a demo of an HDF5 file: ``{hdf5, demo}``)."""
+    return "hdf5" if "hdf5" in spec else "folder" if "path" in spec else "expert"
+
+
+def episodes_of_kind(config: dict, kind: str) -> list[str]:
+    """The ids of the episodes of one :func:`episode_kind`, in config order."""
+    return [e for e, spec in config["episodes"].items() if episode_kind(spec) == kind]
+
+
+def expert_objects(config: dict) -> list[str]:
+    """The library objects of the expert's episodes (imported episodes' objects are not in the library)."""
+    return [config["episodes"][e]["object"] for e in episodes_of_kind(config, "expert")]
+
+
+def import_spec(config: dict, ep: str) -> dict:
+    """What the HDF5 importer reads for one episode (defaults filled in)."""
+    spec = config["episodes"][ep]
+    render = {k: v for k, v in config["render"].items() if k != "cameras"}
+    return {
+        "episode": ep,
+        "hdf5": spec["hdf5"],
+        "demo": spec["demo"],
+        "cameras": spec.get("cameras") or ["agentview", "robot0_eye_in_hand"],
+        "render": render,
+        "object_category": spec.get("object_category", "unknown"),
+        **{k: spec[k] for k in ("object_body", "object_id", "task") if k in spec},
+    }
+
+
 def swap_episodes(config: dict) -> list[str]:
     """The source episodes ``swap.targets`` apply to: ``swap.episodes``, else every episode."""
     return list(config["swap"]["episodes"] or config["episodes"])
@@ -83,6 +114,8 @@ def _method_jobs(key: str) -> tuple[tuple[str, str, str, int], ...]:
         (m.name, e, t, s)
         for m in enabled_methods(config)
         for e in swap_episodes(config)
+        # a simulated baseline executes in the project's scene: for the expert's episodes only
+        if not m.simulated or episode_kind(config["episodes"][e]) == "expert"
         for t in config["swap"]["targets"]
         for s in method_seeds(config, m)
     )
@@ -197,7 +230,7 @@ def seen_objects(config: dict, dataset: str) -> list[str]:
     for src in config["datasets"][dataset]:
         method, hard = source_method(src)
         if method is None:
-            seen += [e["object"] for e in config["episodes"].values()]
+            seen += expert_objects(config)
         elif not hard:
             seen += list(config["swap"]["targets"])
     return sorted(set(seen))
@@ -266,7 +299,7 @@ def eval_objects(config: dict) -> list[str]:
     if objs := config["evaluation"]["objects"]:
         return list(objs)
     return list(
-        dict.fromkeys([e["object"] for e in config["episodes"].values()] + list(config["swap"]["targets"]))
+        dict.fromkeys(expert_objects(config) + list(config["swap"]["targets"]))
     )
 
 

@@ -482,13 +482,55 @@ properties:
           reflections: {type: boolean, description: Reflections (default render.reflections).}
   episodes:
     type: object
-    description: Source episodes by id; each names a library object and a scene seed.
+    description: >-
+      Source episodes by id, of three kinds: the scripted expert in the project's scene ({object, seed}); an episode
+      folder in the contract made elsewhere ({path}, rule import_folder); a demo of a robosuite, robomimic or
+      MimicGen HDF5 file ({hdf5, demo}, rule import_hdf5), or all or some of its demos ({hdf5, demos}: one episode
+      <id>_<demo> per demo).
     default: {}
     propertyNames: {pattern: "^[A-Za-z0-9_-]+$"}
     additionalProperties:
-      type: object
-      additionalProperties: false
-      required: [object, seed]
-      properties:
-        object: {type: string, pattern: "^[A-Za-z0-9_-]+$", description: Object id from the library.}
-        seed: {type: integer, minimum: 0, description: Scene seed (object placement).}
+      oneOf:
+        - type: object
+          additionalProperties: false
+          required: [object, seed]
+          properties:
+            object: {type: string, pattern: "^[A-Za-z0-9_-]+$", description: Object id from the library.}
+            seed: {type: integer, minimum: 0, description: Scene seed (object placement).}
+        - type: object
+          additionalProperties: false
+          required: [path]
+          properties:
+            path: {type: string, minLength: 1, description: An episode folder in the contract (relative to the working directory).}
+            object_category: {type: string, pattern: "^[A-Za-z0-9_-]+$", description: "The object's category (default: meta.json's)."}
+        - type: object
+          additionalProperties: false
+          required: [hdf5]
+          oneOf: [{required: [demo]}, {required: [demos]}]
+          properties:
+            hdf5: {type: string, minLength: 1, description: The HDF5 file (relative to the working directory).}
+            demo: {type: string, pattern: "^[A-Za-z0-9_-]+$", description: "The demo (data/<demo>)."}
+            demos:
+              description: "all: every demo of the file; or a list of demo names: one episode <id>_<demo> each."
+              oneOf:
+                - {const: all}
+                - {type: array, minItems: 1, uniqueItems: true, items: {type: string, pattern: "^[A-Za-z0-9_-]+$"}}
+            object_body: {type: string, minLength: 1, description: "The manipulated object's body (default: the free body that moves with the gripper)."}
+            object_id: {type: string, pattern: "^[A-Za-z0-9_-]+$", description: "The object's id (default: its body's name)."}
+            object_category: {type: string, pattern: "^[A-Za-z0-9_-]+$", description: "The object's category (default: unknown)."}
+            task: {type: string, minLength: 1, description: "The task string (default: the environment's name)."}
+            cameras:
+              type: array
+              minItems: 1
+              description: "The cameras rendered, in order: the model's own, by name, or added ones (default: [agentview, robot0_eye_in_hand])."
+              items:
+                oneOf:
+                  - {type: string, pattern: "^[A-Za-z0-9_-]+$"}
+                  - type: object
+                    additionalProperties: false
+                    required: [name, pos, lookat]
+                    properties:
+                      name: {type: string, pattern: "^[A-Za-z0-9_-]+$"}
+                      pos: {type: array, items: {type: number}, minItems: 3, maxItems: 3, description: Camera position (world, m).}
+                      lookat: {type: array, items: {type: number}, minItems: 3, maxItems: 3, description: The point it looks at.}
+                      fovy: {type: number, exclusiveMinimum: 0, maximum: 170, description: "Vertical field of view (degrees; default 45)."}

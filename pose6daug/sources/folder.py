@@ -1,0 +1,79 @@
+"""Import an episode folder in the contract (DESIGN.md section 3) made elsewhere: any simulator, or a calibrated
+real RGB-D rig with masks (rule ``import_folder``).  It is validated on the way in, every error naming the file and
+the field, and copied as it is into ``results/episodes/{ep}`` (its ``meta.json`` gets the workflow's episode id and
+a ``source`` record).  What it lacks has documented defaults downstream: no ``gripper.npz``, the Panda gripper about
+``T_world_eef``; no ``supports``, the surface under the object estimated from depth; no ``sim_state``, no replay.
+
+    python -m pose6daug.sources.folder --episode lab0 --path /data/rig/episode_0 --out results/episodes/lab0
+"""
+
+from __future__ import annotations
+
+import argparse
+import shutil
+import sys
+from pathlib import Path
+
+from pose6daug.core.contract import GRIPPER_FILE, load_episode
+from pose6daug.core.io_utils import atomic_dir, write_json
+
+KNOWN_FILES = {"meta.json", "cameras.npz", "trajectory.parquet", "object_mesh.glb", GRIPPER_FILE, "preview.mp4",
+               "source_model.xml", "frames"}  # fmt: skip
+
+
+def check_folder(path) -> None:
+    """Everything :func:`~pose6daug.core.contract.load_episode` checks, plus: every file under ``frames/`` is a
+    camera that ``meta.json`` lists, and the object mesh loads."""
+    import trimesh
+
+    path = Path(path)
+    ep = load_episode(path)  # validates meta, cameras, trajectory and every listed camera's frames
+    extra = sorted(p.name for p in (path / "frames").iterdir() if p.stem not in ep.cameras)
+    if extra:
+        raise ValueError(f"{path}/frames: {extra} are not cameras that meta.json lists ({ep.cameras})")
+    mesh_path = path / "object_mesh.glb"
+    if not mesh_path.exists():
+        raise ValueError(f"{mesh_path}: file not found (the object's mesh in the frame T_world_obj refers to)")
+    try:
+        mesh = trimesh.load(mesh_path, force="mesh")
+    except Exception as e:  # noqa: BLE001 - trimesh raises many kinds on a bad file
+        raise ValueError(f"{mesh_path}: cannot be read as a mesh ({e})") from None
+    if not len(getattr(mesh, "faces", [])):
+        raise ValueError(f"{mesh_path}: the mesh has no faces")
+
+
+def import_folder(episode: str, path, out_dir, category: str | None = None) -> dict:
+    """Validate ``path`` and copy it to ``out_dir`` (atomically: nothing is written when it is invalid)."""
+    path = Path(path)
+    check_folder(path)
+    ep = load_episode(path, frames=False)
+    meta = dict(ep.meta, episode=episode, source={"kind": "folder", "path": str(path.resolve()),
+                                                  "episode": ep.meta["episode"]})  # fmt: skip
+    if category:
+        meta["object_category"] = category
+    with atomic_dir(out_dir) as tmp:
+        for p in path.iterdir():
+            if p.name not in KNOWN_FILES:
+                continue
+            (shutil.copytree if p.is_dir() else shutil.copyfile)(p, tmp / p.name)
+        write_json(tmp / "meta.json", meta)
+    return meta
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--episode", required=True, help="the workflow's id of the episode")
+    ap.add_argument("--path", required=True, help="the episode folder to import")
+    ap.add_argument("--category", default="", help="the object's category (default, or empty: meta.json's)")
+    ap.add_argument("--out", required=True)
+    args = ap.parse_args(argv)
+    try:
+        import_folder(args.episode, args.path, args.out, args.category)
+    except (ValueError, FileNotFoundError) as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

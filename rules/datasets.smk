@@ -48,3 +48,24 @@ rule dataset:
     shell:
         "python -m pose6daug.learn.dataset assemble --name {wildcards.name} --repo-id pose6daug/{wildcards.name}"
         " --out {output.dataset:q} --parts {input.parts:q} > {log} 2>&1"
+
+
+rule export_robomimic:
+    """A dataset's episodes as one robomimic HDF5 file (data/demo_i: obs/<cam>_image, the robot's state, actions,
+    states; env_args), for robomimic's and MimicGen's own training tools."""
+    input:
+        dataset=rules.dataset.output.dataset,
+    output:
+        hdf5="results/exports/{name}/robomimic.hdf5",
+    log:
+        "results/logs/export_robomimic/{name}.log",
+    benchmark:
+        "results/benchmarks/export_robomimic/{name}.tsv"
+    threads: 1
+    resources:
+        mem_mb=4000,
+        runtime=20,
+    conda:
+        "../envs/learn.yaml"
+    shell:
+        "python -m pose6daug.learn.export --dataset {input.dataset:q} --out {output.hdf5:q} > {log} 2>&1"

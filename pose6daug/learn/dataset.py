@@ -18,7 +18,8 @@ Two steps, so that an episode is encoded (SVT-AV1, the cost here) once, not once
 * ``assemble``: a named dataset (config section ``datasets``) from its sources' parts, in order, with
   ``lerobot.datasets.aggregate.aggregate_datasets``: data and metadata re-indexed, the encoded video streams copied
   (remuxed), never re-encoded.  Its ``sources.json`` lists every episode of every part, in order, with the dataset
-  episode index it became or the reason it was left out.
+  episode index it became or the reason it was left out; its ``meta/calibration*`` and ``meta/modality.json``
+  carry each camera's calibration and GR00T's key map (:mod:`pose6daug.learn.export`).
 
     python -m pose6daug.learn.dataset part --source hard_pose6daug --out results/dataset_parts/hard_pose6daug \\
         --entries results/augmented/ep000/jar_3/0 results/augmented/ep002/can_1/0 ...
@@ -53,6 +54,7 @@ from pose6daug.core.state import (
     image_key,
     robot_state,
 )
+from pose6daug.learn.export import write_exports
 
 log = logging.getLogger("pose6daug.learn.dataset")
 
@@ -253,6 +255,8 @@ def assemble_dataset(parts: list[str], repo_id: str, out_dir, name: str) -> dict
     try:
         aggregate_datasets([PART_REPO_ID] * len(roots), repo_id, roots=roots, aggr_root=tmp)
         check_video_spans(tmp, out_dir)
+        included = [(r["index"], r["folder"]) for r in records if r["included"]]
+        write_exports(tmp, included, read_json(Path(included[0][1]) / "meta.json")["cameras"])
         sources = _sources(name, repo_id, records, time.process_time() - t0)
         write_json(tmp / "sources.json", sources)
         os.replace(tmp, out_dir)

@@ -298,9 +298,7 @@ def eval_objects(config: dict) -> list[str]:
     """Objects rolled out: evaluation.objects, else the episodes' objects and the swap targets."""
     if objs := config["evaluation"]["objects"]:
         return list(objs)
-    return list(
-        dict.fromkeys(expert_objects(config) + list(config["swap"]["targets"]))
-    )
+    return list(dict.fromkeys(expert_objects(config) + list(config["swap"]["targets"])))
 
 
 def rollout_outputs(config: dict, policies: list[str] | None = None) -> list[str]:

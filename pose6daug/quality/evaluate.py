@@ -3,7 +3,8 @@
 Per augmented episode (rule ``quality``: ``python -m pose6daug.quality ...``), written to one JSON file:
 
 * **fidelity** against the simulator: the scene re-rendered by MuJoCo with the target at the episode's target pose
-  (``T_world_obj`` of its trajectory, the mesh of its ``object_mesh.glb``) and the robot at the recorded state;
+  (``T_world_obj`` of its trajectory, the mesh of its ``object_mesh.glb``) and the robot at the recorded state (an
+  imported episode: in its own model, :mod:`pose6daug.sources.reference`);
   target-mask IoU per view, PSNR and SSIM over the edited region (source object, augmented object and simulated
   object) and over the whole frame.  MimicGen-style episodes are simulator renders: identical by construction.
 * **cross-view consistency**: the object's centre triangulated from the mask centroids of the two static
@@ -12,7 +13,8 @@ Per augmented episode (rule ``quality``: ``python -m pose6daug.quality ...``), w
 * **temporal consistency**: the frame-to-frame change inside the object region, augmented against simulated.
 * **physical plausibility**: gripper-object penetration over the trajectory (finger pads against the target mesh)
   and a physics replay: the target inserted at the episode's initial pose, the source actions replayed open loop;
-  does the task still succeed?  (True by construction for MimicGen-style episodes, which were executed in physics.)
+  does the task still succeed?  (True by construction for MimicGen-style episodes, which were executed in physics;
+  not made for an imported episode.)
 * **cost**: the CPU seconds the method spent on this episode, and whether it is valid (kept for training).
 
 Metrics are computed on every ``frame_stride``-th frame (1: all).  Rule ``quality_report``
@@ -44,7 +46,9 @@ from pose6daug.quality.measures import (
     static_and_moving,
     temporal_changes,
 )
+from pose6daug.objects.library import load_mesh_file
 from pose6daug.quality.simulator import physics_replay, simulator_reference, target_env
+from pose6daug.sources.reference import render_swap_reference
 from pose6daug.swap.grasp import penetration_depths
 from pose6daug.swap.poses import gripper_geometry
 
@@ -73,10 +77,17 @@ def evaluate(aug_dir, source_dir, target_dir, method: str, params: QualityParams
     ep = load_episode(aug_dir)
     frames = np.arange(0, ep.n_frames, params.frame_stride)
     static, moving = static_and_moving(ep.T_cam_world)
+    # an imported episode carries its own model: the reference is rendered there, not in the project's scene
+    imported = (source_dir / "source_model.xml").exists()
     with tempfile.TemporaryDirectory() as tmp:
-        env, mesh = target_env(ep, aug_dir, target_dir, Path(tmp))
+        if imported:
+            env, mesh = None, load_mesh_file(aug_dir / "object_mesh.glb")
+        else:
+            env, mesh = target_env(ep, aug_dir, target_dir, Path(tmp))
         if m.simulated:  # the episode is the simulator's render
             ref = {c: (ep.frames[c].rgb[frames], None, ep.frames[c].seg[frames]) for c in ep.cameras}
+        elif imported:
+            ref = render_swap_reference(source_dir, ep.matrices("T_world_obj"), mesh, frames)
         else:
             ref = simulator_reference(env, ep, frames)
         pen = None  # a 2D edit has no 3D object
@@ -90,9 +101,12 @@ def evaluate(aug_dir, source_dir, target_dir, method: str, params: QualityParams
             )
         if m.simulated:
             replay = {"success": True, "by_construction": True}  # it was executed in physics
+        elif imported:
+            replay = None  # the target is not inserted into another project's physics
         else:
             replay = physics_replay(env, ep) if params.physics_replay else None
-        env.close()
+        if env is not None:
+            env.close()
 
     per_view = {}
     masks_aug, masks_ref = {}, {}

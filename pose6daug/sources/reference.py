@@ -44,10 +44,15 @@ def render_swap_reference(src_dir, T_world_tgt: np.ndarray, mesh, frames) -> dic
     ep = load_episode(src_dir, frames=False)
     if not (src_dir / "source_model.xml").exists():
         raise FileNotFoundError(f"{src_dir}/source_model.xml: not an imported episode (no model of its own)")
+    try:  # MuJoCo draws the mesh in one colour: the mean of the target's
+        rgba = tuple(np.asarray(mesh.visual.to_color().vertex_colors, float)[:, :4].mean(0) / 255.0)
+    except (AttributeError, ValueError, IndexError):
+        rgba = (0.8, 0.6, 0.2, 1.0)
     with tempfile.TemporaryDirectory() as tmp:
         stl = Path(tmp) / "target.stl"
         mesh.export(stl)
-        model = mujoco.MjModel.from_xml_string(model_with_target((src_dir / "source_model.xml").read_text(), stl))
+        xml = model_with_target((src_dir / "source_model.xml").read_text(), stl, rgba)
+        model = mujoco.MjModel.from_xml_string(xml)
     data = mujoco.MjData(model)
     obj = body_id(model, ep.meta["object_body"], str(src_dir))
     labels = tree_labels(model, obj)

@@ -21,6 +21,7 @@ rule augment:
     benchmark:
         "results/benchmarks/augment/{ep}/{target}/{seed}.tsv"
     threads: 1
+    priority: 5  # the failure-driven pairs wait for them, after the base policy
     resources:
         mem_mb=3000,
         runtime=10,
@@ -51,6 +52,7 @@ rule augment_batch:
     benchmark:
         "results/benchmarks/augment_batch/{ep}/{batch}.tsv"
     threads: 1
+    priority: 5  # the failure-driven pairs wait for them, after the base policy
     resources:
         mem_mb=3000,
         runtime=lambda wc: 10 * len(BATCHES[int(wc.batch)]),

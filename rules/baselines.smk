@@ -15,6 +15,7 @@ rule mimicgen:
     benchmark:
         "results/benchmarks/mimicgen/{ep}/{target}/{attempt}.tsv"
     threads: 1
+    priority: 5  # the failure-driven pairs wait for them, after the base policy
     resources:
         mem_mb=3000,
         runtime=15,
@@ -42,6 +43,7 @@ rule edit2d:
     benchmark:
         "results/benchmarks/edit2d/{ep}/{target}/{seed}.tsv"
     threads: 1
+    priority: 5  # the failure-driven pairs wait for them, after the base policy
     resources:
         mem_mb=3000,
         runtime=10,

@@ -41,6 +41,12 @@ def episode_ids(kind):
     return "|".join(re.escape(e) for e in ids) if ids else "(?!)"
 
 
+def policy_ids(expert):
+    """A wildcard regex matching the expert policies' names (``kind: expert``), or the other policies'."""
+    ids = [p for p in config["training"]["policies"] if jobs.is_expert(config, p) == expert]
+    return "|".join(re.escape(p) for p in ids) if ids else "(?!)"
+
+
 def get_object_spec(wildcards):
     """JSON spec of one library object."""
     return as_json(OBJECTS[wildcards.obj])

@@ -1,6 +1,8 @@
 rule rollout:
     """Rollouts of one trained policy on one object (policy in the loop, RGB views only, RoboCasa's success rule):
     the GR00T-style checkpoint, or a lerobot:<type> policy loaded and run through lerobot's own API."""
+    wildcard_constraints:
+        policy=policy_ids(expert=False),
     input:
         policy="results/policies/{policy}/{tseed}",
         obj="results/objects/{obj}",
@@ -22,6 +24,13 @@ rule rollout:
     shell:
         "python -m pose6daug.learn.rollout --policy {input.policy} --object {input.obj} --seed {wildcards.rseed}"
         " --params {params.rollout:q} --out {output.table} > {log} 2>&1"
+
+
+use rule rollout as rollout_expert with:
+    # the scripted expert (the evaluation path's oracle) is off the path to the base policy's rollouts: it waits
+    wildcard_constraints:
+        policy=policy_ids(expert=True),
+    priority: 0
 
 
 checkpoint hard_objects:

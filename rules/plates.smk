@@ -13,6 +13,7 @@ rule plates:
     benchmark:
         "results/benchmarks/plates/{ep}.tsv"
     threads: 1
+    priority: 5  # the failure-driven pairs wait for them, after the base policy
     resources:
         mem_mb=4000,
         runtime=10,

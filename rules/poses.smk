@@ -12,6 +12,7 @@ rule poses:
     benchmark:
         "results/benchmarks/poses/{ep}.tsv"
     threads: 1
+    priority: 5  # the failure-driven pairs wait for them, after the base policy
     resources:
         mem_mb=1000,
         runtime=5,

@@ -178,3 +178,43 @@ def test_a_demo_file_lists_its_demos_in_natural_order(tmp_path):
     assert list_demos(tmp_path / "d.hdf5") == ["demo_1", "demo_2", "demo_10"]
     with pytest.raises(FileNotFoundError, match="missing.hdf5"):
         list_demos(tmp_path / "missing.hdf5")
+
+
+@pytest.mark.slow
+def test_an_episode_folder_is_validated_then_copied_as_it_is(workflow_run, tmp_path):
+    import shutil
+
+    from pose6daug.sources.folder import import_folder
+
+    src = workflow_run["dir"] / "results" / "episodes" / "t000"
+    meta = import_folder("lab0", src, tmp_path / "lab0", category="box")
+    ep, orig = load_episode(tmp_path / "lab0"), load_episode(src)
+    assert meta["episode"] == ep.meta["episode"] == "lab0" and ep.meta["source"]["episode"] == "t000"
+    assert ep.meta["object_category"] == "box"
+    for c in orig.cameras:
+        np.testing.assert_array_equal(ep.frames[c].rgb, orig.frames[c].rgb)
+        np.testing.assert_array_equal(ep.T_cam_world[c], orig.T_cam_world[c])
+
+    def bad(name, edit):
+        d = tmp_path / name
+        shutil.copytree(src, d)
+        edit(d)
+        return d
+
+    def drop_field(d):
+        m = json.loads((d / "meta.json").read_text())
+        del m["fps"]
+        (d / "meta.json").write_text(json.dumps(m))
+
+    def extra_camera(d):
+        shutil.copyfile(d / "frames" / "left.npz", d / "frames" / "top.npz")
+
+    cases = [
+        (drop_field, r"meta.json: missing field 'fps'"),
+        (extra_camera, r"frames: \['top.npz'\] are not cameras"),
+    ]
+    for k, (edit, message) in enumerate(cases):
+        d = bad(f"bad{k}", edit)
+        with pytest.raises(ValueError, match=message) as e:
+            import_folder("x", d, tmp_path / f"out{k}")
+        assert str(d) in str(e.value) and not (tmp_path / f"out{k}").exists()

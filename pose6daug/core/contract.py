@@ -158,6 +158,16 @@ OPTIONAL_META_FIELDS = {
         lambda v, m: isinstance(v, dict) and all(_is_name(v.get(c)) for c in m["cameras"]),
     ),
     "software": ("a mapping", lambda v, m: isinstance(v, dict)),
+    "lighting": (
+        "{'direction_world': [x, y, z], 'ambient': number, 'diffuse': number} (the ray caster's lighting)",
+        lambda v, m: (
+            isinstance(v, dict)
+            and set(v) == {"direction_world", "ambient", "diffuse"}
+            and isinstance(v["direction_world"], list)
+            and len(v["direction_world"]) == 3
+            and all(map(_is_number, v["direction_world"] + [v["ambient"], v["diffuse"]]))
+        ),
+    ),
 }
 
 

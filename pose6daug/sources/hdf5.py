@@ -48,6 +48,7 @@ from pose6daug.sources.model import (
     T_world_body,
     body_id,
     free_bodies,
+    model_lighting,
     model_supports,
     object_mesh,
     resolve_assets,
@@ -191,6 +192,7 @@ def import_demo(spec: dict, out_dir) -> dict:
     env.sim.forward()
     mesh = object_mesh(model, data, obj)
     supports = model_supports(model, data, subtree(model, obj))
+    lighting = model_lighting(model, data)
     render_cpu = time.process_time() - t1
     subtasks = {k: int(np.argmax(v > 0)) if (v > 0).any() else None for k, v in dg.get("subtasks", {}).items()}
     meta = {
@@ -208,6 +210,7 @@ def import_demo(spec: dict, out_dir) -> dict:
         "success": success,
         "segmentation_labels": SEGMENTATION,
         "supports": supports,
+        "lighting": lighting,
         "source": {
             "kind": "mimicgen" if d["datagen"] else "robosuite/robomimic hdf5",
             "file": str(path),

@@ -191,3 +191,21 @@ def model_supports(model, data, exclude: np.ndarray) -> list[dict]:
 
 def T_world_body(data, body: int) -> np.ndarray:
     return T_from_pos_mat(data.xpos[body], data.xmat[body])
+
+
+def model_lighting(model, data) -> dict:
+    """The ray caster's lighting (:class:`pose6daug.swap.raycast.Lighting`) from the model's lights, as MuJoCo's
+    fixed-function lighting combines them: ``ambient`` the mean over RGB of the headlight's and every light's
+    ambient term plus the headlight's diffuse term times 0.6 (it shines from the camera: a surface faces it at
+    about 53 degrees on average), ``diffuse`` the mean of the other lights' diffuse terms, ``direction_world`` their
+    diffuse-weighted mean direction (world, after ``mj_forward``)."""
+    head = model.vis.headlight
+    ambient = float(np.mean(head.ambient)) * float(head.active) + float(model.light_ambient.mean(1).sum())
+    ambient += 0.6 * float(np.mean(head.diffuse)) * float(head.active)
+    weights = model.light_diffuse.mean(1) * (model.light_active if hasattr(model, "light_active") else 1)
+    if model.nlight and weights.sum() > 0:
+        d = (data.light_xdir * weights[:, None]).sum(0)
+        direction = d / max(np.linalg.norm(d), 1e-9)
+    else:
+        direction = np.array([0.0, 0.0, -1.0])
+    return {"direction_world": [float(x) for x in direction], "ambient": ambient, "diffuse": float(weights.sum())}

@@ -38,7 +38,7 @@ from pose6daug.core.settings import SwapParams
 from pose6daug.swap.composite import composite
 from pose6daug.swap.grasp import penetration_depths
 from pose6daug.swap.plan import load_plates, plan_target
-from pose6daug.swap.raycast import MeshRenderer
+from pose6daug.swap.raycast import Lighting, MeshRenderer
 from pose6daug.swap.writer import augmented_meta, write_augmented_files
 
 log = logging.getLogger("pose6daug.swap.augment")
@@ -118,7 +118,8 @@ def augment_episode(ep_dir, poses_dir, plates_dir, target_dir, seed: int, params
         )
 
     tgt_tm = trimesh.Trimesh(vertices, faces, visual=plan.visual, process=False)
-    renderer = MeshRenderer(tgt_tm)
+    # the lights of the episode's own model where its import recorded them (meta.json: lighting), else the default
+    renderer = MeshRenderer(tgt_tm, Lighting(**ep.meta["lighting"]) if ep.meta.get("lighting") else None)
     corners = np.array(np.meshgrid(*zip(vertices.min(0), vertices.max(0)))).reshape(3, -1).T
     frames = {
         c: render_composite(renderer, ep.K[c], ep.T_cam_world[c], T_world_tgt, corners, plates[c])

@@ -30,6 +30,10 @@ use rule rollout as rollout_expert with:
     # the scripted expert (the evaluation path's oracle) is off the path to the base policy's rollouts: it waits
     wildcard_constraints:
         policy=policy_ids(expert=True),
+    log:
+        "results/logs/rollout_expert/{policy}/{tseed}/{obj}/{rseed}.log",
+    benchmark:
+        "results/benchmarks/rollout_expert/{policy}/{tseed}/{obj}/{rseed}.tsv"
     priority: 0
 
 

@@ -218,3 +218,63 @@ def test_an_episode_folder_is_validated_then_copied_as_it_is(workflow_run, tmp_p
         with pytest.raises(ValueError, match=message) as e:
             import_folder("x", d, tmp_path / f"out{k}")
         assert str(d) in str(e.value) and not (tmp_path / f"out{k}").exists()
+
+
+@pytest.mark.slow
+def test_mimicgens_datagen_info_gives_the_grasp_the_object_and_the_subtasks(stock_demos, tmp_path):
+    from pose6daug.sources.hdf5 import import_demo
+
+    def add_datagen(f):
+        g = f["data/demo_1"]
+        actions = np.asarray(g["actions"])
+        d = g.create_group("datagen_info")
+        T = len(actions)
+        closed_from = int(np.argmax(actions[:, -1] > 0))
+        d["gripper_action"] = np.where(np.arange(T) >= closed_from + 2, 1.0, -1.0)[:, None]  # two frames later
+        d["eef_pose"] = np.tile(np.eye(4), (T, 1, 1))
+        d["object_poses/cube"] = np.tile(np.eye(4), (T, 1, 1))
+        signal = np.zeros(T)
+        signal[closed_from + 5 :] = 1
+        d["subtask_term_signals/grasp"] = signal
+
+    path = _copy_demo(stock_demos["lift"], tmp_path / "mimicgen.hdf5", add_datagen)
+    meta = import_demo(_spec("mg", path), tmp_path / "mg")
+    ep = load_episode(tmp_path / "mg", frames=False)
+    closed = ep.trajectory["gripper_closed"].to_numpy()
+    with h5py.File(path, "r") as f:
+        first = int(np.argmax(np.asarray(f["data/demo_1/actions"])[:, -1] > 0))
+    assert int(np.argmax(closed)) == first + 2  # the datagen gripper action, not the action's last entry
+    assert meta["object_body"] == "cube_main" and meta["source"]["kind"] == "mimicgen"
+    assert meta["source"]["subtask_term_frames"] == {"grasp": first + 5}
+
+
+def test_asset_paths_recorded_elsewhere_resolve_against_the_installed_robosuite(tmp_path):
+    import robosuite
+
+    from pose6daug.sources.model import resolve_assets
+
+    assets = robosuite.models.assets_root
+    rel = "textures/blue-wood.png"
+    xml = (f'<mujoco><asset><texture name="t" type="2d" file="/old/machine/models/assets/{rel}"/></asset>'
+           "<worldbody/></mujoco>")  # fmt: skip
+    assert f'file="{assets}/{rel}"' in resolve_assets(xml)
+    with pytest.raises(ValueError, match=r"model_file: 1 asset files found neither .*/nowhere/mesh.stl"):
+        resolve_assets('<mujoco><asset><mesh name="m" file="/nowhere/mesh.stl"/></asset></mujoco>')
+
+
+def test_a_whole_demo_file_expands_to_one_episode_per_demo(tmp_path, monkeypatch):
+    from pose6daug.core.settings import ConfigError
+    from pose6daug.plan.config import validate_config
+
+    with h5py.File(tmp_path / "d.hdf5", "w") as f:
+        for n in ("demo_1", "demo_2", "demo_10"):
+            f.create_group(f"data/{n}")
+    monkeypatch.chdir(tmp_path)  # paths are relative to the working directory
+    cfg = validate_config({"episodes": {"lift": {"hdf5": "d.hdf5", "demos": "all"}, "two": {"hdf5": "d.hdf5",
+                                                                                        "demos": ["demo_2"]}}})  # fmt: skip
+    assert list(cfg["episodes"]) == ["lift_demo_1", "lift_demo_2", "lift_demo_10", "two_demo_2"]
+    assert cfg["episodes"]["lift_demo_10"] == {"hdf5": "d.hdf5", "demo": "demo_10"}
+    with pytest.raises(ConfigError, match=r"episodes.x.hdf5: .*missing.hdf5: HDF5 file not found"):
+        validate_config({"episodes": {"x": {"hdf5": "missing.hdf5", "demos": "all"}}})
+    with pytest.raises(ConfigError, match="episodes"):
+        validate_config({"episodes": {"x": {"hdf5": "d.hdf5", "demo": "demo_1", "demos": "all"}}})

@@ -12,12 +12,13 @@ import pytest
 from tests.conftest import REPO, TEST_CONFIG, run_snakemake, write_config
 
 RULES = REPO / "rules"
-HEAD = re.compile(r"^(?:local)?(?:rule|checkpoint)\s+(\w+)\s*:", re.M)
+HEAD = re.compile(r"^(?:local)?(?:rule|checkpoint)\s+(\w+)\s*:|^use rule (\w+) as (\w+) with\s*:", re.M)
 REQUIRED = ("log", "benchmark", "threads", "resources", "conda")
 
 
 def parse_rules(text: str) -> dict[str, dict[str, str]]:
-    """rule -> {directive: its text (the lines below it, or the rest of its line)} of a .smk file."""
+    """rule -> {directive: its text (the lines below it, or the rest of its line)} of a .smk file (a ``use rule X as
+    Y with:`` rule: X's directives, with those it lists replaced)."""
     rules = {}
     heads = list(HEAD.finditer(text))
     for k, m in enumerate(heads):
@@ -32,7 +33,10 @@ def parse_rules(text: str) -> dict[str, dict[str, str]]:
                 directives[name] = d.group(2).strip()
             elif name and line.startswith("        "):
                 directives[name] += "\n" + line.strip()
-        rules[m.group(1)] = directives
+        if m.group(1):
+            rules[m.group(1)] = directives
+        else:  # use rule X as Y with: Y is X with these directives replaced
+            rules[m.group(3)] = {**rules[m.group(2)], **directives}
     return rules
 
 

@@ -53,7 +53,7 @@ def validate_config(config: dict, source: str = "config", schema: dict | None = 
     errors = sorted(validator.iter_errors(config), key=lambda e: list(map(str, e.absolute_path)))
     if errors:
         lines = []
-        for e in errors:
+        for e in (sub for e in errors for sub in _branch_errors(e)):
             path = ".".join(map(str, e.absolute_path)) or "<top level>"
             lines.append(f"{source}: {path}: {e.message}")
         raise ConfigError("invalid configuration:\n  " + "\n  ".join(lines))
@@ -85,6 +85,27 @@ def _expand_demos(config: dict, source: str) -> None:
                 raise ConfigError(f"{source}: episodes.{ep}: episode {ep}_{d} is also listed on its own")
             out[f"{ep}_{d}"] = dict(rest, demo=d)
     config["episodes"] = out
+
+
+def _branch_errors(e) -> list:
+    """The errors to report for one validation error: for an entry that fits none of a ``oneOf``'s kinds (an
+    episode: expert, folder or HDF5), those of the kind it means (by its keys; else the best match), so that the
+    message names the key at fault, not just "not valid under any of the given schemas"."""
+    if e.validator != "oneOf" or not e.context:
+        return [e]
+    by_branch = {}
+    for sub in e.context:
+        by_branch.setdefault(sub.relative_schema_path[0], []).append(sub)
+    if isinstance(e.instance, dict) and len(e.absolute_path) == 2 and e.absolute_path[0] == "episodes":
+        branch = {"expert": 0, "folder": 1, "hdf5": 2}[jobs.episode_kind(e.instance)]
+        if branch in by_branch:
+            return [x for sub in by_branch[branch] for x in _branch_errors(sub)]
+    # the branches of the instance's own type (an object given where a camera name or a camera object may go)
+    fitting = [b for b, subs in by_branch.items()
+               if not any(x.validator in ("type", "const") and x.absolute_path == e.absolute_path for x in subs)]  # fmt: skip
+    if len(fitting) == 1:
+        return [x for sub in by_branch[fitting[0]] for x in _branch_errors(sub)]
+    return [jsonschema.exceptions.best_match(e.context)]
 
 
 def _check_settings(config: dict, source: str) -> None:

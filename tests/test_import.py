@@ -117,6 +117,26 @@ def test_the_swap_matches_mujocos_own_render_in_the_stock_model(imported, task):
         assert np.median(ious) >= 0.9, f"{task}/{c}: median mask IoU {np.median(ious):.2f}"
 
 
+@pytest.mark.slow
+def test_imported_episodes_and_their_swaps_become_a_lerobot_dataset(imported, tmp_path):
+    from lerobot.datasets.lerobot_dataset import LeRobotDataset
+
+    from pose6daug.learn.dataset import build_dataset
+    from pose6daug.learn.export import load_calibration, write_exports
+
+    folders = [str(imported["lift"]["episode"]), str(imported["lift"]["augmented"])]
+    build_dataset(folders, "pose6daug/lift", tmp_path / "lift", "lift", {folders[1]: "pose6daug"})
+    write_exports(tmp_path / "lift", [(0, folders[0]), (1, folders[1])], load_episode(folders[0], False).cameras)
+    ds = LeRobotDataset("pose6daug/lift", root=tmp_path / "lift", video_backend="pyav")
+    src = load_episode(folders[0])
+    assert ds.num_episodes == 2 and len(ds) == 2 * src.n_frames and ds.fps == src.meta["fps"]
+    item = ds[src.n_frames + 3]  # the swap's frame 3
+    img = item["observation.images.side"].permute(1, 2, 0).numpy() * 255
+    assert np.abs(img - load_episode(folders[1]).frames["side"].rgb[3]).mean() < 8
+    K, T = load_calibration(tmp_path / "lift", 1)["robot0_eye_in_hand"]
+    np.testing.assert_array_equal(T, src.T_cam_world["robot0_eye_in_hand"])
+
+
 def _copy_demo(src, dst, edit):
     """A copy of an HDF5 demo file with ``edit(file)`` applied."""
     import shutil

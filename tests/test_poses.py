@@ -113,7 +113,7 @@ def _reframed_copy(src, dst, M):
 def test_an_episode_with_another_mesh_origin_and_no_supports_swaps_alike(workflow_run, tmp_path):
     """The poses and the swap plan of an episode whose mesh origin is its centre (axes turned), without supports or
     gripper record, match those of the original: the base comes from the mesh and pose, the support from depth,
-    the pads from the Panda default."""
+    the pads from the Panda default; only the canonical heading, which follows the mesh's x axis, turns with it."""
     from pose6daug.core.settings import SwapParams
     from pose6daug.swap.pose_files import write_poses
     from pose6daug.swap.poses import compute_poses, gripper_geometry
@@ -132,13 +132,24 @@ def test_an_episode_with_another_mesh_origin_and_no_supports_swaps_alike(workflo
     assert poses["supports"][-1]["z"] == pytest.approx(floor, abs=0.005)
     ref = compute_poses(orig)
     np.testing.assert_allclose(poses["T_world_obj_kinematic"] @ inv_T(M), ref["T_world_obj_kinematic"], atol=6e-3)
-    g, g_ref = gripper_geometry(ep), gripper_geometry(orig)
-    assert np.abs(g["pads_world"] - g_ref["pads_world"]).max() < 1.5e-3  # the Panda default, about T_world_eef
+    g, g_ref = gripper_geometry(ep), gripper_geometry(orig)  # the Panda default against the recorded pads
+    closed = ep.trajectory["gripper_closed"].to_numpy().astype(bool)
+    # free: open, and not in the 10 frames the fingers take to open after the release
+    half, free = (
+        g["pads_world"].shape[1] // 2,
+        ~np.convolve(closed, np.ones(11), "full")[: len(closed)].astype(bool),
+    )
+    for side in (slice(0, half), slice(half, None)):  # pad centres: 2 mm while free, 6 mm squeezed (off-centre)
+        gap = np.linalg.norm(g["pads_world"][:, side].mean(1) - g_ref["pads_world"][:, side].mean(1), axis=-1)
+        assert gap[free].max() < 2e-3 and gap.max() < 6e-3
     np.testing.assert_allclose(g["closing_axis_eef"], g_ref["closing_axis_eef"], atol=1e-3)
     write_poses(tmp_path / "poses", poses | g, "t000")
     params = SwapParams(pose_source="sim", rotation_deg=0.0, shift_m=0.0, flip_prob=0.0, rescale=False)
     a = plan_target(tmp_path / "ep", tmp_path / "poses", wd / "objects" / "box_0", 0, params)
     b = plan_target(wd / "episodes" / "t000", wd / "poses" / "t000", wd / "objects" / "box_0", 0, params)
-    np.testing.assert_allclose(a.T_world_tgt, b.T_world_tgt, atol=1e-9)
+    # the same base and support; the canonical heading follows the mesh's own x axis, turned here by M's 0.9 rad
+    np.testing.assert_allclose(a.T_world_tgt[:, :3, 3], b.T_world_tgt[:, :3, 3], atol=1e-6)
+    np.testing.assert_allclose(a.T_world_tgt[:, :3, :3], b.T_world_tgt[:, :3, :3] @ rot_z(0.9), atol=1e-6)
     np.testing.assert_allclose(a.vertices, b.vertices, atol=1e-9)
-    assert a.grasp.fingertip_canon == pytest.approx(b.grasp.fingertip_canon, abs=1e-9)
+    assert a.grasp.fingertip_canon[2] == pytest.approx(b.grasp.fingertip_canon[2], abs=1e-6)
+    assert a.grasp.source_width_m == pytest.approx(b.grasp.source_width_m, abs=1e-6)

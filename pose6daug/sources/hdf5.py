@@ -167,7 +167,7 @@ def import_demo(spec: dict, out_dir) -> dict:
         rows.append(
             {
                 "frame": t,
-                "time_s": t / env.control_freq,
+                "time_s": t / float(env.control_freq),
                 "action": actions[t],
                 "joint_pos": np.asarray(data.qpos[robot._ref_joint_pos_indexes], np.float64),
                 "T_world_eef": eef_pose(env),
@@ -202,7 +202,7 @@ def import_demo(spec: dict, out_dir) -> dict:
         "object_category": spec.get("object_category", "unknown"),
         "object_split": "id",
         "object_body": model.body(obj).name,
-        "fps": float(env.control_freq),
+        "fps": int(env.control_freq) if float(env.control_freq).is_integer() else float(env.control_freq),
         "cameras": list(cameras),
         "mujoco_cameras": cameras,
         "image_size": [render.get("height", 128), render.get("width", 128)],

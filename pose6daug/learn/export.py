@@ -144,7 +144,14 @@ def export_robomimic(folders: list[str], out_path) -> dict:
                 g.attrs["num_samples"] = ep.n_frames
                 g.attrs["source_folder"] = str(folder)
                 total += ep.n_frames
-                env_args = env_args or env_args_of(ep)
+                args = env_args_of(ep)
+                if env_args is not None and args["env_name"] != env_args["env_name"]:
+                    raise ValueError(
+                        f"{folder}: environment {args['env_name']!r}, but the file's first demo is of "
+                        f"{env_args['env_name']!r}; a robomimic HDF5 file holds one environment (export a dataset "
+                        "of one task)"
+                    )
+                env_args = env_args or args
             data.attrs["total"] = total
             data.attrs["env_args"] = json.dumps(env_args or {})
             f.create_dataset("mask/train", data=np.array([f"demo_{i}" for i in range(1, len(folders) + 1)], "S"))

@@ -135,6 +135,18 @@ def test_imported_episodes_and_their_swaps_become_a_lerobot_dataset(imported, tm
     assert np.abs(img - load_episode(folders[1]).frames["side"].rgb[3]).mean() < 8
     K, T = load_calibration(tmp_path / "lift", 1)["robot0_eye_in_hand"]
     np.testing.assert_array_equal(T, src.T_cam_world["robot0_eye_in_hand"])
+    # robomimic: the demo's own environment; one environment per file
+    from pose6daug.learn.export import export_robomimic
+
+    assert export_robomimic(folders, tmp_path / "lift.hdf5")["env_args"]["env_name"] == "Lift"
+    with h5py.File(tmp_path / "lift.hdf5", "r") as f:
+        assert (
+            f["data/demo_1"].attrs["model_file"] == (imported["lift"]["episode"] / "source_model.xml").read_text()
+        )
+    mixed = [folders[0], str(imported["pickplace"]["episode"])]
+    with pytest.raises(ValueError, match="holds one environment"):
+        export_robomimic(mixed, tmp_path / "mixed.hdf5")
+    assert not list(tmp_path.glob("*mixed*"))
 
 
 def _copy_demo(src, dst, edit):

@@ -69,6 +69,9 @@ BAD_VALUES = [
     ("supports", [{"x": [0, 1], "y": [0, 1]}], r"field 'supports' must be a list of support rectangles"),
     ("mujoco_cameras", {"right": "right"}, r"field 'mujoco_cameras' must be a mapping from each of the episode's"),
     ("software", "1.0", r"field 'software' must be a mapping"),
+    ("lighting", {"ambient": 0.5}, r"field 'lighting' must be \{'direction_world'"),
+    ("object_body", "", r"field 'object_body' must be a non-empty string"),
+    ("source", "robosuite", r"field 'source' must be a mapping"),
 ]
 
 
@@ -213,8 +216,7 @@ def test_the_poses_command_names_the_missing_field(episode_dir, object_dir, tmp_
     traj.assign(sim_state=[state] * T).to_parquet(d / "trajectory.parquet")
     out = tmp_path / "poses"
     proc = subprocess.run(
-        [sys.executable, "-m", "pose6daug.swap.poses", "--episode", str(d), "--object-dir", str(object_dir),
-         "--out", str(out)],
+        [sys.executable, "-m", "pose6daug.swap.poses", "--episode", str(d), "--out", str(out)],
         capture_output=True, text=True, cwd=REPO,
     )  # fmt: skip
     assert proc.returncode != 0

@@ -158,6 +158,11 @@ OPTIONAL_META_FIELDS = {
         lambda v, m: isinstance(v, dict) and all(_is_name(v.get(c)) for c in m["cameras"]),
     ),
     "software": ("a mapping", lambda v, m: isinstance(v, dict)),
+    "object_body": (
+        "a non-empty string (the object's body in an imported episode's model)",
+        lambda v, m: _is_name(v),
+    ),
+    "source": ("a mapping (where an imported episode came from)", lambda v, m: isinstance(v, dict)),
     "lighting": (
         "{'direction_world': [x, y, z], 'ambient': number, 'diffuse': number} (the ray caster's lighting)",
         lambda v, m: (

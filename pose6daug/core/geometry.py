@@ -124,6 +124,15 @@ def project_points(K: np.ndarray, T_cam_world: np.ndarray, p_world: np.ndarray) 
     return uv, z
 
 
+def unproject(depth, K, T_cam_world, mask):
+    """World points (N, 3) of the pixels in ``mask``: each pixel's ray through ``K`` at its ``depth`` (metres along
+    the camera's z axis), moved into the world by ``inv(T_cam_world)``."""
+    v, u = np.nonzero(mask)
+    z = depth[v, u].astype(np.float64)
+    p_cam = np.stack([(u - K[0, 2]) / K[0, 0] * z, (v - K[1, 2]) / K[1, 1] * z, z], 1)
+    return transform_points(inv_T(T_cam_world), p_cam)
+
+
 def rotation_angle_deg(R_a: np.ndarray, R_b: np.ndarray) -> np.ndarray:
     """Geodesic angle between rotations (..., 3, 3), in degrees."""
     R = np.swapaxes(R_a, -1, -2) @ R_b

@@ -234,7 +234,7 @@ def import_demo(spec: dict, out_dir) -> dict:
         mesh.export(glb)
         write_episode_files(tmp, ep, glb)
         (tmp / "source_model.xml").write_text(xml)
-    log.info("%s -> %s: %d frames, object %s, %.1f s CPU", where, out_dir, len(rows), meta["object_body"],
+    log.info("%s -> %s: %d frames, object %s, %.1f s CPU", where, out_dir, len(rows), model.body(obj).name,
              time.process_time() - t0)  # fmt: skip
     return meta
 

@@ -54,7 +54,10 @@ def render_swap_reference(src_dir, T_world_tgt: np.ndarray, mesh, frames) -> dic
         xml = model_with_target((src_dir / "source_model.xml").read_text(), stl, rgba)
         model = mujoco.MjModel.from_xml_string(xml)
     data = mujoco.MjData(model)
-    obj = body_id(model, ep.meta["object_body"], str(src_dir))
+    body, cameras = ep.meta.get("object_body"), ep.meta.get("mujoco_cameras")
+    if not body or not cameras:
+        raise ValueError(f"{src_dir}/meta.json: an imported episode names its 'object_body' and 'mujoco_cameras'")
+    obj = body_id(model, body, str(src_dir))
     labels = tree_labels(model, obj)
     labels[subtree(model, obj)[model.geom_bodyid]] = 0
     labels[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, TARGET)] = LABEL_OBJECT
@@ -63,7 +66,7 @@ def render_swap_reference(src_dir, T_world_tgt: np.ndarray, mesh, frames) -> dic
     states = ep.vectors("sim_state")
     H, W = ep.meta["image_size"]
     out = {c: ([], [], []) for c in ep.cameras}
-    with MultiCameraRenderer(model, ep.meta["mujoco_cameras"], W, H, labels=labels) as r:
+    with MultiCameraRenderer(model, cameras, W, H, labels=labels) as r:
         for t in frames:
             data.time = states[t][0]
             data.qpos[:] = states[t][1 : 1 + model.nq]

@@ -119,7 +119,8 @@ def augment_episode(ep_dir, poses_dir, plates_dir, target_dir, seed: int, params
 
     tgt_tm = trimesh.Trimesh(vertices, faces, visual=plan.visual, process=False)
     # the lights of the episode's own model where its import recorded them (meta.json: lighting), else the default
-    renderer = MeshRenderer(tgt_tm, Lighting(**ep.meta["lighting"]) if ep.meta.get("lighting") else None)
+    lighting = ep.meta.get("lighting")
+    renderer = MeshRenderer(tgt_tm, Lighting(**lighting) if lighting else None)
     corners = np.array(np.meshgrid(*zip(vertices.min(0), vertices.max(0)))).reshape(3, -1).T
     frames = {
         c: render_composite(renderer, ep.K[c], ep.T_cam_world[c], T_world_tgt, corners, plates[c])

@@ -26,7 +26,7 @@ import time
 import numpy as np
 
 from pose6daug.core.contract import LABEL_FIXTURE, LABEL_OBJECT, LABEL_ROBOT, load_episode
-from pose6daug.core.geometry import inv_T, transform_points
+from pose6daug.core.geometry import inv_T, transform_points, unproject
 from pose6daug.core.io_utils import atomic_dir, save_npz, write_json
 
 log = logging.getLogger("pose6daug.swap.plates")
@@ -115,14 +115,6 @@ def splat(points_world, colours, K, T_cam_world, h, w, densify_iterations: int =
     y0, y1, x0, x1 = box if box is not None else (0, h, 0, w)  # densify only where the result is wanted
     cbuf[y0:y1, x0:x1], zbuf[y0:y1, x0:x1] = densify(cbuf[y0:y1, x0:x1], zbuf[y0:y1, x0:x1], densify_iterations)
     return cbuf, zbuf, np.isfinite(zbuf)
-
-
-def unproject(depth, K, T_cam_world, mask):
-    """World points (N, 3) of the pixels in ``mask``."""
-    v, u = np.nonzero(mask)
-    z = depth[v, u].astype(np.float64)
-    p_cam = np.stack([(u - K[0, 2]) / K[0, 0] * z, (v - K[1, 2]) / K[1, 1] * z, z], 1)
-    return transform_points(inv_T(T_cam_world), p_cam)
 
 
 def support_depth_limit(K, T_cam_world, supports: list[dict], h: int, w: int) -> np.ndarray:

@@ -13,8 +13,8 @@ import logging
 import numpy as np
 
 from pose6daug.core.contract import LABEL_OBJECT, LABEL_ROBOT
-from pose6daug.core.geometry import transform_points
-from pose6daug.swap.plates import unproject
+from pose6daug.core.geometry import transform_points, unproject
+
 
 log = logging.getLogger("pose6daug.swap.support")
 
@@ -53,8 +53,8 @@ def episode_supports(ep, vertices_obj: np.ndarray, T_world_obj: np.ndarray, fram
     """The episode's supports: its ``meta.json`` list where it has one, else :func:`support_from_depth` under the
     object (mesh ``vertices_obj`` at poses ``T_world_obj (T, 4, 4)``) at ``frames`` (default: the first and the
     last).  Needs the episode's frames for the estimate."""
-    if ep.meta.get("supports"):
-        return list(ep.meta["supports"])
+    if listed := ep.meta.get("supports"):
+        return list(listed)
     frames = [0, ep.n_frames - 1] if frames is None else frames
     out = []
     for t in frames:

@@ -35,7 +35,8 @@ def test_dry_run_lists_the_expected_jobs(workflow_run):
         "dataset": 3,
         "dataset_part": 2,
         "train": 4,  # base, swap, hard_ft and the expert's record
-        "rollout": 8,
+        "rollout": 6,
+        "rollout_expert": 2,  # the scripted expert's, at priority 0
         "hard_objects": 1,
         "report": 1,
         "all": 1,
@@ -166,6 +167,9 @@ def test_default_config_dry_run_lists_the_default_jobs(tmp_path):
     n_attempts = len(swap_eps) * len(cfg["swap"]["targets"]) * cfg["baselines"]["mimicgen"]["attempts"]
     n_policies = len(cfg["training"]["policies"]) * len(cfg["training"]["seeds"])
     n_eval_objects = len(cfg["evaluation"]["objects"])
+    n_experts = sum(p.get("kind") == "expert" for p in cfg["training"]["policies"].values()) * len(
+        cfg["training"]["seeds"]
+    )
     assert job_counts(out.stdout + out.stderr) == {
         "objects": n_objects,
         "object_library": 1,
@@ -180,7 +184,8 @@ def test_default_config_dry_run_lists_the_default_jobs(tmp_path):
         "dataset": len(validate_config(cfg)["datasets"]),
         "dataset_part": 1,  # the source episodes; the failure-driven parts join after the checkpoint
         "train": n_policies,
-        "rollout": n_policies * n_eval_objects * len(cfg["evaluation"]["seeds"]),
+        "rollout": (n_policies - n_experts) * n_eval_objects * len(cfg["evaluation"]["seeds"]),
+        "rollout_expert": n_experts * n_eval_objects * len(cfg["evaluation"]["seeds"]),
         "hard_objects": 1,  # the checkpoint: the failure-driven jobs join the DAG once it has run
         "report": 1,
         "all": 1,

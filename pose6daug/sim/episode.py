@@ -46,8 +46,11 @@ def attempt_seed(seed: int, attempt: int) -> int:
 def robot_joints(env) -> tuple[np.ndarray, float]:
     """The robot's joint positions ``(7,) float64`` and gripper opening (m) now: what the recorder writes as
     ``joint_pos`` and ``gripper_opening_m`` and what a rollout feeds :func:`pose6daug.core.state.robot_state`."""
-    joint_pos = np.asarray(env.sim.data.qpos[env.robots[0]._ref_joint_pos_indexes], np.float64)
-    return joint_pos, float(env.gripper_opening())
+    robot = env.robots[0]
+    joint_pos = np.asarray(env.sim.data.qpos[robot._ref_joint_pos_indexes], np.float64)
+    # the distance between the two finger joints' positions, as the scene's gripper_opening (any robosuite env)
+    q = env.sim.data.qpos[robot._ref_gripper_joint_pos_indexes["right"]]
+    return joint_pos, float(q[0] - q[-1]) if len(q) >= 2 else float(q[0])
 
 
 def observed_state(env) -> np.ndarray:

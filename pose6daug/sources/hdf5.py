@@ -40,7 +40,7 @@ import pose6daug
 from pose6daug.core import runtime
 from pose6daug.core.contract import Episode, write_episode_files
 from pose6daug.core.io_utils import atomic_dir
-from pose6daug.sim.episode import render_states
+from pose6daug.sim.episode import render_states, robot_joints
 from pose6daug.sim.gripper import eef_pose, finger_pad_geoms, record_gripper
 from pose6daug.sim.scene import quat_wxyz_look_at
 from pose6daug.sources.demos import read_demo
@@ -157,21 +157,19 @@ def import_demo(spec: dict, out_dir) -> dict:
         named = [f"{o}_main" for o in dg.get("objects", [])] + list(dg.get("objects", []))
         hit = [n for n in named if n in free_bodies(model)]
         obj = body_id(model, hit[0], where) if hit else moving_body(model, data, states, env, closed, where)
-    robot = env.robots[0]
-    gripper_q = robot._ref_gripper_joint_pos_indexes["right"]
     rows = []
     for t, s in enumerate(states):
         env.sim.set_state_from_flattened(s)
         env.sim.forward()
-        q = data.qpos[gripper_q]
+        joint_pos, opening = robot_joints(env)  # as the project's recorder writes them
         rows.append(
             {
                 "frame": t,
                 "time_s": t / float(env.control_freq),
                 "action": actions[t],
-                "joint_pos": np.asarray(data.qpos[robot._ref_joint_pos_indexes], np.float64),
+                "joint_pos": joint_pos,
                 "T_world_eef": eef_pose(env),
-                "gripper_opening_m": float(q[0] - q[-1]) if len(q) >= 2 else float(q[0]),
+                "gripper_opening_m": opening,
                 "gripper_closed": bool(closed[t]),
                 "T_world_obj": T_world_body(data, obj),
                 "sim_state": s,

@@ -12,7 +12,7 @@
 #   results/baselines/edit2d/{ep}/{target}/{seed}/         per-view 2D editing baseline (source layout)
 #   results/quality/{method}/{ep}/{target}/{seed}.json     quality of one augmented episode (any method)
 #   results/report/augmentation_quality.{md,csv}           quality, yield and cost by method
-#   results/dataset_parts/{source}/        one dataset source encoded once (LeRobot v3.0) + sources.json
+#   results/dataset_parts/{source}/{k}/    part k of one dataset source, encoded once (LeRobot v3.0) + sources.json
 #   results/datasets/{name}/                LeRobot v3.0 dataset assembled from parts + sources.json
 #   results/policies/{policy}/{seed}/       trained policy: checkpoint.pt (weights_only), train.json
 #   results/rollouts/{policy}/{seed}/{obj}/{rseed}.parquet   per-rollout outcomes (+ a few rollout videos)

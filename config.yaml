@@ -67,6 +67,8 @@ datasets:
   swap: [original, hard_pose6daug]
   mimicgen: [original, hard_mimicgen]
   edit2d: [original, hard_edit2d]
+dataset_parts:
+  per_job: 5 # the source episodes encoded in 4 jobs, each as soon as its 5 episodes exist, beside the rendering
 
 training:
   policy: groot_style

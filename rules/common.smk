@@ -27,6 +27,7 @@ wildcard_constraints:
 
 OBJECTS = library_specs(config["objects"])
 EPISODES = config["episodes"]
+EPISODE_OBJECTS = set(jobs.expert_objects(config))
 BATCHES = jobs.batches(config)
 HARD_TARGETS = jobs.HARD_TARGETS
 
@@ -89,14 +90,17 @@ def hard_pairs():
 
 
 def get_part_source(wildcards):
-    """(dependencies, entries, method of each entry) of one dataset source; a failure-driven source waits for the
-    checkpoint."""
+    """(dependencies, entries) of one part of a dataset source; a failure-driven source waits for the checkpoint."""
     src = wildcards.source
-    return jobs.source_entries(config, src, hard_pairs() if src.startswith(HARD_PREFIX) else None)
+    parts = jobs.source_parts(config, src, hard_pairs() if src.startswith(HARD_PREFIX) else None)
+    k = int(wildcards.part)
+    if k >= len(parts):
+        raise ValueError(f"{jobs.part_folder(src, k)}: source {src!r} has {len(parts)} parts (dataset_parts.per_job)")
+    return parts[k]
 
 
 def get_dataset_parts(wildcards):
-    """A named dataset's parts, one per source, in order (checked against the failure-driven pairs once known)."""
+    """A named dataset's parts, its sources' one after the other, in order (checked against the failure-driven pairs once known)."""
     name = wildcards.name
     return jobs.dataset_parts(config, name, hard_pairs() if jobs.is_failure_driven(config, name) else None)
 

@@ -1,19 +1,21 @@
 rule dataset_part:
-    """One dataset source (the source episodes, or one method's episodes, static or for the failure-driven pairs)
-    as a LeRobot dataset of its valid episodes, encoded once for every dataset that lists the source; sources.json
-    records which episodes went in and why the others did not."""
+    """One part of a dataset source (the source episodes, or one method's episodes, static or for the
+    failure-driven pairs; dataset_parts.per_job episodes a part) as a LeRobot dataset of its valid episodes, encoded
+    once for every dataset that lists the source; sources.json records which episodes went in and why the others
+    did not."""
     input:
         entries=lambda wc: get_part_source(wc)[0],  # folders, or the manifests of the batches writing them
     output:
-        part=directory("results/dataset_parts/{source}"),
+        part=directory("results/dataset_parts/{source}/{part}"),
     wildcard_constraints:
         source="|".join(DATASET_SOURCES),
+        part=r"\d+",
     params:
         entries=lambda wc: get_part_source(wc)[1],
     log:
-        "results/logs/dataset_part/{source}.log",
+        "results/logs/dataset_part/{source}/{part}.log",
     benchmark:
-        "results/benchmarks/dataset_part/{source}.tsv"
+        "results/benchmarks/dataset_part/{source}/{part}.tsv"
     threads: 1
     priority: 10  # on the path to the base policy's rollouts and the failure-driven pairs
     resources:

@@ -15,7 +15,9 @@ rule rollout:
     benchmark:
         "results/benchmarks/rollout/{policy}/{tseed}/{obj}/{rseed}.tsv"
     threads: 1
-    priority: 10  # on the path to the base policy's rollouts and the failure-driven pairs
+    # the base policy's rollouts are on the path to the failure-driven pairs; the other policies' wait for the
+    # pairs' episodes and trainings
+    priority: lambda wc: 10 if wc.policy == config["evaluation"]["base_policy"] else 1
     resources:
         mem_mb=3000,
         runtime=60,

@@ -11,6 +11,8 @@ rule objects:
     benchmark:
         "results/benchmarks/objects/{obj}.tsv"
     threads: 1
+    # the source episodes' objects are on the path to the base policy; the rest of the library waits
+    priority: lambda wc: 10 if wc.obj in EPISODE_OBJECTS else 0
     resources:
         mem_mb=1000,
         runtime=5,

@@ -32,8 +32,8 @@ def test_dataset_round_trip_reads_back_what_was_written(workflow_run):
     assert [r["method"] for r in included] == ["original", "pose6daug"]
     # the source episode was encoded once, into its part, which both datasets copy
     original = json.loads((wd / "datasets" / "original" / "sources.json").read_text())
-    part = workflow_run["dir"] / "results" / "dataset_parts" / "original"
-    assert included[0]["part"] == original["episodes"][0]["part"] == "results/dataset_parts/original"
+    part = workflow_run["dir"] / "results" / "dataset_parts" / "original" / "0"
+    assert included[0]["part"] == original["episodes"][0]["part"] == "results/dataset_parts/original/0"
     for c in ("left", "right", "wrist"):
         rel = f"videos/observation.images.{c}/chunk-000/file-000.mp4"
         ours = _packets(part / rel)

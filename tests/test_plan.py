@@ -87,10 +87,11 @@ def test_dataset_sources_static_and_failure_driven():
     assert jobs.seen_objects(cfg, "hard") == []
 
 
-def test_each_source_is_one_part_shared_by_every_dataset_that_lists_it():
-    """Datasets are assembled from one part per source, so a source several datasets list (``original`` in all of
-    config.yaml's) is encoded once; the parts hold exactly the dataset's episodes, in its order."""
-    cfg = config(
+def test_sources_are_parts_shared_by_every_dataset_that_lists_them():
+    """Datasets are assembled from their sources' parts, so a source several datasets list (``original`` in all of
+    config.yaml's) is encoded once; a source's parts hold dataset_parts.per_job entries each, and the parts of a
+    dataset hold exactly its episodes, in its order."""
+    kw = dict(
         swap={"per_job": 4},
         datasets={"mix": ["original", "pose6daug", "mimicgen"], "swap": ["original", "hard_pose6daug"],
                   "hard": ["hard_pose6daug"], "original": ["original"]},
@@ -98,15 +99,32 @@ def test_each_source_is_one_part_shared_by_every_dataset_that_lists_it():
         training={"policies": {"b": {"dataset": "original"}}},
         failure_driven={"seeds": [5]},
     )  # fmt: skip
+    cfg = config(**kw)
     pairs = [{"episode": "e1", "target": "jar_0"}]
     parts = {n: jobs.dataset_parts(cfg, n, pairs) for n in cfg["datasets"]}
-    assert parts["original"] == ["results/dataset_parts/original"]
-    assert parts["swap"] == ["results/dataset_parts/original", "results/dataset_parts/hard_pose6daug"]
-    assert parts["hard"] == ["results/dataset_parts/hard_pose6daug"] and len(parts["mix"]) == 3
-    assert jobs.dataset_parts(cfg, "swap") == parts["swap"]  # planned before the checkpoint has run
+    assert parts["original"] == ["results/dataset_parts/original/0"]
+    assert parts["swap"] == ["results/dataset_parts/original/0", "results/dataset_parts/hard_pose6daug/0"]
+    assert parts["hard"] == ["results/dataset_parts/hard_pose6daug/0"] and len(parts["mix"]) == 3
+    with pytest.raises(ValueError, match="'hard_pose6daug' needs the failure-driven pairs"):
+        jobs.dataset_parts(cfg, "swap")  # the failure-driven source waits for the checkpoint
     for name in cfg["datasets"]:  # the parts' entries, one after the other, are the dataset's
-        srcs = [jobs.source_entries(cfg, src, pairs) for src in cfg["datasets"][name]]
-        assert sum((s[1] for s in srcs), []) == jobs.dataset_sources(cfg, name, pairs)[1]
+        srcs = [jobs.source_parts(cfg, src, pairs) for src in cfg["datasets"][name]]
+        assert sum((e for s in srcs for _, e in s), []) == jobs.dataset_sources(cfg, name, pairs)[1]
+    # one episode a part: the source episodes in two parts, each depending on its own episode only
+    cut = config(**kw, dataset_parts={"per_job": 1})
+    assert jobs.source_parts(cut, "original") == [
+        ([f], [f]) for f in ("results/episodes/e0", "results/episodes/e1")
+    ]
+    assert jobs.dataset_parts(cut, "mix", pairs)[:3] == [
+        "results/dataset_parts/original/0", "results/dataset_parts/original/1", "results/dataset_parts/pose6daug/0"
+    ]  # fmt: skip
+    assert jobs.source_parts(cut, "pose6daug")[1] == (["results/augmented/e0/batch_1.json"],) * 2
+    # a hard part's entries are folders; one a static batch writes depends on the batch's manifest
+    cut = config(**kw | {"failure_driven": {"seeds": [0]}}, dataset_parts={"per_job": 1})
+    assert jobs.source_parts(cut, "hard_pose6daug", pairs) == [
+        (["results/augmented/e1/batch_0.json"], ["results/augmented/e1/jar_0/0"])
+    ]
+    assert jobs.source_parts(cut, "hard_pose6daug", []) == [([], [])]  # no pair: one empty part
     deps, entries, methods = jobs.source_entries(cfg, "original")
     assert deps == entries == ["results/episodes/e0", "results/episodes/e1"] and methods == {}
     deps, entries, methods = jobs.source_entries(cfg, "pose6daug")

@@ -8,23 +8,23 @@ opening and the end-effector pose), ``action`` (the end-effector pose each step 
 
 Two steps, so that an episode is encoded (SVT-AV1, the cost here) once, not once per dataset that lists it:
 
-* ``part``: one LeRobot dataset per dataset source (``original``: the source episodes; ``pose6daug``, ``mimicgen``,
-  ``edit2d``: a method's episodes for the swap targets; ``hard_<method>``: its episodes for the failure-driven
-  pairs), written with ``LeRobotDataset.create`` / ``add_frame`` / ``save_episode`` / ``finalize``.  Only valid
+* ``part``: one LeRobot dataset per part of a dataset source (``original``: the source episodes; ``pose6daug``,
+  ``mimicgen``, ``edit2d``: a method's episodes for the swap targets; ``hard_<method>``: its episodes for the
+  failure-driven pairs; ``dataset_parts.per_job`` episodes a part), written with ``LeRobotDataset.create`` / ``add_frame`` / ``save_episode`` / ``finalize``.  Only valid
   episodes go in (rejected swaps and failed MimicGen-style attempts are left out); its ``sources.json`` lists every
   episode considered, with the reason for those left out.  A part with no valid episode holds only
-  ``sources.json``.  A part per source, not per episode: every job pays about 5 s of imports (torch, lerobot),
-  as much as encoding one episode of the default run.
+  ``sources.json``.  A few episodes a part, not one: every job pays about 5 s of imports (torch, lerobot), as
+  much as encoding one episode of the default run.
 * ``assemble``: a named dataset (config section ``datasets``) from its sources' parts, in order, with
   ``lerobot.datasets.aggregate.aggregate_datasets``: data and metadata re-indexed, the encoded video streams copied
   (remuxed), never re-encoded.  Its ``sources.json`` lists every episode of every part, in order, with the dataset
   episode index it became or the reason it was left out; its ``meta/calibration*`` and ``meta/modality.json``
   carry each camera's calibration and GR00T's key map (:mod:`pose6daug.learn.export`).
 
-    python -m pose6daug.learn.dataset part --source hard_pose6daug --out results/dataset_parts/hard_pose6daug \\
+    python -m pose6daug.learn.dataset part --source hard_pose6daug --out results/dataset_parts/hard_pose6daug/0 \\
         --entries results/augmented/ep000/jar_3/0 results/augmented/ep002/can_1/0 ...
     python -m pose6daug.learn.dataset assemble --name swap --repo-id pose6daug/swap --out results/datasets/swap \\
-        --parts results/dataset_parts/original results/dataset_parts/hard_pose6daug
+        --parts results/dataset_parts/original/0 results/dataset_parts/original/1 results/dataset_parts/hard_pose6daug/0
 """
 
 from __future__ import annotations

@@ -163,16 +163,17 @@ def uses_failure_driven(config: dict) -> bool:
     return any(is_failure_driven(config, name) for name in config["datasets"])
 
 
-def source_entries(
-    config: dict, source: str, pairs: list[dict] | None = None
-) -> tuple[list[str], list[str], dict]:
-    """One dataset source's episodes, in order: (the files they depend on, the entries: episode folders or batch
-    manifests, which stand for every folder they list, and the method of each augmented entry).  ``pairs``: the
-    failure-driven pairs, needed for a ``hard_*`` source."""
+# Datasets are assembled (rule dataset) from parts: small LeRobot datasets of a dataset source's episodes (rule
+# dataset_part, a few episodes each), encoded once for every dataset that lists the source (e.g. ``original`` in
+# every dataset of config.yaml).
+PARTS = "results/dataset_parts"
+
+
+def _source_items(config: dict, source: str, pairs: list[dict] | None) -> list[tuple[str, str, str | None]]:
+    """(entry, the file it depends on, its method) of each entry of one dataset source, in order."""
     method, hard = source_method(source)
     if method is None:
-        folders = [f"results/episodes/{e}" for e in config["episodes"]]
-        return folders, list(folders), {}
+        return [(f, f, None) for f in (f"results/episodes/{e}" for e in config["episodes"])]
     if hard and pairs is None:
         raise ValueError(f"dataset source {source!r} needs the failure-driven pairs")
     jobs = (
@@ -180,16 +181,38 @@ def source_entries(
         if hard
         else [j for j in method_jobs(config) if j[0] == method.name]
     )
-    deps, entries, methods = [], [], {}
+    items: dict[str, tuple[str, str]] = {}
     for m, e, t, s in jobs:
         folder = method.folder(e, t, s)
         manifest = batch_manifest(config, e, t, s) if method.batched else None
         entry = manifest if manifest and not hard else folder  # a static source takes whole batches
-        if entry not in methods:
-            deps.append(manifest or folder)
-            entries.append(entry)
-            methods[entry] = m
-    return list(dict.fromkeys(deps)), entries, methods
+        items.setdefault(entry, (manifest or folder, m))
+    return [(entry, dep, m) for entry, (dep, m) in items.items()]
+
+
+def source_entries(
+    config: dict, source: str, pairs: list[dict] | None = None
+) -> tuple[list[str], list[str], dict]:
+    """One dataset source's episodes, in order: (the files they depend on, the entries: episode folders or batch
+    manifests, which stand for every folder they list, and the method of each augmented entry).  ``pairs``: the
+    failure-driven pairs, needed for a ``hard_*`` source."""
+    items = _source_items(config, source, pairs)
+    return list(dict.fromkeys(d for _, d, _ in items)), [e for e, _, _ in items], {e: m for e, _, m in items if m}
+
+
+def source_parts(config: dict, source: str, pairs: list[dict] | None = None) -> list[tuple[list[str], list[str]]]:
+    """One dataset source's parts (rule ``dataset_part``), in order: (the files a part depends on, its entries), the
+    source's entries cut into runs of ``dataset_parts.per_job``, each encoded by its own job as soon as its
+    episodes exist (0: one part for the whole source).  A source with no entry has one, empty, part."""
+    items = _source_items(config, source, pairs)
+    n = config["dataset_parts"]["per_job"] or max(1, len(items))
+    runs = [items[k : k + n] for k in range(0, len(items), n)] or [[]]
+    return [(list(dict.fromkeys(d for _, d, _ in run)), [e for e, _, _ in run]) for run in runs]
+
+
+def part_folder(source: str, k: int) -> str:
+    """The folder of a source's ``k``-th part."""
+    return f"{PARTS}/{source}/{k}"
 
 
 def dataset_sources(config: dict, name: str, pairs: list[dict] | None = None) -> tuple[list[str], list[str], dict]:
@@ -211,17 +234,16 @@ def dataset_sources(config: dict, name: str, pairs: list[dict] | None = None) ->
     return list(dict.fromkeys(deps)), entries, methods
 
 
-# Datasets are assembled (rule dataset) from parts: one small LeRobot dataset per dataset source (rule dataset_part),
-# encoded once for every dataset that lists the source (e.g. ``original`` in every dataset of config.yaml).
-PARTS = "results/dataset_parts"
-
-
 def dataset_parts(config: dict, name: str, pairs: list[dict] | None = None) -> list[str]:
-    """The parts a named dataset is assembled from, in its order: one per source (``pairs``, the failure-driven
-    pairs, once known, also check that no two of its sources share an episode)."""
-    if pairs is not None or not is_failure_driven(config, name):
-        dataset_sources(config, name, pairs)
-    return [f"{PARTS}/{src}" for src in config["datasets"][name]]
+    """The parts a named dataset is assembled from, in its order: its sources' :func:`source_parts` one after the
+    other (``pairs``: the failure-driven pairs, which a ``hard_*`` source needs; they also check that no two of the
+    dataset's sources share an episode)."""
+    dataset_sources(config, name, pairs)
+    return [
+        part_folder(src, k)
+        for src in config["datasets"][name]
+        for k in range(len(source_parts(config, src, pairs)))
+    ]
 
 
 def seen_objects(config: dict, dataset: str) -> list[str]:

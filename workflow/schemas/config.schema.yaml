@@ -331,6 +331,24 @@ properties:
       items: {type: string, enum: [original, pose6daug, mimicgen, edit2d, hard_pose6daug, hard_mimicgen, hard_edit2d]}
       minItems: 1
       uniqueItems: true
+  dataset_parts:
+    type: object
+    description: >-
+      The encoding of the datasets' sources (rule dataset_part, results/dataset_parts/{source}/{k}): each source's
+      episodes are cut into parts, encoded once for every dataset that lists the source and in parallel, each as
+      soon as its episodes exist, then assembled without re-encoding (rule dataset).
+    additionalProperties: false
+    default: {}
+    properties:
+      per_job:
+        type: integer
+        minimum: 0
+        maximum: 1000000
+        default: 8
+        description: >-
+          Episodes per part (a batch manifest of swap.per_job counts as one); 0 = one part per source. Each job
+          pays about 5 s of imports, so a part of a few episodes costs little and lets the encoding of the source
+          episodes overlap their rendering.
   failure_driven:
     type: object
     description: >-

@@ -106,3 +106,24 @@ def test_paired_bootstrap_with_one_training_seed_is_the_plain_paired_bootstrap()
     plain = np.percentile(d[rs].mean(axis=1), [2.5, 97.5])
     assert (lo, hi) == pytest.approx(tuple(plain), abs=0.01)
     assert (hi - lo) / 2 == pytest.approx(1.96 * d.std(ddof=1) / np.sqrt(400), rel=0.1)
+
+
+def test_the_committed_bench_report_is_what_the_report_computes_from_its_counts(tmp_path):
+    """benchmarks/results/bench holds the current report's numbers: rewriting it from the counts its tables hold
+    (benchmarks/refresh_bench_report.py) changes no table, and every average lies inside its interval."""
+    import runpy
+    import shutil
+
+    from tests.conftest import REPO
+
+    main = runpy.run_path(str(REPO / "benchmarks" / "refresh_bench_report.py"))["main"]
+
+    bench = REPO / "benchmarks" / "results" / "bench"
+    shutil.copytree(bench, tmp_path / "bench")
+    assert main(["--dir", str(tmp_path / "bench")]) == 0
+    for name in ("appendix_all_episodes.csv", "table1_failure_episodes.csv", "table2_hard_objects.csv",
+                 "comparisons.csv", "progress_all_episodes.csv", "policies.md"):  # fmt: skip
+        assert (tmp_path / "bench" / name).read_text() == (bench / name).read_text(), name
+    t1 = pd.read_csv(bench / "table1_failure_episodes.csv")
+    assert (t1["average_ci_lo"] <= t1["average_mean"]).all() and (t1["average_mean"] <= t1["average_ci_hi"]).all()
+    assert (t1["failure_episodes"] == t1["failure_success_n"]).all()

@@ -95,34 +95,53 @@ def main(argv=None) -> int:
     ap.add_argument("--out-dir", required=True)
     args = ap.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s %(levelname)s %(message)s")
-    policies = json.loads(args.policies)
+    policies, base = json.loads(args.policies), args.base
     paths = rollout_paths(args.rollouts)
     df = load_rollouts(paths)
     if unknown := sorted(set(df["policy"]) - set(policies)):
         raise ValueError(f"--rollouts: tables of policies {unknown} that --policies does not list")
     log.info("%d rollout tables, %d rollouts", len(paths), len(df))
-    out = Path(args.out_dir)
-    appendix = appendix_table(df)
-    progress = progress_table(df)
-    md = [
-        "# Policy success in Counter-to-Cabinet rollouts",
-        "",
-        f"{len(df)} rollouts; mean ± std over training seeds [95% interval].",
-        "",
-    ]
     t1 = t2 = pd.DataFrame()
-    cmp = pd.DataFrame(columns=COMPARISON_COLUMNS)
-    if args.base in policies:
-        t1 = table1(df, args.base, policies)
+    cmp, why = pd.DataFrame(columns=COMPARISON_COLUMNS), None
+    if base in policies:
+        t1 = table1(df, base, policies)
         if args.hard:
             info = json.loads(Path(args.hard).read_text())
             hard, why = info["hard"], {o: "; ".join(info["objects"][o]["reasons"]) for o in info["hard"]}
         else:
-            rates = per_object(df[df["policy"] == args.base]).groupby("object_id")["success"].mean()
+            rates = per_object(df[df["policy"] == base]).groupby("object_id")["success"].mean()
             hard = list(rates[rates <= args.hard_threshold].index)
             why = {o: f"success {rates[o]:.0%} <= {args.hard_threshold:.0%}" for o in hard}
-        t2 = table2(df, args.base, hard, policies) if hard else pd.DataFrame()
-        cmp = comparisons(df, args.base, hard, policies)
+        t2 = table2(df, base, hard, policies) if hard else pd.DataFrame()
+        cmp = comparisons(df, base, hard, policies)
+    md = write_report(
+        Path(args.out_dir), len(df), base, policies, t1, t2, cmp, why, appendix_table(df), progress_table(df)
+    )
+    log.info("\n%s", md)
+    return 0
+
+
+def write_report(
+    out: Path,
+    n_rollouts: int,
+    base: str,
+    policies: dict,
+    t1: pd.DataFrame,
+    t2: pd.DataFrame,
+    cmp: pd.DataFrame,
+    why: dict | None,
+    appendix: pd.DataFrame,
+    progress: pd.DataFrame,
+) -> str:
+    """The report's files from its tables (:mod:`pose6daug.report.tables`): the CSVs, ``policies.md`` and the
+    plots; ``why``: each hard object's reasons (None: no base policy, no Table 1 or 2).  Returns the markdown."""
+    md = [
+        "# Policy success in Counter-to-Cabinet rollouts",
+        "",
+        f"{n_rollouts} rollouts; mean ± std over training seeds [95% interval].",
+        "",
+    ]
+    if why is not None:
         primary = first_primary(policies, t1["policy"])
         diff = f"{primary} − policy"
         cols = {"diff_vs_primary": diff, "diff_ci_lo": f"{diff}_ci_lo", "diff_ci_hi": f"{diff}_ci_hi"}
@@ -131,10 +150,10 @@ def main(argv=None) -> int:
             "## Table 1: failure episodes, by method",
             "",
             f"Policies trained on the listed data (the base policy's, plus a method's), from scratch or continued "
-            f"from `{args.base}` (`init`). `failure_success`: success on the "
+            f"from `{base}` (`init`). `failure_success`: success on the "
             f"{int(t1['failure_episodes'].max()) if len(t1) else 0} rollouts of all training seeds (same placements) "
-            f"on which `{args.base}` failed; `average`: mean of the ID and OOD success rates (its interval: of that "
-            f"mean, its `n`: all rollouts); `turnover`: share of the objects `{args.base}` never succeeded on that now succeed at "
+            f"on which `{base}` failed; `average`: mean of the ID and OOD success rates (its interval: of that "
+            f"mean, its `n`: all rollouts); `turnover`: share of the objects `{base}` never succeeded on that now succeed at "
             f"least once (its interval and `n` are over those objects, per training seed). {CI_NOTE}"
             + (
                 f" `{diff}`: the success of `{primary}` (the first such policy trained on Pose6DAug data) "
@@ -148,9 +167,9 @@ def main(argv=None) -> int:
             "",
             "## Table 2: hard objects",
             "",
-            f"Objects `{args.base}` finds hard ({'; '.join(f'{o}: {w}' for o, w in why.items()) or 'none'}); success "
-            f"of `{args.base}` and of each policy continued from another; `recovery_<policy>`: its success minus "
-            f"`{args.base}`'s, [hierarchical-bootstrap 95% interval] over the paired rollouts, `recovery_<policy>_p` "
+            f"Objects `{base}` finds hard ({'; '.join(f'{o}: {w}' for o, w in why.items()) or 'none'}); success "
+            f"of `{base}` and of each policy continued from another; `recovery_<policy>`: its success minus "
+            f"`{base}`'s, [hierarchical-bootstrap 95% interval] over the paired rollouts, `recovery_<policy>_p` "
             f"the exact McNemar test, and its `n` the paired rollouts. {CI_NOTE}",
             "",
             _md(t2) if len(t2) else "(no hard objects)",
@@ -189,8 +208,7 @@ def main(argv=None) -> int:
     ]
     atomic_write_text(out / "policies.md", "\n".join(md))
     plot_success(appendix, out / "policies_success.png")
-    log.info("\n%s", "\n".join(md))
-    return 0
+    return "\n".join(md)
 
 
 if __name__ == "__main__":

@@ -81,9 +81,9 @@ training:
     # each method's policy: the base policy continued on the original episodes plus that method's episodes for the
     # hard pairs (the paper fine-tunes GR00T on the augmented data): Table 1 (failure episodes) and Table 2
     # (recovery on the hard objects)
-    swap: {dataset: swap, init: base, params: {steps: 1500}}
-    mimicgen: {dataset: mimicgen, init: base, params: {steps: 1500}}
-    edit2d: {dataset: edit2d, init: base, params: {steps: 1500}}
+    swap: {dataset: swap, init: base, params: {steps: 1000}}
+    mimicgen: {dataset: mimicgen, init: base, params: {steps: 1000}}
+    edit2d: {dataset: edit2d, init: base, params: {steps: 1000}}
     expert: {kind: expert} # the scripted expert behind the rollout interface: the evaluation path's oracle
 
 evaluation:

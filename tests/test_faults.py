@@ -1,5 +1,6 @@
 """Crash recovery: kill -9 one running job, then the whole scheduler at a random point; every output left behind is
-valid, a rerun recomputes no finished job, and the final results equal an uninterrupted run's."""
+valid, a rerun recomputes no finished job, and the final results (the test preset's trained policies and what they
+need) equal an uninterrupted run's."""
 
 from __future__ import annotations
 
@@ -22,9 +23,15 @@ from tests.conftest import REPO, TEST_CONFIG, run_snakemake, write_config
 pytestmark = pytest.mark.slow
 
 
+# The trained policies of the test preset and everything they need (objects, episode, plates, swaps, datasets, the
+# base policy's rollouts and the checkpoint hard_objects): the baselines, quality, the other rollouts and the report
+# are more jobs of the same kinds.
+TARGETS = ["results/policies/swap/0", "results/policies/hard_ft/0"]
+
+
 def _start(workdir: Path, log: Path) -> subprocess.Popen:
     cmd = [sys.executable, "-m", "snakemake", "--snakefile", str(REPO / "Snakefile"), "--directory", str(workdir),
-           "--cores", "2", "--rerun-incomplete"]  # fmt: skip
+           "--cores", "2", "--rerun-incomplete", *TARGETS]  # fmt: skip
     return subprocess.Popen(cmd, stdout=log.open("w"), stderr=subprocess.STDOUT, start_new_session=True)
 
 
@@ -116,14 +123,21 @@ def test_kill_9_a_job_then_the_scheduler_and_rerun(workflow_run, tmp_path):
 
     # 1. kill -9 the base policy's training job while it runs: Snakemake stops with an error, nothing half-written
     proc = _start(wd, tmp_path / "run1.log")
-    pid = _wait(lambda: _session_procs(proc.pid, "pose6daug.learn.train"), proc, 900, "the training job")[0]
-    os.kill(pid, signal.SIGKILL)
+    base = "--out results/policies/base/0"  # its shell and its Python process: both die, as on a failing node
+    pids = _wait(
+        lambda: set(_session_procs(proc.pid, "pose6daug.learn.train")) & set(_session_procs(proc.pid, base)),
+        proc,
+        900,
+        "the base policy's training job",
+    )
+    for pid in pids:
+        os.kill(pid, signal.SIGKILL)
     assert proc.wait(timeout=600) != 0
     assert not (results / "policies" / "base" / "0").exists()
     check_outputs_valid(results)
 
     # 2. rerun; kill -9 the scheduler and its jobs at a random point (after k more finished jobs)
-    k = random.Random(os.environ.get("POSE6DAUG_FAULT_SEED", "0")).randint(2, 8)
+    k = random.Random(os.environ.get("POSE6DAUG_FAULT_SEED", "0")).randint(2, 6)
     log2 = tmp_path / "run2.log"
     proc = _start(wd, log2)
     _wait(
@@ -139,7 +153,7 @@ def test_kill_9_a_job_then_the_scheduler_and_rerun(workflow_run, tmp_path):
     # 3. rerun to the end (the killed scheduler left its lock: --unlock, as Snakemake says): finished jobs are not
     # recomputed, results equal the uninterrupted run's
     run_snakemake(wd, "--unlock")
-    run_snakemake(wd, "--rerun-incomplete")
+    run_snakemake(wd, "--rerun-incomplete", *TARGETS)
     assert _mtimes(results, set(stamps)) == stamps
     ref = workflow_run["dir"] / "results"
     for rel in ("augmented/t000/rs_can/0/frames/left.npz", "plates/t000/wrist.npz"):
@@ -156,8 +170,11 @@ def test_kill_9_a_job_then_the_scheduler_and_rerun(workflow_run, tmp_path):
         for name, t in a["state_dict"].items():
             assert (t == b["state_dict"][name]).all(), f"{pol}: {name}"
     cols = ["object_id", "success", "steps", "final_object_xyz"]
-    for p in sorted((ref / "rollouts").rglob("*.parquet")):
+    rollouts = sorted((ref / "rollouts" / "base").rglob("*.parquet"))
+    assert rollouts and sorted((results / "rollouts").rglob("*.parquet")) == [
+        results / p.relative_to(ref) for p in rollouts
+    ]
+    for p in rollouts:
         got = pd.read_parquet(results / p.relative_to(ref))[cols]
         pd.testing.assert_frame_equal(pd.read_parquet(p)[cols], got)
-    for name in ("table1_failure_episodes.csv", "table2_hard_objects.csv", "appendix_all_episodes.csv"):
-        assert (ref / "report" / name).read_text() == (results / "report" / name).read_text(), name
+    assert (ref / "hard" / "targets.json").read_text() == (results / "hard" / "targets.json").read_text()

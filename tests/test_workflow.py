@@ -182,7 +182,8 @@ def test_default_config_dry_run_lists_the_default_jobs(tmp_path):
         "quality": 2 * n_swaps + n_attempts,
         "quality_report": 1,
         "dataset": len(validate_config(cfg)["datasets"]),
-        "dataset_part": 1,  # the source episodes; the failure-driven parts join after the checkpoint
+        # the source episodes, dataset_parts.per_job a part; the failure-driven parts join after the checkpoint
+        "dataset_part": -(-len(cfg["episodes"]) // cfg["dataset_parts"]["per_job"]),
         "train": n_policies,
         "rollout": (n_policies - n_experts) * n_eval_objects * len(cfg["evaluation"]["seeds"]),
         "rollout_expert": n_experts * n_eval_objects * len(cfg["evaluation"]["seeds"]),

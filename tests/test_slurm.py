@@ -1,5 +1,5 @@
-"""The test preset submitted to a real single-node Slurm on localhost through the workflow's SLURM profile; its
-outputs equal a local run's.
+"""The test preset's base policy and swap submitted to a real single-node Slurm on localhost through the workflow's
+SLURM profile; its outputs equal a local run's.
 
 The test starts munged, slurmctld and slurmd itself with a minimal ``/etc/slurm/slurm.conf`` (the executor plugin
 clears ``SLURM_*`` variables, so the configuration must be at Slurm's default path) and afterwards stops them and
@@ -146,13 +146,20 @@ def failed_logs(wd: Path, state: Path) -> str:
     return "".join(parts)
 
 
+# The base policy of the test preset and a swap: objects (a group job), episode, poses, plates, the swap (a group
+# job), a dataset part, a dataset and a training, each through sbatch.  The rollouts, the checkpoint and what
+# follows it are more jobs of the same executor, left to the local run: on this Slurm every job costs about 35 s
+# (the plugin's status checks at 2, 14, 36 s after a submission, and Snakemake's start in the job).
+TARGETS = ["results/policies/base/0", "results/augmented/t000/rs_can/0"]
+
+
 def test_test_preset_through_slurm_equals_the_local_run(workflow_run, local_slurm, tmp_path):
     wd = tmp_path / "w"
     wd.mkdir()
     cmd = [sys.executable, "-m", "snakemake", "--snakefile", str(REPO / "Snakefile"), "--directory", str(wd),
            "--workflow-profile", str(REPO / "workflow" / "profiles" / "slurm"), "--config", "preset=test",
            "--slurm-no-account", "--slurm-status-command", "squeue", "--slurm-init-seconds-before-status-checks", "2",
-           "--jobs", "4", "--cores", "2", "--latency-wait", "5"]  # fmt: skip
+           "--jobs", "4", "--cores", "2", "--latency-wait", "5", *TARGETS]  # fmt: skip
     proc = subprocess.run(cmd, capture_output=True, text=True, timeout=1500)
     assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-5000:] + failed_logs(wd, local_slurm)
     text = proc.stdout + proc.stderr
@@ -168,13 +175,8 @@ def test_test_preset_through_slurm_equals_the_local_run(workflow_run, local_slur
                 np.testing.assert_array_equal(a[key], b[key], err_msg=f"{rel}:{key}")
     from pose6daug.learn.modeling_groot import load_checkpoint
 
-    for pol in ("base", "hard_ft"):
-        _, a = load_checkpoint(ref / "policies" / pol / "0" / "checkpoint.pt")
-        _, b = load_checkpoint(got / "policies" / pol / "0" / "checkpoint.pt")
-        assert all((t == b["state_dict"][k]).all() for k, t in a["state_dict"].items()), pol
-    cols = ["object_id", "success", "steps", "final_object_xyz"]
-    for p in sorted((ref / "rollouts").rglob("*.parquet")):
-        pd.testing.assert_frame_equal(pd.read_parquet(p)[cols], pd.read_parquet(got / p.relative_to(ref))[cols])
-    assert (ref / "hard" / "targets.json").read_text() == (got / "hard" / "targets.json").read_text()
-    for name in ("table1_failure_episodes.csv", "table2_hard_objects.csv", "appendix_all_episodes.csv"):
-        assert (ref / "report" / name).read_text() == (got / "report" / name).read_text(), name
+    _, a = load_checkpoint(ref / "policies" / "base" / "0" / "checkpoint.pt")
+    _, b = load_checkpoint(got / "policies" / "base" / "0" / "checkpoint.pt")
+    assert all((t == b["state_dict"][k]).all() for k, t in a["state_dict"].items())
+    data = "datasets/original/data/chunk-000/file-000.parquet"  # what the training read
+    pd.testing.assert_frame_equal(pd.read_parquet(ref / data), pd.read_parquet(got / data))

@@ -10,6 +10,7 @@ import yaml
 
 from pose6daug.core.contract import load_episode
 from pose6daug.core.settings import SwapParams
+from pose6daug.plan.config import load_schema
 from pose6daug.swap.augment import augment_batch
 from tests.conftest import TEST_CONFIG, run_snakemake
 
@@ -73,8 +74,10 @@ def test_dag_benchmark_config_is_the_workflows_shape(tmp_path):
     jobs_seed, _, _ = dry_run(synthetic_config(4, 3, 2, 1))
     jobs_ep, _, peak = dry_run(synthetic_config(4, 3, 2, 6))
     # objects (3 targets + 4 episode objects, of which some shared), library, 3 stages per episode, the dataset,
-    # all; then 24 swap jobs, or 4 batch jobs
-    assert jobs_seed - jobs_ep == 24 - 4 and peak > 0
+    # all; then 24 swap jobs and the parts of their 24 folders, or 4 batch jobs and the parts of their 4 manifests
+    per_part = load_schema()["properties"]["dataset_parts"]["properties"]["per_job"]["default"]
+    parts = lambda n: -(-n // per_part)  # noqa: E731
+    assert jobs_seed - jobs_ep == (24 - 4) + (parts(24) - parts(4)) and peak > 0
 
 
 def test_batch_resume_recomputes_an_episode_whose_inputs_changed(workflow_run, tmp_path):

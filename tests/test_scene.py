@@ -94,3 +94,23 @@ def test_task_progress_sees_every_stage_of_the_expert_and_none_of_a_still_robot(
         env.step(np.zeros(env.action_dim))
         still.update(env)
     assert not any(still.record()[k] for k in ("grasped", "lifted", "reached_cabinet")), still.record()
+
+
+def test_the_experts_grasp_of_a_bottle_counts_as_a_grasp(tmp_path):
+    """The procedural bottle_0 is held with one finger's body, not its pad: the grasp test sees both fingers."""
+    from pose6daug.learn.rollout import TaskProgress
+    from pose6daug.objects.library import build_object, library_specs
+    from pose6daug.plan.config import validate_config
+
+    build_object(library_specs(validate_config({})["objects"])["bottle_0"], tmp_path / "bottle_0")
+    env = make_env(tmp_path / "bottle_0", seed=0)
+    env.reset()
+    expert = ScriptedExpert()
+    expert.reset(env)
+    progress = TaskProgress(env)
+    for _ in range(400):
+        env.step(expert.act(env))
+        progress.update(env)
+        if env._check_success():
+            break
+    assert env._check_success() and progress.record()["grasped"] and progress.record()["lifted"]

@@ -213,8 +213,12 @@ class CounterToCabinet(ManipulationEnv):
         return bool(np.linalg.norm(self.T_world_eef()[:3, 3] - p_obj) > self.scene.gripper_far_m)
 
     def is_grasped(self) -> bool:
-        """robosuite's grasp test: both finger pads touch the object."""
-        return bool(self._check_grasp(gripper=self.robots[0].gripper["right"], object_geoms=self.obj))
+        """robosuite's grasp test on both fingers: each finger (its pad or the rest of it) touches the object.  The
+        pads alone (robosuite's default) miss grasps whose contact on one side falls beside the pad: the expert's
+        every grasp of the procedural bottle_0, which it carries into the cabinet."""
+        g = self.robots[0].gripper["right"]
+        fingers = [g.important_geoms["left_finger"], g.important_geoms["right_finger"]]
+        return bool(self._check_grasp(gripper=fingers, object_geoms=self.obj))
 
     def lost_object(self) -> str | None:
         """Why the task can no longer succeed, if it cannot: ``"fell_off_counter"`` (the object's base is below the

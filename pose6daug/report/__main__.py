@@ -200,7 +200,7 @@ def write_report(
     md += [
         "## Task progress: how far rollouts get",
         "",
-        "Share of all rollouts that ever grasped the object (both finger pads on it), lifted it "
+        "Share of all rollouts that ever grasped the object (both fingers on it, pad or body), lifted it "
         f"(grasped, 5 cm above its start), brought it inside the cabinet, and succeeded. {CI_NOTE}",
         "",
         _md(progress),

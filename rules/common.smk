@@ -89,10 +89,15 @@ def hard_pairs():
     return json.loads(Path(checkpoints.hard_objects.get().output.targets).read_text())["pairs"]
 
 
+_SOURCE_PARTS = {}  # source -> its parts, planned once for all its part jobs (a failure-driven one after the checkpoint)
+
+
 def get_part_source(wildcards):
     """(dependencies, entries) of one part of a dataset source; a failure-driven source waits for the checkpoint."""
     src = wildcards.source
-    parts = jobs.source_parts(config, src, hard_pairs() if src.startswith(HARD_PREFIX) else None)
+    if src not in _SOURCE_PARTS:
+        _SOURCE_PARTS[src] = jobs.source_parts(config, src, hard_pairs() if src.startswith(HARD_PREFIX) else None)
+    parts = _SOURCE_PARTS[src]
     k = int(wildcards.part)
     if k >= len(parts):
         raise ValueError(f"{jobs.part_folder(src, k)}: source {src!r} has {len(parts)} parts (dataset_parts.per_job)")
@@ -100,7 +105,8 @@ def get_part_source(wildcards):
 
 
 def get_dataset_parts(wildcards):
-    """A named dataset's parts, its sources' one after the other, in order (checked against the failure-driven pairs once known)."""
+    """A named dataset's parts, its sources' one after the other, in order (checked against the failure-driven pairs
+    once known)."""
     name = wildcards.name
     return jobs.dataset_parts(config, name, hard_pairs() if jobs.is_failure_driven(config, name) else None)
 

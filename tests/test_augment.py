@@ -282,3 +282,38 @@ def test_the_panda_default_pads_follow_the_simulated_fingers(expert_rollout):
     env.sim.forward()
     np.testing.assert_allclose(closing_axis_from_pads(sim[0], T_eef[0]), closing_axis_eef(env), atol=1e-4)
     np.testing.assert_allclose(axis, closing_axis_eef(env), atol=1e-4)
+
+
+def test_a_rejection_names_a_scale_that_differs_from_its_bound():
+    """0.698 printed as 0.70 read "a scale of 0.70 is outside [0.7, 1.3]"."""
+    v, f = _box(0.05, 0.05, 0.1)
+    _, rec = plan_swap(v, f, _grasp(width=0.0349), SwapParams(rotation_deg=0), perturbation_rng(0, "e", "t"))
+    (reason,) = [r for r in rec["reasons"] if r.startswith("width")]
+    assert "0.698" in reason and "below the lower bound 0.7" in reason
+
+
+def test_pad_gaps_measure_each_pad_from_the_surface():
+    from pose6daug.swap.grasp import pad_gaps
+
+    v, f = _box(0.04, 0.04, 0.1)  # faces at x = +-0.02
+    pad = np.array([[0.0, 0, 0.05], [0.0, 0.005, 0.06]])
+    touching = np.concatenate([pad + [-0.021, 0, 0], pad + [0.0195, 0, 0]])  # 1 mm off, 0.5 mm pressed in
+    assert pad_gaps(touching, np.eye(4), v, f) == pytest.approx((0.001, 0.0), abs=1e-6)
+    apart = np.concatenate([pad + [-0.12, 0, 0], pad + [0.02, 0, 0]])  # the left pad 10 cm away
+    assert pad_gaps(apart, np.eye(4), v, f)[0] == pytest.approx(0.1, abs=1e-6)
+
+
+def test_a_kinematic_pose_far_from_the_recorded_one_switches_or_rejects(tmp_path):
+    from pose6daug.swap.plan import pose_check
+
+    err = np.zeros(50)
+    err[40:] = 62.0  # released onto something the kinematic source knows nothing of
+    np.savez(tmp_path / "poses.npz", error_mm=err)
+    used = pose_check(tmp_path, SwapParams())
+    assert used["used"] == "sim" and used["reason"] is None and used["frame_of_max"] == 40
+    rejected = pose_check(tmp_path, SwapParams(on_pose_error="reject"))
+    assert rejected["used"] == "kinematic" and rejected["reason"].startswith("pose: ")
+    assert "62 mm" in rejected["reason"]
+    err[:] = 5.0
+    np.savez(tmp_path / "poses.npz", error_mm=err)
+    assert pose_check(tmp_path, SwapParams())["used"] == "kinematic"

@@ -67,3 +67,69 @@ def test_plates_match_the_scene_without_the_object(workflow_run):
     wrist = plates["wrist"]["method"]
     assert (wrist == TEMPORAL).sum() == 0 and (wrist == REPROJECTION).sum() > 0.8 * (wrist != KEPT).sum()
     assert ((wrist == INPAINT).sum() + (wrist == REPROJECTION).sum()) == (wrist != KEPT).sum()
+
+
+def _one_view_episode(depth, seg, supports=()):
+    """A one-frame, one-camera episode (nothing to fill from but the frame itself: every hole pixel is inpainted)."""
+    import pandas as pd
+
+    from pose6daug.core.contract import CameraFrames, Episode
+
+    H, W = depth.shape
+    K = np.array([[40.0, 0, W / 2], [0, 40.0, H / 2], [0, 0, 1]])
+    T_cam_world = np.eye(4)[None]  # looking along world +z
+    meta = {"cameras": ["cam"], "image_size": [H, W], "supports": list(supports)}
+    rgb = np.full((1, H, W, 3), 128, np.uint8)
+    frames = {"cam": CameraFrames(rgb, depth[None].astype(np.float32), seg[None].astype(np.uint8))}
+    return Episode(None, meta, {"cam": K}, {"cam": T_cam_world}, frames, pd.DataFrame({"frame": [0]}))
+
+
+def test_plate_depth_is_never_inpainted_into_negative_metres():
+    """Inpainting metres (OpenCV's Telea) beside the robot, which stands near the camera, extrapolates to
+    negative depths that would show through any target; a hole's depth comes from the geometry behind it."""
+    from pose6daug.core.contract import LABEL_FIXTURE, LABEL_ROBOT
+    from pose6daug.swap.plates import compute_plates
+
+    H = W = 32
+    depth = np.tile(np.linspace(1.0, 0.07, W), (H, 1))  # a steep background, then the robot at the left
+    seg = np.full((H, W), LABEL_FIXTURE)
+    depth[:, :10], seg[:, :10] = 0.05, LABEL_ROBOT
+    depth[8:24, 12:26], seg[8:24, 12:26] = 0.3, LABEL_OBJECT
+    plate = compute_plates(_one_view_episode(depth, seg), dilate_px=1)["plates"]["cam"]
+    hole = plate["hole"][0]
+    assert (plate["method"][0][hole] == INPAINT).all()
+    d = plate["depth"][0]
+    assert np.isfinite(d).all() and (d > 0).all()
+    # the nearest scene pixel's depth: the background around the hole, never the robot's
+    ring = ~hole & (seg != LABEL_ROBOT) & (np.abs(np.arange(W) - 19)[None] < 10)
+    assert d[hole].min() >= depth[ring].min() - 1e-6 and d[hole].max() <= depth[ring].max() + 1e-6
+
+
+def test_plate_depth_of_a_hole_on_a_support_is_the_support_plane():
+    from pose6daug.core.contract import LABEL_FIXTURE
+    from pose6daug.swap.plates import compute_plates
+
+    H = W = 24
+    depth = np.full((H, W), 1.0)  # the camera looks down +z at a plane 1 m away (world z = 1)
+    seg = np.full((H, W), LABEL_FIXTURE)
+    depth[6:18, 6:18], seg[6:18, 6:18] = 0.8, LABEL_OBJECT
+    support = {"x": [-5.0, 5.0], "y": [-5.0, 5.0], "z": 1.0}
+    plate = compute_plates(_one_view_episode(depth, seg, [support]), dilate_px=1)["plates"]["cam"]
+    np.testing.assert_allclose(plate["depth"][0], 1.0, atol=1e-6)
+
+
+def test_lost_to_plate_counts_target_pixels_hidden_where_the_source_was():
+    from pose6daug.core.contract import LABEL_FIXTURE, LABEL_ROBOT
+    from pose6daug.swap.augment import lost_to_plate
+
+    tgt = np.zeros((10, 10), bool)
+    tgt[2:8, 2:8] = True  # interior: 4 x 4
+    src = np.zeros_like(tgt)
+    src[2:8, 2:5] = True
+    seg = np.full(tgt.shape, LABEL_FIXTURE)
+    nearer = np.ones_like(tgt)
+    assert lost_to_plate(tgt, seg, src, nearer) == (16, 0)
+    nearer[:, 3] = False  # a wrong plate depth in one column of the source's pixels: 4 interior pixels lost
+    assert lost_to_plate(tgt, seg, src, nearer) == (16, 4)
+    seg[:, 3] = LABEL_ROBOT  # the robot in front is no loss
+    assert lost_to_plate(tgt, seg, src, nearer) == (16, 0)

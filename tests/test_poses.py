@@ -153,3 +153,33 @@ def test_an_episode_with_another_mesh_origin_and_no_supports_swaps_alike(workflo
     np.testing.assert_allclose(a.vertices, b.vertices, atol=1e-9)
     assert a.grasp.fingertip_canon[2] == pytest.approx(b.grasp.fingertip_canon[2], abs=1e-6)
     assert a.grasp.source_width_m == pytest.approx(b.grasp.source_width_m, abs=1e-6)
+
+
+def test_an_object_let_go_onto_another_object_rests_on_it(tmp_path):
+    """Stacking: released onto a cube 6.3 cm above the table, the object is not seated through the cube onto the
+    table (the recorded pose says where it came to rest), and the kinematic error stays small."""
+    import pandas as pd
+
+    from pose6daug.core.contract import Episode
+    from pose6daug.swap.poses import compute_poses
+
+    box = trimesh.creation.box([0.04, 0.04, 0.06])
+    box.apply_translation([0, 0, 0.03])  # canonical: base at the origin
+    box.export(tmp_path / "object_mesh.glb")
+    T, onset, release = 40, 10, 30
+    # the hand grasps the object on the table (0.8), lifts it 6.3 cm, carries it and lets go onto a cube (0.863)
+    lift = np.clip(np.arange(T) - onset - 2, 0, 6) / 6 * 0.063  # after the fingers have closed
+    y = 0.002 * np.clip(np.arange(T) - onset, 0, release - onset)
+    T_eef = np.stack([make_T(np.eye(3), [0.0, y[t], 0.9 + lift[t]]) for t in range(T)])
+    T_obj = np.stack([make_T(np.eye(3), [0.0, y[t], 0.8 + lift[t]]) for t in range(T)])
+    rows = {
+        "gripper_closed": [onset <= t < release for t in range(T)],
+        "gripper_opening_m": [0.08 if t < onset else 0.04 for t in range(T)],
+        "T_world_eef": [m.ravel() for m in T_eef],
+        "T_world_obj": [m.ravel() for m in T_obj],
+    }
+    meta = {"cameras": [], "supports": [{"name": "table", "x": [-1, 1], "y": [-1, 1], "z": 0.8}]}
+    poses = compute_poses(Episode(tmp_path, meta, {}, {}, {}, pd.DataFrame(rows)))
+    end = transform_points(poses["T_world_obj_kinematic"][-1], np.asarray(box.vertices))
+    assert end[:, 2].min() == pytest.approx(0.863, abs=1e-6)  # on the cube, not the table
+    assert poses["error_mm"].max() < 3.0  # seated on the table: 63 mm

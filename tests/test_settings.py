@@ -100,3 +100,13 @@ def test_a_typo_in_a_stage_setting_fails_the_dry_run(tmp_path):
         and "scene.geometry" in proc.stderr + proc.stdout
         and "cabinet_wal" in proc.stderr + proc.stdout
     )
+
+
+def test_default_datasets_follow_the_enabled_methods():
+    """With baselines.methods: [edit2d] and no datasets written, the schema's default datasets that need
+    MimicGen-style generation are left out; a dataset the user wrote that needs it says how to drop it."""
+    cfg = validate_config({"baselines": {"methods": ["edit2d"]}}, source="my.yaml")
+    assert "edit2d" in cfg["datasets"] and not any("mimicgen" in s for v in cfg["datasets"].values() for s in v)
+    with pytest.raises(ConfigError) as e:
+        validate_config({"baselines": {"methods": ["edit2d"]}, "datasets": {"mg": ["mimicgen"]}}, source="my.yaml")
+    assert "datasets.mg" in str(e.value) and "remove dataset 'mg'" in str(e.value)

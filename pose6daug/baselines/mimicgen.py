@@ -234,7 +234,7 @@ def run_attempt(ep_dir, poses_dir, target_dir, attempt: int, params: MimicGenPar
             ).to_parquet(tmp / "failed_trajectory.parquet", index=False)
         record["cpu_seconds"]["total"] = time.process_time() - t0
         write_json(tmp / "attempt.json", record)
-        reasons = [] if success else ["the task did not succeed in physics"]
+        reasons = [] if success else ["physics: the task did not succeed"]
         write_job(tmp, "mimicgen", success, t0, reasons)
     env.close()
     return record

@@ -154,6 +154,10 @@ class SwapParams(Settings):
     width_tolerance_m: float = 0.004
     width_scale_bounds: tuple[float, float] = (0.7, 1.3)
     max_penetration_m: float = 0.004
+    max_pose_error_mm: float = 20.0  # kinematic against recorded pose, beyond which on_pose_error applies
+    on_pose_error: str = "sim"  # sim: follow the recorded pose; reject: reject the swap
+    max_pad_gap_m: float = 0.006  # either finger pad's distance to the target at grasp onset
+    max_target_lost_to_plate: float = 0.01  # share of the target's interior pixels a filled plate hole may hide
     preview: bool = True  # write preview.mp4 (original and augmented views side by side), ~0.3 CPU s per episode
 
     def __post_init__(self):
@@ -163,6 +167,13 @@ class SwapParams(Settings):
             "pose_source",
             "must be 'kinematic' or 'sim'",
             self.pose_source,
+        )
+        _check(
+            self.on_pose_error in ("sim", "reject"),
+            self.SECTION,
+            "on_pose_error",
+            "must be 'sim' or 'reject'",
+            self.on_pose_error,
         )
         for key in ("grasp_band_m", "vertical_scale_bounds", "width_scale_bounds"):
             lo, hi = getattr(self, key)

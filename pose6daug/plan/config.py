@@ -49,6 +49,7 @@ def load_schema(path: str | Path = SCHEMA_PATH) -> dict:
 def validate_config(config: dict, source: str = "config", schema: dict | None = None) -> dict:
     """Validate ``config`` in place (defaults filled in); raises :class:`ConfigError` naming the key."""
     schema = schema or load_schema()
+    datasets_written = isinstance(config, dict) and "datasets" in config
     validator = _with_defaults(jsonschema.Draft202012Validator)(schema)
     errors = sorted(validator.iter_errors(config), key=lambda e: list(map(str, e.absolute_path)))
     if errors:
@@ -58,6 +59,10 @@ def validate_config(config: dict, source: str = "config", schema: dict | None = 
             lines.append(f"{source}: {path}: {e.message}")
         raise ConfigError("invalid configuration:\n  " + "\n  ".join(lines))
     _expand_demos(config, source)
+    if not datasets_written:  # the schema's default datasets follow the methods enabled
+        config["datasets"] = {
+            name: srcs for name, srcs in config["datasets"].items() if not _disabled_methods(config, srcs)
+        }
     _check_references(config, source)
     _check_settings(config, source)
     return config
@@ -135,12 +140,22 @@ def _check_settings(config: dict, source: str) -> None:
     except ConfigError as e:
         raise ConfigError(f"{source}: {e}") from None
     for name, srcs in config["datasets"].items():
-        for src in srcs:
-            method, _ = source_method(src)
-            if method is not None and method.baseline and method.name not in config["baselines"]["methods"]:
-                raise ConfigError(
-                    f"{source}: datasets.{name}: source {src!r} needs {method.name!r} in baselines.methods"
-                )
+        for src, method in _disabled_methods(config, srcs):
+            raise ConfigError(
+                f"{source}: datasets.{name}: source {src!r} needs {method!r} in baselines.methods "
+                f"(now {config['baselines']['methods']}): add it there, or remove dataset {name!r} and the "
+                "policies that train on it"
+            )
+
+
+def _disabled_methods(config: dict, sources: list[str]) -> list[tuple[str, str]]:
+    """``(source, method)`` for each of ``sources`` made by a baseline that ``baselines.methods`` leaves out."""
+    out = []
+    for src in sources:
+        method, _ = source_method(src)
+        if method is not None and method.baseline and method.name not in config["baselines"]["methods"]:
+            out.append((src, method.name))
+    return out
 
 
 def merge(base: dict, over: dict) -> dict:

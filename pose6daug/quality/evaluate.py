@@ -71,7 +71,8 @@ def evaluate(aug_dir, source_dir, target_dir, method: str, params: QualityParams
     aug_dir, source_dir, target_dir = Path(aug_dir), Path(source_dir), Path(target_dir)
     t0 = time.process_time()
     valid, cost = method_cost(aug_dir)
-    result = {"method": m.name, "episode": str(aug_dir), "valid": valid, "method_cpu_seconds": cost}
+    result = {"method": m.name, "episode": str(aug_dir), "valid": valid, "method_cpu_seconds": cost,
+              "rejected_by": sorted({str(r).split(":", 1)[0] for r in read_json(aug_dir / JOB_FILE)["reasons"]})}  # fmt: skip
     if not valid:
         return result
     ep = load_episode(aug_dir)

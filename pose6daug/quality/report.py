@@ -47,6 +47,10 @@ def aggregate(rows: list[dict]) -> list[dict]:
         cpu = sum(r["method_cpu_seconds"] for r in rs)
         views = [v for r in ok for v in r["fidelity"].values()]
         replays = [r["physics_replay"] for r in ok if r.get("physics_replay")]
+        rejected: dict[str, int] = {}
+        for r in rs:
+            for check in r.get("rejected_by") or []:
+                rejected[check] = rejected.get(check, 0) + 1
         table.append(
             {
                 "method": m,
@@ -54,6 +58,7 @@ def aggregate(rows: list[dict]) -> list[dict]:
                 "attempted": len(rs),
                 "valid": len(ok),
                 "yield": len(ok) / len(rs),
+                "rejected_by": ", ".join(f"{k} {v}" for k, v in sorted(rejected.items())) or "none",
                 "cpu_s_per_valid": cpu / len(ok) if ok else None,
                 "cpu_s_per_valid_incl_shared": (cpu + shared.get(m, 0.0)) / len(ok) if ok else None,
                 "mask_iou": _mean([v["iou"] for v in views]),
@@ -95,6 +100,7 @@ def write_report(rows: list[dict], out_prefix: Path) -> list[dict]:
         ("valid", "valid"),
         ("attempted", "attempted"),
         ("yield", "yield"),
+        ("rejected_by", "rejected by (check: episodes)"),
         ("cpu_s_per_valid", "CPU s / valid"),
         ("cpu_s_per_valid_incl_shared", "CPU s / valid (incl. shared)"),
         ("mask_iou", "mask IoU"),
@@ -139,6 +145,10 @@ def write_report(rows: list[dict], out_prefix: Path) -> list[dict]:
         "frame-to-frame change inside the object region (grey levels).  Penetration: deepest finger-pad point inside",
         "the target mesh (a 2D edit has no 3D object: n/a).  CPU s / valid: the method's own jobs over valid",
         "episodes; incl. shared adds the per-episode stages it needs (poses; plates for the image methods).",
+        "Rejected by: how many episodes each QC check rejected (an episode may fail several): the swap's height and",
+        "width (grasp compatibility), penetration, pads (a pad far from the target at grasp onset), pose (kinematic",
+        "against recorded pose), plate (target pixels hidden by the plate) and depth (invalid written depth);",
+        "physics (a MimicGen-style attempt that fails in physics).",
         f"The per-view 2D editing baseline stands in for VACE (a GPU video-editing model); {len(rows)} episodes.",
     ]
     atomic_write_text(out_prefix.with_suffix(".md"), "\n".join(lines) + "\n")

@@ -31,12 +31,12 @@ from pathlib import Path
 
 import numpy as np
 
-from pose6daug.core.contract import CameraFrames
+from pose6daug.core.contract import LABEL_OBJECT, LABEL_ROBOT, CameraFrames
 from pose6daug.core.geometry import transform_points
 from pose6daug.core.io_utils import atomic_dir, folder_fingerprint, read_json, write_job, write_json
 from pose6daug.core.settings import SwapParams
 from pose6daug.swap.composite import composite
-from pose6daug.swap.grasp import penetration_depths
+from pose6daug.swap.grasp import pad_gaps, penetration_depths
 from pose6daug.swap.plan import load_plates, plan_target
 from pose6daug.swap.raycast import Lighting, MeshRenderer
 from pose6daug.swap.writer import augmented_meta, write_augmented_files
@@ -66,11 +66,17 @@ def pixel_box(K, T_cam_obj, corners, height: int, width: int):
 def render_composite(renderer, K, T_cam_world, T_world_tgt, corners, plate: dict):
     """The target rendered into one camera and composited over its plate, frame by frame.  Rays are cast only
     inside the target's projected bounding box (a shifted principal point renders that crop); outside it the
-    plate shows, as the whole-image composite would give.  The plate's arrays are overwritten."""
+    plate shows, as the whole-image composite would give.  The plate's arrays are overwritten.
+
+    Returns the frames and, per frame ``(T,)``, the target's interior pixels (its mask eroded by one pixel, so
+    that its silhouette's ties with the plate do not count) and how many of them the plate hides where the source
+    object was seen (``plate["source_object"] (T, H, W)``; :func:`lost_to_plate`)."""
     rgb = plate["rgb"].astype(np.uint8, copy=False)
     depth = plate["depth"].astype(np.float32, copy=False)
     seg = plate["seg"].astype(np.uint8, copy=False)
+    src_obj = plate.get("source_object")
     H, W = rgb.shape[1:3]
+    interior, lost = np.zeros(len(rgb), np.int64), np.zeros(len(rgb), np.int64)
     for t in range(len(rgb)):
         T_cam_obj = T_cam_world[t] @ T_world_tgt[t]
         box = pixel_box(K, T_cam_obj, corners, H, W)
@@ -81,10 +87,38 @@ def render_composite(renderer, K, T_cam_world, T_world_tgt, corners, plate: dict
         K_box[:2, 2] -= (u0, v0)
         r_rgb, r_depth, r_mask = renderer.render(K_box, T_cam_world[t], T_world_tgt[t], v1 - v0, u1 - u0)
         crop = (slice(v0, v1), slice(u0, u1))
+        if src_obj is not None:
+            interior[t], lost[t] = lost_to_plate(r_mask, seg[t][crop], src_obj[t][crop], r_depth < depth[t][crop])
         rgb[t][crop], depth[t][crop], seg[t][crop] = composite(
             rgb[t][crop], depth[t][crop], seg[t][crop], r_rgb, r_depth, r_mask
         )
-    return CameraFrames(rgb, depth, seg)
+    return CameraFrames(rgb, depth, seg), interior, lost
+
+
+def lost_to_plate(tgt_mask, plate_seg, source_object, nearer) -> tuple[int, int]:
+    """``(interior, lost)``: the target's interior pixels (``tgt_mask`` eroded by one pixel) and those of them that
+    the plate hides (``nearer``: whether the target is nearer than the plate) where the source object was seen
+    (``source_object``) and the plate is not the robot (which may stand in front).  There the plate is what lay
+    behind the source object, so it can hide a target in the source's place only when its depth is wrong; the
+    dilated ring around the source is left out, since a fixture in front of the target may show there."""
+    from scipy.ndimage import binary_erosion
+
+    inner = binary_erosion(tgt_mask, border_value=0)
+    lost = inner & source_object & (plate_seg != LABEL_ROBOT) & ~nearer
+    return int(inner.sum()), int(lost.sum())
+
+
+QC_CHECKS = ("height", "width", "penetration", "pads", "pose", "plate", "depth")
+
+
+def rejected_by(reasons: list[str]) -> list[str]:
+    """The QC checks (``QC_CHECKS``) that the reasons name: each reason begins with its check, ``"<check>: ..."``."""
+    return sorted({r.split(":", 1)[0] for r in reasons})
+
+
+def depth_invalid(depth: np.ndarray) -> int:
+    """Pixels of a depth video that are not finite and positive."""
+    return int((~(np.isfinite(depth) & (depth > 0))).sum())
 
 
 def augment_episode(ep_dir, poses_dir, plates_dir, target_dir, seed: int, params: SwapParams, out_dir) -> dict:
@@ -116,16 +150,40 @@ def augment_episode(ep_dir, poses_dir, plates_dir, target_dir, seed: int, params
             f"penetration: finger pads {pen.max() * 1000:.1f} mm inside the target (source object: "
             f"{pen_src.max() * 1000:.1f} mm)"
         )
+    gaps = pad_gaps(plan.pads_world[onset], T_world_tgt[onset], vertices, faces)
+    if max(gaps) > params.max_pad_gap_m:
+        reasons.append(
+            f"pads: at grasp onset (frame {onset}) the finger pads are {gaps[0] * 1000:.1f} and "
+            f"{gaps[1] * 1000:.1f} mm from the target (bound {params.max_pad_gap_m * 1000:g} mm)"
+        )
 
     tgt_tm = trimesh.Trimesh(vertices, faces, visual=plan.visual, process=False)
     # the lights of the episode's own model where its import recorded them (meta.json: lighting), else the default
     lighting = ep.meta.get("lighting")
     renderer = MeshRenderer(tgt_tm, Lighting(**lighting) if lighting else None)
     corners = np.array(np.meshgrid(*zip(vertices.min(0), vertices.max(0)))).reshape(3, -1).T
-    frames = {
-        c: render_composite(renderer, ep.K[c], ep.T_cam_world[c], T_world_tgt, corners, plates[c])
-        for c in ep.cameras
-    }
+    frames, lost = {}, {}
+    for c in ep.cameras:
+        plates[c]["source_object"] = ep.frames[c].seg == LABEL_OBJECT
+        frames[c], interior, lost_px = render_composite(
+            renderer, ep.K[c], ep.T_cam_world[c], T_world_tgt, corners, plates[c]
+        )
+        share = lost_px / np.maximum(interior, 1)
+        lost[c] = {
+            "max_share": float(share.max()),
+            "frame_of_max": int(share.argmax()),
+            "pixels": int(lost_px.sum()),
+        }
+    worst = max(lost, key=lambda c: lost[c]["max_share"])
+    if lost[worst]["max_share"] > params.max_target_lost_to_plate:
+        reasons.append(
+            f"plate: {100 * lost[worst]['max_share']:.1f}% of the target's pixels in view {worst!r} at frame "
+            f"{lost[worst]['frame_of_max']} are hidden by the plate where the source object was (bound "
+            f"{100 * params.max_target_lost_to_plate:g}%)"
+        )
+    invalid = {c: depth_invalid(frames[c].depth_m) for c in ep.cameras}
+    if any(invalid.values()):
+        reasons.append(f"depth: pixels of invalid depth (not finite and > 0) in the written frames: {invalid}")
 
     traj = ep.trajectory.copy()
     traj["T_world_obj"] = list(T_world_tgt)
@@ -135,6 +193,7 @@ def augment_episode(ep_dir, poses_dir, plates_dir, target_dir, seed: int, params
     qc = {
         "pass": not reasons,
         "reasons": reasons,
+        "rejected_by": rejected_by(reasons),
         "grasp": {
             "onset": onset,
             "release": release,
@@ -150,12 +209,16 @@ def augment_episode(ep_dir, poses_dir, plates_dir, target_dir, seed: int, params
             "source_max": float(pen_src.max()),
             "per_frame": pen.round(5).tolist(),
         },
+        "pad_gap_m_at_onset": {"left": gaps[0], "right": gaps[1], "bound": params.max_pad_gap_m},
+        "pose": record["pose"],
         "support_gap_m_at_t0": float(lowest0 - support0),
+        "target_lost_to_plate": lost,
+        "depth_invalid_pixels": invalid,
     }
     augment = {
         "seed": seed,
         "target": target.id,
-        "pose_source": params.pose_source,
+        "pose_source": record["pose"]["used"],
         "params": asdict(params),
         "perturbation": record,
         "T_world_tgt_equals_T_world_obj_with_baked_mesh": True,

@@ -26,6 +26,17 @@ def width_at_height(vertices: np.ndarray, faces: np.ndarray, z: float, axis_xy: 
     return float(proj.max() - proj.min())
 
 
+def out_of_bounds(s: float, bounds) -> str:
+    """``s`` against the interval it falls outside, in digits that tell them apart (0.698 is below 0.7, where
+    two decimals would print 0.70)."""
+    lo, hi = bounds
+    digits = 2
+    while digits < 6 and round(s, digits) in (round(lo, digits), round(hi, digits)):
+        digits += 1
+    side = f"below the lower bound {lo:g}" if s < lo else f"above the upper bound {hi:g}"
+    return f"a scale of {s:.{digits}f}, {side} of {list(bounds)}"
+
+
 @dataclass
 class GraspGeometry:
     """The source grasp at onset, in the source's canonical frame."""
@@ -76,8 +87,7 @@ def plan_swap(tgt_vertices, tgt_faces, grasp: GraspGeometry, params: SwapParams,
             record["scale_z"] = s
         else:
             record["reasons"].append(
-                f"height: a vertical scale of {s:.2f} would be needed, outside the bounds "
-                f"{list(params.vertical_scale_bounds)}"
+                f"height: the target would need vertical {out_of_bounds(s, params.vertical_scale_bounds)}"
             )
     c_xy = grasp.closing_axis_canon[:2] / max(np.linalg.norm(grasp.closing_axis_canon[:2]), 1e-9)
     z_tip = float(np.clip(gh, 1e-4, v[:, 2].max() - 1e-4))
@@ -96,7 +106,7 @@ def plan_swap(tgt_vertices, tgt_faces, grasp: GraspGeometry, params: SwapParams,
         else:
             record["reasons"].append(
                 f"width: {w * 100:.1f} cm across the fingers against the {grasp.source_width_m * 100:.1f}"
-                f" cm they closed to; a scale of {s:.2f} is outside {list(params.width_scale_bounds)}"
+                f" cm they closed to; it would need {out_of_bounds(s, params.width_scale_bounds)}"
             )
     elif abs(w - grasp.source_width_m) > params.width_tolerance_m:
         record["reasons"].append(
@@ -126,3 +136,23 @@ def penetration_depths(pads_world: np.ndarray, T_world_tgt, vertices, faces, fra
         # inside a convex polytope, a point's depth is its distance to the nearest facet plane
         depths[k] = max(0.0, -(p_tgt @ normals.T + offsets).max(1).min())
     return depths
+
+
+def pad_gaps(pads_world: np.ndarray, T_world_obj: np.ndarray, vertices, faces) -> tuple[float, float]:
+    """How far each finger pad is from the object's surface (m; 0 when it touches or presses in), in one frame:
+    ``pads_world (P, 3)`` holds the left pad's points, then the right pad's (:func:`pose6daug.sim.gripper.pad_points`),
+    the object is the mesh at ``T_world_obj``.  At grasp onset both are within a few millimetres: a pad far from
+    the object holds something else (a wrong object body, a target too narrow for the grasp)."""
+    import open3d as o3d
+    from scipy.spatial import ConvexHull
+
+    vertices, faces = np.asarray(vertices, np.float32), np.asarray(faces, np.uint32)
+    p = transform_points(inv_T(T_world_obj), np.asarray(pads_world, float))
+    hull = ConvexHull(vertices[np.unique(faces)])
+    inside = (p @ hull.equations[:, :3].T + hull.equations[:, 3]).max(1) <= 0  # as MuJoCo collides the mesh
+    scene = o3d.t.geometry.RaycastingScene()
+    scene.add_triangles(o3d.core.Tensor(vertices), o3d.core.Tensor(faces))
+    dist = scene.compute_distance(o3d.core.Tensor(p.astype(np.float32))).numpy()
+    dist = np.where(inside, 0.0, dist)
+    half = len(p) // 2
+    return float(dist[:half].min()), float(dist[half:].min())

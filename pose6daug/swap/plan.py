@@ -45,6 +45,9 @@ def plan_target(ep_dir, poses_dir, target_dir, seed: int, params: SwapParams):
     ep = load_episode(ep_dir)
     target = load_object(target_dir)
     T_world_obj, (onset, release) = load_poses(poses_dir, params.pose_source)
+    pose = pose_check(poses_dir, params)
+    if pose["used"] != params.pose_source:
+        T_world_obj, _ = load_poses(poses_dir, pose["used"])
     if len(T_world_obj) != ep.n_frames:
         raise ValueError(f"{poses_dir}/poses.npz: {len(T_world_obj)} poses for an episode of {ep.n_frames} frames")
     pads, closing_axis = load_gripper(poses_dir, ep.n_frames)
@@ -69,6 +72,9 @@ def plan_target(ep_dir, poses_dir, target_dir, seed: int, params: SwapParams):
     )
     rng = perturbation_rng(seed, ep.meta["episode"], target.id)
     vertices, record = plan_swap(np.asarray(tgt_mesh.vertices), np.asarray(tgt_mesh.faces), grasp, params, rng)
+    record["pose"] = pose
+    if pose["reason"]:
+        record["reasons"].append(pose["reason"])
     plan = SwapPlan(
         ep,
         target,
@@ -85,6 +91,27 @@ def plan_target(ep_dir, poses_dir, target_dir, seed: int, params: SwapParams):
         pads,
     )
     return plan
+
+
+def pose_check(poses_dir, params: SwapParams) -> dict:
+    """The kinematic trajectory against the recorded (simulated) one: its largest error (mm) over the episode, the
+    bound (``max_pose_error_mm``), the source used and why.  Beyond the bound the kinematic pose is wrong (an object
+    let go onto something else, a wrong object body): the swap follows the recorded pose instead
+    (``on_pose_error: sim``) or is rejected with the reason (``reject``)."""
+    with np.load(Path(poses_dir) / "poses.npz") as z:
+        err = float(z["error_mm"].max()) if "error_mm" in z else 0.0
+        frame = int(z["error_mm"].argmax()) if "error_mm" in z else 0
+    out = {"max_error_mm": err, "frame_of_max": frame, "bound_mm": params.max_pose_error_mm,
+           "used": params.pose_source, "reason": None}  # fmt: skip
+    if params.pose_source != "kinematic" or err <= params.max_pose_error_mm:
+        return out
+    what = f"the kinematic pose is {err:.0f} mm from the recorded one at frame {frame} (bound {params.max_pose_error_mm:g} mm)"
+    if params.on_pose_error == "sim":
+        out["used"] = "sim"
+        out["note"] = what + "; the recorded pose is used"
+    else:
+        out["reason"] = "pose: " + what
+    return out
 
 
 def load_plates(plates_dir, ep) -> dict:

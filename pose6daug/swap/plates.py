@@ -7,7 +7,12 @@ Fill order, each method only where the previous ones left a hole:
    the object nor the robot; the object moves away, so the counter behind it appears;
 2. ``reprojection``: scene pixels (not object, not robot) of other frames and other views, lifted to 3D with their
    depth and the camera poses, projected into this view with a z-buffer; this is what fills the moving wrist camera;
-3. ``inpaint``: OpenCV's Telea inpainting of what is left.
+3. ``inpaint``: OpenCV's Telea inpainting of the colour of what is left.  Its depth is never inpainted (image
+   inpainting of metres extrapolates, down to negative depths that would show through any target): it is the depth
+   at which the pixel's ray meets the support surface under it, else the depth of the nearest scene pixel (neither
+   object nor robot) of the same frame (:func:`fill_hole_depth`).
+
+Every plate depth is valid: finite and positive (:func:`check_plate_depth`).
 
 Per camera ``{cam}.npz`` holds ``rgb (T,H,W,3)``, ``depth (T,H,W)``, ``seg (T,H,W)`` (filled pixels carry the label of
 their source; inpainted ones the fixture label), ``hole (T,H,W)`` and ``method (T,H,W)`` (0 kept,
@@ -139,6 +144,37 @@ def support_depth_limit(K, T_cam_world, supports: list[dict], h: int, w: int) ->
     return limit
 
 
+def fill_hole_depth(depth: np.ndarray, hole: np.ndarray, scene: np.ndarray, support_m: np.ndarray) -> np.ndarray:
+    """Depth (H, W) of the ``hole`` pixels from the geometry behind them: where the pixel's ray meets a support
+    (``support_m``, finite there: :func:`support_depth_limit`), that depth; elsewhere the depth of the nearest
+    ``scene`` pixel (valid depth, neither object nor robot; the robot stands in front of the background).  A frame
+    with no scene pixel at all takes the farthest depth it has."""
+    from scipy.ndimage import distance_transform_edt
+
+    out = depth.copy()
+    on_support = hole & np.isfinite(support_m) & (support_m > 0)
+    out[on_support] = support_m[on_support]
+    rest = hole & ~on_support
+    if not rest.any():
+        return out
+    valid = scene & ~hole & np.isfinite(depth) & (depth > 0)
+    if valid.any():
+        _, (iy, ix) = distance_transform_edt(~valid, return_indices=True)
+        out[rest] = depth[iy[rest], ix[rest]]
+    else:
+        good = depth[np.isfinite(depth) & (depth > 0)]
+        out[rest] = good.max() if good.size else support_m[np.isfinite(support_m)].max(initial=1.0)
+    return out
+
+
+def check_plate_depth(depth: np.ndarray, where: str) -> None:
+    """A plate's depth is finite and positive everywhere; anything else would show through the target."""
+    bad = ~(np.isfinite(depth) & (depth > 0))
+    if bad.any():
+        t = np.flatnonzero(bad.any(axis=(1, 2)))
+        raise ValueError(f"{where}: {int(bad.sum())} plate pixels of invalid depth in frames {t[:5].tolist()}...")
+
+
 def reprojection_sources(t: int, T: int, cams: list[str], cam: str, per_view: int) -> list[tuple[str, int]]:
     """Source (camera, frame) pairs for filling frame ``t`` of ``cam``: the same frame of the other views, and frames
     far from ``t`` (where the object was elsewhere) of every view."""
@@ -204,8 +240,11 @@ def compute_plates(ep, dilate_px: int = 3, reprojection_frames: int = 4, max_dep
             m = todo[t].astype(np.uint8)
             rgbl[t, ..., :3] = cv2.inpaint(np.ascontiguousarray(rgbl[t, ..., :3]), m, 3, cv2.INPAINT_TELEA)
             rgbl[t, ..., 3][todo[t]] = LABEL_FIXTURE  # what is left is mostly counter and cabinet
-            depth[t] = cv2.inpaint(depth[t].astype(np.float32), m, 3, cv2.INPAINT_TELEA)
+            scene = (rgbl[t, ..., 3] != LABEL_OBJECT) & (rgbl[t, ..., 3] != LABEL_ROBOT)
+            support_m = support_depth_limit(ep.K[c], ep.T_cam_world[c][t], supports, H, W)
+            depth[t] = fill_hole_depth(depth[t], todo[t], scene, support_m)
             method[t][todo[t]] = INPAINT
+        check_plate_depth(depth, f"{ep.dir}: plate of camera {c!r}")
         n = max(int(hole.sum()), 1)
         stats[c] = {
             "hole_pixels": int(hole.sum()),

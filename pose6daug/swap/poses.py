@@ -4,9 +4,11 @@ Two trajectories of ``T_world_obj (T, 4, 4)``:
 
 * ``sim``: the simulator's truth, as recorded;
 * ``kinematic``: rigid coupling, which needs no simulator: the grasp interval comes from the gripper state, the
-  object is static before the grasp, where it sits when the gripper is told to close, follows ``T_world_eef(t) @ T_eef_obj`` while grasped (with
-  ``T_eef_obj`` taken at grasp onset), and rests after release where it was let go, re-seated on the support below
-  it when the episode records its support surfaces.
+  object is static before the grasp, where it sits when the gripper is told to close, follows
+  ``T_world_eef(t) @ T_eef_obj`` while grasped (with ``T_eef_obj`` taken at grasp onset), and rests after release
+  where it was let go, re-seated on the support below it: the episode's support surfaces, and whatever the object
+  came to rest on in the recorded pose (``rest_support``: another object, a moving body), so that an object
+  stacked on a cube is not seated through it onto the table.
 
 The per-frame error of the kinematic trajectory against the truth is reported in millimetres and degrees.
 
@@ -91,6 +93,20 @@ def seat_on_support(
     return T
 
 
+def rest_support(T_world_obj_end: np.ndarray, vertices_obj: np.ndarray, margin_m: float = 0.01) -> dict:
+    """The surface the object rests on at the end of the recording (``T_world_obj_end``: the recorded pose at the
+    last frame), whatever it is (a fixture, another object, a moving body): a support at the height of the object's
+    lowest point, under its footprint (``margin_m`` around it)."""
+    p = transform_points(T_world_obj_end, vertices_obj)
+    lo, hi = p[:, :2].min(0) - margin_m, p[:, :2].max(0) + margin_m
+    return {
+        "name": "recorded_rest",
+        "x": [float(lo[0]), float(hi[0])],
+        "y": [float(lo[1]), float(hi[1])],
+        "z": float(p[:, 2].min()),
+    }
+
+
 def kinematic_trajectory(
     T_world_eef: np.ndarray,
     T_world_obj0: np.ndarray,
@@ -145,8 +161,10 @@ def compute_poses(ep) -> dict:
         # under the object where it starts, and where the hand lets it go (before it is seated: that needs these)
         rest, _ = kinematic_trajectory(T_world_eef, T_world_canon_sim[at_rest], onset, release)
         supports = episode_supports(ep, canon, rest, [at_rest, ep.n_frames - 1])
+    # where the recorded object ends up resting (on another object, too) is a support for seating it
+    seat_on = list(supports) + ([rest_support(T_world_canon_sim[-1], canon)] if release < ep.n_frames else [])
     T_world_canon_kin, T_eef_canon = kinematic_trajectory(
-        T_world_eef, T_world_canon_sim[at_rest], onset, release, canon, supports
+        T_world_eef, T_world_canon_sim[at_rest], onset, release, canon, seat_on
     )
     T_world_obj_kin = T_world_canon_kin @ inv_T(T_obj_canon)
     err_mm, err_deg = pose_errors(T_world_obj_kin, T_world_obj_sim)

@@ -248,6 +248,36 @@ properties:
         maxItems: 2
         default: [0.7, 1.3]
       max_penetration_m: {type: number, minimum: 0, maximum: 0.05, default: 0.004, description: Finger-pad penetration beyond the source's that rejects a swap (m).}
+      max_pose_error_mm:
+        type: number
+        minimum: 0
+        default: 20.0
+        description: >-
+          QC bound: the largest error (mm) of the kinematic pose trajectory against the recorded one, beyond which
+          on_pose_error applies (an object let go onto another object, a wrong object body).
+      on_pose_error:
+        enum: [sim, reject]
+        default: sim
+        description: >-
+          A kinematic pose beyond max_pose_error_mm: follow the recorded (simulated) pose instead (sim), or reject
+          the swap with the reason (reject).
+      max_pad_gap_m:
+        type: number
+        minimum: 0
+        maximum: 0.05
+        default: 0.006
+        description: >-
+          QC bound: the largest distance (m) of either finger pad from the target's surface at grasp onset (a pad
+          far from the object holds nothing: a wrong object body, a target too narrow for the grasp).
+      max_target_lost_to_plate:
+        type: number
+        minimum: 0
+        maximum: 1
+        default: 0.01
+        description: >-
+          QC bound: the largest share of the target's interior pixels, in any view and frame, that the plate's
+          filled hole may hide (a filled hole is what lies behind the source object; hiding the target means its
+          depth is wrong).
       preview: {type: boolean, default: true, description: "Write preview.mp4 of each augmented episode (original and augmented views side by side; about 0.3 CPU s each)."}
   baselines:
     type: object

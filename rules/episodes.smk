@@ -74,4 +74,5 @@ rule import_folder:
         "../envs/sim.yaml"
     shell:
         "python -m pose6daug.sources.folder --episode {wildcards.ep} --path {input.path:q}"
-        " --category {params.category:q} --out {output.ep} > {log} 2>&1"
+        # --category=VALUE: an empty category (meta.json's) stays one word
+        " --category={params.category:q} --out {output.ep} > {log} 2>&1"

@@ -241,7 +241,7 @@ def test_penetration_measures_fingers_inside_a_too_wide_target(expert_rollout, o
     from pose6daug.objects import load_object
     from pose6daug.sim.gripper import pad_points
     from pose6daug.swap.grasp import penetration_depths
-    from pose6daug.swap.poses import grasp_interval
+    from pose6daug.sim.gripper import grasp_interval
 
     env, traj = expert_rollout
     onset, release = grasp_interval(traj["gripper_closed"].to_numpy(), traj["gripper_opening_m"].to_numpy())
@@ -293,7 +293,7 @@ def test_a_rejection_names_a_scale_that_differs_from_its_bound():
 
 
 def test_pad_gaps_measure_each_pad_from_the_surface():
-    from pose6daug.swap.grasp import pad_gaps
+    from pose6daug.sim.gripper import pad_gaps
 
     v, f = _box(0.04, 0.04, 0.1)  # faces at x = +-0.02
     pad = np.array([[0.0, 0, 0.05], [0.0, 0.005, 0.06]])

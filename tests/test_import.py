@@ -310,3 +310,114 @@ def test_a_whole_demo_file_expands_to_one_episode_per_demo(tmp_path, monkeypatch
         validate_config({"episodes": {"x": {"hdf5": "missing.hdf5", "demos": "all"}}})
     with pytest.raises(ConfigError, match="episodes"):
         validate_config({"episodes": {"x": {"hdf5": "d.hdf5", "demo": "demo_1", "demos": "all"}}})
+
+
+@pytest.mark.slow
+def test_a_folder_written_to_the_contract_imports_and_swaps_through_the_workflow(workflow_run, tmp_path):
+    """A folder with only what DESIGN.md section 3 asks for: no ``episode`` id in meta.json (the config's key names
+    it), a ``source`` that is a string, no ``sim_state`` (a real rig has none), and no ``object_category`` in the
+    config entry (an empty optional parameter must reach the command line as one word)."""
+    import shutil
+
+    import pandas as pd
+
+    from tests.conftest import copy_tree, run_snakemake, write_config, TEST_CONFIG
+
+    wd = workflow_run["dir"]
+    rig = tmp_path / "rig_episode"
+    shutil.copytree(wd / "results" / "episodes" / "t000", rig)
+    meta = json.loads((rig / "meta.json").read_text())
+    del meta["episode"]
+    meta["source"] = "a calibrated RGB-D rig"
+    (rig / "meta.json").write_text(json.dumps(meta))
+    traj = pd.read_parquet(rig / "trajectory.parquet").drop(columns=["sim_state"])
+    traj.to_parquet(rig / "trajectory.parquet")
+    run_dir = tmp_path / "run"
+    copy_tree(wd / "results" / "objects", run_dir / "results" / "objects")
+    cfg = {
+        **TEST_CONFIG,
+        "episodes": {"lab0": {"path": str(rig)}},
+        "swap": {**TEST_CONFIG["swap"], "episodes": ["lab0"]},
+    }
+    write_config(run_dir, cfg)
+    run_snakemake(run_dir, "results/augmented/lab0/rs_can/0")
+    ep = load_episode(run_dir / "results" / "episodes" / "lab0", frames=False)
+    assert ep.meta["episode"] == "lab0" and ep.meta["source"]["original"] == "a calibrated RGB-D rig"
+    assert ep.meta["object_category"] == meta["object_category"]
+    aug = load_episode(run_dir / "results" / "augmented" / "lab0" / "rs_can" / "0", frames=False)
+    assert "sim_state" not in aug.trajectory.columns and len(aug.trajectory) == len(traj)
+
+
+@pytest.mark.parametrize(
+    "robot, gripper, open_range",
+    [
+        ("Panda", None, (0.07, 0.085)),
+        ("UR5e", "Robotiq140Gripper", (0.12, 0.15)),
+        ("Sawyer", "RethinkGripper", (0.03, 0.06)),
+    ],
+)
+def test_the_gripper_opening_is_the_gap_between_the_pads_in_metres(robot, gripper, open_range):
+    """A Robotiq gripper's joint angles rise as it closes (-0.05 open, 0.83 closed): an opening is measured between
+    the pads, for every gripper.  Robotiq's 2F-140 opens to 140 mm."""
+    import robosuite as suite
+
+    from pose6daug.sim.episode import robot_joints
+
+    kw = {"gripper_types": gripper} if gripper else {}
+    env = suite.make(
+        "Lift", robots=robot, has_renderer=False, has_offscreen_renderer=False, use_camera_obs=False, **kw
+    )
+    env.reset()
+    opening = {}
+    for command in (-1.0, 1.0):
+        for _ in range(15):
+            env.step(np.r_[np.zeros(env.action_dim - 1), command])
+        opening[command] = robot_joints(env)[1]
+    env.close()
+    assert open_range[0] < opening[-1.0] < open_range[1], opening
+    assert opening[1.0] < 0.02 and opening[1.0] < opening[-1.0], opening  # closed on nothing: the pads may cross
+
+
+@pytest.fixture(scope="session")
+def stack_demo(tmp_path_factory):
+    """robosuite's Stack (cubeA onto cubeB), one scripted demo through its collection path, imported."""
+    from pose6daug.sources.hdf5 import import_demo
+    from pose6daug.sources.stock import record
+
+    root = tmp_path_factory.mktemp("stack")
+    path = record("Stack", [0], root / "demos")
+    meta = import_demo(_spec("stack0", path, cameras=CAMERAS[:2]), root / "stack0")
+    return {"hdf5": path, "episode": root / "stack0", "meta": meta, "root": root}
+
+
+@pytest.mark.slow
+def test_a_cube_stacked_on_another_rests_on_it_not_on_the_table(stack_demo):
+    """Released onto cubeB, the kinematic pose seats cubeA on cubeB's top (where the simulator has it), not 4.5 cm
+    lower on the table, inside cubeB."""
+    from pose6daug.swap.pose_files import load_poses
+    from pose6daug.swap.poses import main as poses_main
+
+    assert stack_demo["meta"]["object_body"] == "cubeA_main"  # found without object_body
+    out = stack_demo["root"] / "poses"
+    assert poses_main(["--episode", str(stack_demo["episode"]), "--out", str(out)]) == 0
+    ep = load_episode(stack_demo["episode"], frames=False)
+    mesh = trimesh.load(stack_demo["episode"] / "object_mesh.glb", force="mesh")
+    T_kin, (_, release) = load_poses(out, "kinematic")
+    T_sim = ep.matrices("T_world_obj")
+    low = lambda T: transform_points(T, np.asarray(mesh.vertices))[:, 2].min()  # noqa: E731
+    assert abs(low(T_kin[-1]) - low(T_sim[-1])) < 0.005
+    assert low(T_kin[-1]) > low(T_sim[0]) + 0.03  # on cubeB (5 cm tall), not on the table cubeA started on
+    with np.load(out / "poses.npz") as z:
+        assert z["error_mm"][release + 15 :].max() < 10.0  # once it has settled (seated on the table: 50 mm)
+
+
+@pytest.mark.slow
+def test_an_object_body_the_gripper_does_not_hold_is_refused_naming_the_one_it_does(stack_demo, tmp_path):
+    """cubeB settles 1 cm at reset, so "it never moves" does not catch it; its distance from the pads does."""
+    from pose6daug.sources.hdf5 import import_demo
+
+    with pytest.raises(ValueError) as e:
+        import_demo(_spec("bad", stack_demo["hdf5"], cameras=CAMERAS[:1], object_body="cubeB_main"), tmp_path / "b")
+    msg = str(e.value)
+    assert "'cubeB_main' is not what the gripper holds" in msg and "'cubeA_main'" in msg
+    assert str(stack_demo["hdf5"]) in msg and not (tmp_path / "b").exists()

@@ -81,7 +81,7 @@ def test_swap_keeps_an_open_cup_that_the_grasp_fits(open_cup, expert_rollout, ob
     from pose6daug.sim.gripper import closing_axis_eef, pad_points
     from pose6daug.swap.grasp import grasp_geometry, plan_swap
     from pose6daug.swap.perturb import perturbation_rng
-    from pose6daug.swap.poses import grasp_interval
+    from pose6daug.sim.gripper import grasp_interval
 
     _, cup = open_cup
     env, traj = expert_rollout

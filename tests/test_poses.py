@@ -7,7 +7,8 @@ import trimesh
 from pose6daug.core.contract import load_episode
 from pose6daug.core.geometry import T_obj_canon_at_rest, inv_T, make_T, rot_z, transform_points
 from pose6daug.swap.pose_files import load_poses
-from pose6daug.swap.poses import grasp_interval, kinematic_trajectory, seat_on_support
+from pose6daug.sim.gripper import grasp_interval
+from pose6daug.swap.poses import kinematic_trajectory, seat_on_support
 
 
 def test_grasp_interval_waits_for_the_fingers_to_stop():

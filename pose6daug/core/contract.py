@@ -211,12 +211,13 @@ def _check_columns(path: Path, traj: pd.DataFrame) -> None:
         _fail(path, f"column 'gripper_closed' must hold booleans (or 0/1), got {closed.dtype}")
 
 
-def load_episode(ep_dir: str | os.PathLike, frames: bool = True) -> Episode:
-    """Load and validate an episode folder; ``frames=False`` skips the (large) image arrays."""
+def load_episode(ep_dir: str | os.PathLike, frames: bool = True, meta: dict | None = None) -> Episode:
+    """Load and validate an episode folder; ``frames=False`` skips the (large) image arrays; ``meta``: the folder's
+    ``meta.json`` as an import completes it (its id, its source), instead of the file."""
     ep_dir = Path(ep_dir)
     if not ep_dir.is_dir():
         raise FileNotFoundError(f"{ep_dir}: episode folder not found")
-    meta = read_json(ep_dir / "meta.json")
+    meta = read_json(ep_dir / "meta.json") if meta is None else meta
     _check_meta(ep_dir / "meta.json", meta)
     traj_path = ep_dir / "trajectory.parquet"
     try:

@@ -27,7 +27,7 @@ from pose6daug.core.state import robot_state
 from pose6daug.objects import load_object
 from pose6daug.sim import jit
 from pose6daug.sim.expert import ScriptedExpert
-from pose6daug.sim.gripper import record_gripper
+from pose6daug.sim.gripper import pad_gap, record_gripper
 from pose6daug.sim.render import MultiCameraRenderer
 from pose6daug.sim.scene import CAMERAS, TASK, make_env
 
@@ -48,9 +48,8 @@ def robot_joints(env) -> tuple[np.ndarray, float]:
     ``joint_pos`` and ``gripper_opening_m`` and what a rollout feeds :func:`pose6daug.core.state.robot_state`."""
     robot = env.robots[0]
     joint_pos = np.asarray(env.sim.data.qpos[robot._ref_joint_pos_indexes], np.float64)
-    # the distance between the two finger joints' positions, as the scene's gripper_opening (any robosuite env)
-    q = env.sim.data.qpos[robot._ref_gripper_joint_pos_indexes["right"]]
-    return joint_pos, float(q[0] - q[-1]) if len(q) >= 2 else float(q[0])
+    # the gap between the finger pads in metres, for any robosuite gripper (not a difference of joint values)
+    return joint_pos, pad_gap(env)
 
 
 def observed_state(env) -> np.ndarray:

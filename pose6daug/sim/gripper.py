@@ -9,15 +9,16 @@ from __future__ import annotations
 
 import numpy as np
 
-from pose6daug.core.geometry import T_from_pos_mat, transform_points
+from pose6daug.core.geometry import T_from_pos_mat, inv_T, transform_points
 
 PAD_GEOMS = ("gripper0_right_finger1_pad_collision", "gripper0_right_finger2_pad_collision")
 
 # The Panda gripper's finger pads in its eef-site frame (robosuite's PandaGripper, measured in its model): boxes of
 # half-sizes PANDA_PAD_HALF, centred at -/+ (opening / 2 + PANDA_PAD_OFFSET) along x (the closing axis points from
-# the right finger to the left one, -x) and PANDA_PAD_Z along z (the approach axis).
+# the right finger to the left one, -x) and PANDA_PAD_Z along z (the approach axis); the opening is the gap between
+# the pads' inner faces (:func:`pad_gap`), so the offset is a pad's half thickness.
 PANDA_PAD_HALF = np.array([0.004, 0.008, 0.008])
-PANDA_PAD_OFFSET = 0.0035
+PANDA_PAD_OFFSET = 0.004
 PANDA_PAD_Z = -0.0036
 PANDA_CLOSING_AXIS_EEF = np.array([-1.0, 0.0, 0.0])
 
@@ -36,6 +37,28 @@ def finger_pad_geoms(env) -> list[str]:
     if not geoms.get("left_fingerpad") or not geoms.get("right_fingerpad"):
         raise ValueError(f"gripper {type(gripper).__name__} names no finger-pad geoms (important_geoms: {geoms})")
     return [geoms["left_fingerpad"][0], geoms["right_fingerpad"][0]]
+
+
+def pad_gap(env, geoms=None) -> float:
+    """The gripper's opening now (m), for any gripper robosuite ships (parallel-jaw or linkage, prismatic or
+    revolute joints): the distance between the two finger pads' inner faces, along the line through their centres.
+    A joint-space difference is not a distance (a Robotiq gripper's joint angles rise as it closes); this is, and
+    it falls as the gripper closes (slightly below 0 when the pads press into each other).  ``geoms``: the left and
+    right pad geoms (default: :func:`finger_pad_geoms`)."""
+    model, data = env.sim.model._model, env.sim.data._data
+    left, right = (model.geom(name).id for name in (geoms or finger_pad_geoms(env)))
+    c = data.geom_xpos[left] - data.geom_xpos[right]
+    dist = float(np.linalg.norm(c))
+    if dist < 1e-9:
+        return 0.0
+    u = c / dist
+
+    def half_thickness(g: int) -> float:
+        R = data.geom_xmat[g].reshape(3, 3)
+        half = model.geom_size[g] if model.geom_type[g] == 6 else model.geom_aabb[g][3:]  # a box, else its bbox
+        return float(np.abs(R.T @ u) @ half)
+
+    return dist - half_thickness(left) - half_thickness(right)
 
 
 def pad_points(env, states: np.ndarray, n: int = 4, geoms=PAD_GEOMS) -> np.ndarray:
@@ -106,3 +129,47 @@ def eef_pose(env) -> np.ndarray:
     """``T_world_eef`` of the env's first robot's eef site in the current state."""
     sid = env.robots[0].eef_site_id["right"]
     return T_from_pos_mat(env.sim.data.site_xpos[sid], env.sim.data.site_xmat[sid])
+
+
+def pad_gaps(pads_world: np.ndarray, T_world_obj: np.ndarray, vertices, faces) -> tuple[float, float]:
+    """How far each finger pad is from the object's surface (m; 0 when it touches or presses in), in one frame:
+    ``pads_world (P, 3)`` holds the left pad's points, then the right pad's (:func:`pad_points`),
+    the object is the mesh at ``T_world_obj``.  At grasp onset both are within a few millimetres: a pad far from
+    the object holds something else (a wrong object body, a target too narrow for the grasp)."""
+    import open3d as o3d
+    from scipy.spatial import ConvexHull
+
+    vertices, faces = np.asarray(vertices, np.float32), np.asarray(faces, np.uint32)
+    p = transform_points(inv_T(T_world_obj), np.asarray(pads_world, float))
+    hull = ConvexHull(vertices[np.unique(faces)])
+    inside = (p @ hull.equations[:, :3].T + hull.equations[:, 3]).max(1) <= 0  # as MuJoCo collides the mesh
+    scene = o3d.t.geometry.RaycastingScene()
+    scene.add_triangles(o3d.core.Tensor(vertices), o3d.core.Tensor(faces))
+    dist = scene.compute_distance(o3d.core.Tensor(p.astype(np.float32))).numpy()
+    dist = np.where(inside, 0.0, dist)
+    half = len(p) // 2
+    return float(dist[:half].min()), float(dist[half:].min())
+
+
+def grasp_interval(gripper_closed: np.ndarray, opening_m: np.ndarray, settle_m: float = 5e-4) -> tuple[int, int]:
+    """``(onset, release)`` frame indices from the gripper state.
+
+    Onset: the first frame after the close command at which the fingers have stopped closing (they hold the
+    object).  Release: the first frame after onset at which the open command is given.  The object is coupled to
+    the hand on frames ``onset <= t < release``.
+    """
+    closed = np.asarray(gripper_closed, bool)
+    if not closed.any():
+        raise ValueError("the gripper never closes: no grasp in this episode")
+    start = int(np.argmax(closed))
+    opening = np.asarray(opening_m, float)
+    onset = start
+    for t in range(start + 1, len(opening)):
+        if not closed[t]:
+            break
+        onset = t
+        if abs(opening[t] - opening[t - 1]) < settle_m:
+            break
+    after = np.flatnonzero(~closed[onset:])
+    release = onset + int(after[0]) if len(after) else len(closed)
+    return onset, release

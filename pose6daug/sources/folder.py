@@ -1,7 +1,8 @@
 """Import an episode folder in the contract (DESIGN.md section 3) made elsewhere: any simulator, or a calibrated
 real RGB-D rig with masks (rule ``import_folder``).  It is validated on the way in, every error naming the file and
-the field, and copied as it is into ``results/episodes/{ep}`` (its ``meta.json`` gets the workflow's episode id and
-a ``source`` record).  What it lacks has documented defaults downstream: no ``gripper.npz``, the Panda gripper about
+the field, and copied as it is into ``results/episodes/{ep}``.  Its ``meta.json`` needs only what the contract asks
+for: the episode's id is the workflow's (the config's key), and the import's ``source`` record keeps whatever the
+folder says of its source (``source.original``).  What it lacks has documented defaults downstream: no ``gripper.npz``, the Panda gripper about
 ``T_world_eef``; no ``supports``, the surface under the object estimated from depth; no ``sim_state``, no replay.
 
     python -m pose6daug.sources.folder --episode lab0 --path /data/rig/episode_0 --out results/episodes/lab0
@@ -15,19 +16,37 @@ import sys
 from pathlib import Path
 
 from pose6daug.core.contract import GRIPPER_FILE, load_episode
-from pose6daug.core.io_utils import atomic_dir, write_json
+from pose6daug.core.io_utils import atomic_dir, read_json, write_json
 
 KNOWN_FILES = {"meta.json", "cameras.npz", "trajectory.parquet", "object_mesh.glb", GRIPPER_FILE, "preview.mp4",
                "source_model.xml", "frames"}  # fmt: skip
 
 
-def check_folder(path) -> None:
-    """Everything :func:`~pose6daug.core.contract.load_episode` checks, plus: every file under ``frames/`` is a
-    camera that ``meta.json`` lists, and the object mesh loads."""
+def imported_meta(path, episode: str, category: str | None = None) -> dict:
+    """The folder's ``meta.json`` as the import writes it: the workflow's episode id, the object category given in
+    the config (else the folder's), and a ``source`` record of where it came from (with what the folder said of
+    its source, any JSON value, as ``source.original``)."""
+    path = Path(path)
+    meta = read_json(path / "meta.json")
+    if not isinstance(meta, dict):
+        raise ValueError(f"{path / 'meta.json'}: must hold a JSON object, got {type(meta).__name__}")
+    source = {"kind": "folder", "path": str(path.resolve()), "episode": meta.get("episode")}
+    if "source" in meta:
+        source["original"] = meta["source"]
+    meta = dict(meta, episode=episode, source=source)
+    if category:
+        meta["object_category"] = category
+    return meta
+
+
+def check_folder(path, meta: dict | None = None) -> None:
+    """Everything :func:`~pose6daug.core.contract.load_episode` checks (of ``meta``, the completed ``meta.json``,
+    where given), plus: every file under ``frames/`` is a camera that ``meta.json`` lists, and the object mesh
+    loads."""
     import trimesh
 
     path = Path(path)
-    ep = load_episode(path)  # validates meta, cameras, trajectory and every listed camera's frames
+    ep = load_episode(path, meta=meta)  # validates meta, cameras, trajectory and every listed camera's frames
     extra = sorted(p.name for p in (path / "frames").iterdir() if p.stem not in ep.cameras)
     if extra:
         raise ValueError(f"{path}/frames: {extra} are not cameras that meta.json lists ({ep.cameras})")
@@ -45,12 +64,8 @@ def check_folder(path) -> None:
 def import_folder(episode: str, path, out_dir, category: str | None = None) -> dict:
     """Validate ``path`` and copy it to ``out_dir`` (atomically: nothing is written when it is invalid)."""
     path = Path(path)
-    check_folder(path)
-    ep = load_episode(path, frames=False)
-    meta = dict(ep.meta, episode=episode, source={"kind": "folder", "path": str(path.resolve()),
-                                                  "episode": ep.meta["episode"]})  # fmt: skip
-    if category:
-        meta["object_category"] = category
+    meta = imported_meta(path, episode, category)
+    check_folder(path, meta)
     with atomic_dir(out_dir) as tmp:
         for p in path.iterdir():
             if p.name not in KNOWN_FILES:

@@ -41,7 +41,7 @@ from pose6daug.core import runtime
 from pose6daug.core.contract import Episode, write_episode_files
 from pose6daug.core.io_utils import atomic_dir
 from pose6daug.sim.episode import render_states, robot_joints
-from pose6daug.sim.gripper import eef_pose, finger_pad_geoms, record_gripper
+from pose6daug.sim.gripper import eef_pose, finger_pad_geoms, grasp_interval, pad_gaps, record_gripper
 from pose6daug.sim.scene import quat_wxyz_look_at
 from pose6daug.sources.demos import read_demo
 from pose6daug.sources.model import (
@@ -122,6 +122,31 @@ def moving_body(model, data, states, env, closed: np.ndarray, where: str) -> int
     return min(moving, key=lambda b: float(np.linalg.norm(np.ptp(np.array(rel[b]), 0))))
 
 
+# At grasp onset both finger pads touch what the gripper holds: a body farther than this from either pad is not it.
+PAD_GAP_BOUND_M = 0.006
+
+
+def check_held(rows: list[dict], gripper: dict, mesh, name: str, find_moving, model, where: str) -> None:
+    """The object body is what the gripper holds: at grasp onset (the fingers stopped closing) both finger pads are
+    within ``PAD_GAP_BOUND_M`` of its surface.  Otherwise a clear error naming the body and the one that does move
+    with the gripper (``find_moving()``: a body id)."""
+    closed = np.array([r["gripper_closed"] for r in rows])
+    onset, _ = grasp_interval(closed, np.array([r["gripper_opening_m"] for r in rows]))
+    gaps = pad_gaps(gripper["pads_world"][onset], rows[onset]["T_world_obj"], mesh.vertices, mesh.faces)
+    if max(gaps) <= PAD_GAP_BOUND_M:
+        return
+    try:
+        moving = model.body(find_moving()).name
+    except ValueError:
+        moving = None
+    hint = (f"; the body that moves with the gripper is {moving!r}: name it as object_body" if moving and moving != name
+            else "")  # fmt: skip
+    raise ValueError(
+        f"{where}: object body {name!r} is not what the gripper holds: at grasp onset (frame {onset}) its finger pads "
+        f"are {gaps[0] * 1000:.0f} and {gaps[1] * 1000:.0f} mm from it (at most {PAD_GAP_BOUND_M * 1000:g} mm){hint}"
+    )
+
+
 def import_demo(spec: dict, out_dir) -> dict:
     """Replay, render and write one demo as an episode folder (nothing is written when anything fails)."""
     t0 = time.process_time()
@@ -189,6 +214,8 @@ def import_demo(spec: dict, out_dir) -> dict:
     env.sim.set_state_from_flattened(states[0])
     env.sim.forward()
     mesh = object_mesh(model, data, obj)
+    check_held(rows, gripper, mesh, model.body(obj).name, lambda: moving_body(model, data, states, env, closed, where),
+               model, where)  # fmt: skip
     supports = model_supports(model, data, subtree(model, obj))
     lighting = model_lighting(model, data)
     render_cpu = time.process_time() - t1

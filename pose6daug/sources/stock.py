@@ -26,18 +26,30 @@ GAIN = 12.0  # OSC_POSE delta command per metre of position error
 
 class ScriptedGrasp:
     """Waypoints for the grip site, top-down: above the object, down to it, close, lift, then (PickPlace) carry over
-    the target bin, lower and open."""
+    the target bin, lower and open, or (Stack) carry cubeA over cubeB, lower it onto cubeB and open."""
 
     def __init__(self, env):
         self.env, self.phase, self.t = env, 0, 0
-        self.pick_place = hasattr(env, "target_bin_placements")
+        self.stack = hasattr(env, "cubeB_body_id")
+        self.pick_place = hasattr(env, "target_bin_placements") or self.stack
 
     def _object_pos(self) -> np.ndarray:
         env = self.env
-        body = (
-            env.cube_body_id if hasattr(env, "cube_body_id") else env.obj_body_id[env.objects[env.object_id].name]
-        )
+        if self.stack:
+            body = env.cubeA_body_id
+        elif hasattr(env, "cube_body_id"):
+            body = env.cube_body_id
+        else:
+            body = env.obj_body_id[env.objects[env.object_id].name]
         return np.array(env.sim.data.body_xpos[body])
+
+    def _goal(self) -> tuple[np.ndarray, float]:
+        """Where to let go: the goal's (x, y) and the grip site's height there."""
+        env = self.env
+        if self.stack:  # cubeA's centre (where the grip site holds it) one cube height above cubeB's top
+            b = np.array(env.sim.data.body_xpos[env.cubeB_body_id])
+            return b[:2], b[2] + env.cubeB.size[2] + env.cubeA.size[2] + 0.008
+        return env.target_bin_placements[env.object_id][:2], env.bin2_pos[2] + 0.12
 
     def act(self) -> np.ndarray | None:
         env = self.env
@@ -57,21 +69,21 @@ class ScriptedGrasp:
             if self.t > 12:
                 self.phase, self.t, self.lift_from = 3, 0, eef.copy()
         elif self.phase == 3:  # lift
-            top = self.env.bin2_pos[2] + 0.25 if self.pick_place else self.lift_from[2] + 0.12
+            top = self._goal()[1] + 0.12 if self.pick_place else self.lift_from[2] + 0.12
             target, grip = np.r_[self.lift_from[:2], top], 1
             if abs(target[2] - eef[2]) < 0.01:
                 if not self.pick_place:
                     return None
                 self.phase, self.t = 4, 0
-        elif self.phase == 4:  # over the target bin
-            goal = self.env.target_bin_placements[self.env.object_id]
-            target, grip = np.r_[goal[:2], eef[2]], 1
-            if np.linalg.norm(target[:2] - eef[:2]) < 0.01:
+        elif self.phase == 4:  # over the goal
+            goal, _ = self._goal()
+            target, grip = np.r_[goal, eef[2]], 1
+            if np.linalg.norm(target[:2] - eef[:2]) < (0.004 if self.stack else 0.01):
                 self.phase, self.t = 5, 0
         elif self.phase == 5:  # lower
-            goal = self.env.target_bin_placements[self.env.object_id]
-            target, grip = np.r_[goal[:2], self.env.bin2_pos[2] + 0.12], 1
-            if abs(target[2] - eef[2]) < 0.01:
+            goal, z = self._goal()
+            target, grip = np.r_[goal, z], 1
+            if abs(target[2] - eef[2]) < (0.004 if self.stack else 0.01) or self.t > 80:
                 self.phase, self.t = 6, 0
         elif self.phase == 6:  # open and rise
             target, grip = eef + [0, 0, 0.01 if self.t > 10 else 0.0], -1

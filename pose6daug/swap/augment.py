@@ -36,7 +36,8 @@ from pose6daug.core.geometry import transform_points
 from pose6daug.core.io_utils import atomic_dir, folder_fingerprint, read_json, write_job, write_json
 from pose6daug.core.settings import SwapParams
 from pose6daug.swap.composite import composite
-from pose6daug.swap.grasp import pad_gaps, penetration_depths
+from pose6daug.sim.gripper import pad_gaps
+from pose6daug.swap.grasp import penetration_depths
 from pose6daug.swap.plan import load_plates, plan_target
 from pose6daug.swap.raycast import Lighting, MeshRenderer
 from pose6daug.swap.writer import augmented_meta, write_augmented_files

@@ -136,23 +136,3 @@ def penetration_depths(pads_world: np.ndarray, T_world_tgt, vertices, faces, fra
         # inside a convex polytope, a point's depth is its distance to the nearest facet plane
         depths[k] = max(0.0, -(p_tgt @ normals.T + offsets).max(1).min())
     return depths
-
-
-def pad_gaps(pads_world: np.ndarray, T_world_obj: np.ndarray, vertices, faces) -> tuple[float, float]:
-    """How far each finger pad is from the object's surface (m; 0 when it touches or presses in), in one frame:
-    ``pads_world (P, 3)`` holds the left pad's points, then the right pad's (:func:`pose6daug.sim.gripper.pad_points`),
-    the object is the mesh at ``T_world_obj``.  At grasp onset both are within a few millimetres: a pad far from
-    the object holds something else (a wrong object body, a target too narrow for the grasp)."""
-    import open3d as o3d
-    from scipy.spatial import ConvexHull
-
-    vertices, faces = np.asarray(vertices, np.float32), np.asarray(faces, np.uint32)
-    p = transform_points(inv_T(T_world_obj), np.asarray(pads_world, float))
-    hull = ConvexHull(vertices[np.unique(faces)])
-    inside = (p @ hull.equations[:, :3].T + hull.equations[:, 3]).max(1) <= 0  # as MuJoCo collides the mesh
-    scene = o3d.t.geometry.RaycastingScene()
-    scene.add_triangles(o3d.core.Tensor(vertices), o3d.core.Tensor(faces))
-    dist = scene.compute_distance(o3d.core.Tensor(p.astype(np.float32))).numpy()
-    dist = np.where(inside, 0.0, dist)
-    half = len(p) // 2
-    return float(dist[:half].min()), float(dist[half:].min())

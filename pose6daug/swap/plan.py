@@ -34,7 +34,6 @@ class SwapPlan:
     visual: object  # the target's trimesh visual (texture), valid for ``vertices``
     record: dict
     src_mesh: object  # the source's mesh in its canonical frame (pose ``T_world_tgt``)
-    states: np.ndarray  # (T, n) source simulator states
     pads_world: np.ndarray  # (T, P, 3) points on the finger pads
 
 
@@ -61,7 +60,6 @@ def plan_target(ep_dir, poses_dir, target_dir, seed: int, params: SwapParams):
     src_mesh.apply_transform(inv_T(T_obj_canon))
     T_world_obj = T_world_obj @ T_obj_canon
     tgt_mesh = target.load_mesh()
-    states = np.stack(ep.trajectory["sim_state"].to_numpy())
     grasp = grasp_geometry(
         T_world_obj[onset],
         ep.matrices("T_world_eef")[onset],
@@ -87,7 +85,6 @@ def plan_target(ep_dir, poses_dir, target_dir, seed: int, params: SwapParams):
         tgt_mesh.visual,
         record,
         src_mesh,
-        states,
         pads,
     )
     return plan

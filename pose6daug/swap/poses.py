@@ -30,35 +30,11 @@ import numpy as np
 
 from pose6daug.core.contract import GRIPPER_FILE, load_episode
 from pose6daug.core.geometry import T_obj_canon_at_rest, inv_T, rotation_angle_deg, transform_points
-from pose6daug.sim.gripper import default_pads
+from pose6daug.sim.gripper import default_pads, grasp_interval
 from pose6daug.swap.support import episode_supports
 from pose6daug.swap.pose_files import write_poses
 
 log = logging.getLogger("pose6daug.swap.poses")
-
-
-def grasp_interval(gripper_closed: np.ndarray, opening_m: np.ndarray, settle_m: float = 5e-4) -> tuple[int, int]:
-    """``(onset, release)`` frame indices from the gripper state.
-
-    Onset: the first frame after the close command at which the fingers have stopped closing (they hold the
-    object).  Release: the first frame after onset at which the open command is given.  The object is coupled to
-    the hand on frames ``onset <= t < release``.
-    """
-    closed = np.asarray(gripper_closed, bool)
-    if not closed.any():
-        raise ValueError("the gripper never closes: no grasp in this episode")
-    start = int(np.argmax(closed))
-    opening = np.asarray(opening_m, float)
-    onset = start
-    for t in range(start + 1, len(opening)):
-        if not closed[t]:
-            break
-        onset = t
-        if abs(opening[t] - opening[t - 1]) < settle_m:
-            break
-    after = np.flatnonzero(~closed[onset:])
-    release = onset + int(after[0]) if len(after) else len(closed)
-    return onset, release
 
 
 def seat_on_support(

@@ -417,7 +417,80 @@ def test_an_object_body_the_gripper_does_not_hold_is_refused_naming_the_one_it_d
     from pose6daug.sources.hdf5 import import_demo
 
     with pytest.raises(ValueError) as e:
-        import_demo(_spec("bad", stack_demo["hdf5"], cameras=CAMERAS[:1], object_body="cubeB_main"), tmp_path / "b")
+        import_demo(
+            _spec("bad", stack_demo["hdf5"], cameras=CAMERAS[:1], object_body="cubeB_main"), tmp_path / "b"
+        )
     msg = str(e.value)
     assert "'cubeB_main' is not what the gripper holds" in msg and "'cubeA_main'" in msg
     assert str(stack_demo["hdf5"]) in msg and not (tmp_path / "b").exists()
+
+
+@pytest.fixture(scope="session")
+def milk_demo(tmp_path_factory):
+    """robosuite's PickPlaceMilk (the milk into its bin, where the visual-only VisualMilk marker stands), one
+    scripted demo through its collection path, imported with a fixed and the eye-in-hand camera, and its plates."""
+    from pose6daug.sources.hdf5 import import_demo
+    from pose6daug.sources.stock import record
+    from pose6daug.swap.plates import main as plates_main
+
+    root = tmp_path_factory.mktemp("milk")
+    path = record(
+        "PickPlaceMilk", [0, 1, 2], root / "demos"
+    )  # the scripted drop into the bin may miss; the first success
+    meta = import_demo(_spec("milk0", path, cameras=CAMERAS[:2]), root / "milk0")
+    assert plates_main(["--episode", str(root / "milk0"), "--out", str(root / "plates")]) == 0
+    return {"episode": root / "milk0", "plates": root / "plates", "meta": meta}
+
+
+def _projection(ep, cam, mesh):
+    """Per frame, the object's mesh ray-cast at its recorded pose: ``(depth (T, H, W), inf off it)``; an
+    independent re-projection (open3d directly, no project code)."""
+    import open3d as o3d
+
+    scene = o3d.t.geometry.RaycastingScene()
+    scene.add_triangles(o3d.core.Tensor(np.asarray(mesh.vertices, np.float32)),
+                        o3d.core.Tensor(np.asarray(mesh.faces, np.uint32)))  # fmt: skip
+    H, W = ep.frames[cam].seg.shape[1:]
+    v, u = np.mgrid[0:H, 0:W]
+    rays_cam = np.stack([u, v, np.ones_like(u)], -1).reshape(-1, 3) @ np.linalg.inv(ep.K[cam]).T
+    T_world_obj = ep.matrices("T_world_obj")
+    out = []
+    for t in range(ep.n_frames):
+        T_obj_cam = inv_T(ep.T_cam_world[cam][t] @ T_world_obj[t])
+        d = rays_cam @ T_obj_cam[:3, :3].T
+        o = np.broadcast_to(T_obj_cam[:3, 3], d.shape)
+        hit = scene.cast_rays(o3d.core.Tensor(np.concatenate([o, d], 1).astype(np.float32)))["t_hit"].numpy()
+        out.append(hit.reshape(H, W))
+    return np.stack(out)
+
+
+def _iou_per_frame(a, b, min_px=10):
+    union = (a | b).sum(axis=(1, 2))
+    return np.where(union >= min_px, (a & b).sum(axis=(1, 2)) / np.maximum(union, 1), 1.0)
+
+
+@pytest.mark.slow
+def test_a_visual_marker_on_the_object_is_labelled_apart_and_erased_with_it(milk_demo):
+    """VisualMilk ends up 1.2 cm from the placed milk, in front of it in the views: labelled fixture, it hid the
+    milk's labels (per-frame IoU 0.10 from frame 210 on).  It is a marker now: labelled apart, counted with the
+    object where it covers it, and erased with it from the plate, in every frame."""
+    from pose6daug.core.contract import LABEL_MARKER
+
+    ep = load_episode(milk_demo["episode"])
+    assert "VisualMilk_main" in milk_demo["meta"]["visual_markers"]
+    mesh = trimesh.load(milk_demo["episode"] / "object_mesh.glb", force="mesh")
+    plates = json.loads((milk_demo["plates"] / "plates.json").read_text())
+    for cam in ep.cameras:
+        seg, depth = ep.frames[cam].seg, ep.frames[cam].depth_m
+        assert (seg == LABEL_MARKER).any()
+        hole = np.load(milk_demo["plates"] / f"{cam}.npz")["hole"]
+        obj_depth = _projection(ep, cam, mesh)
+        under_marker = np.isfinite(obj_depth) & (seg == LABEL_MARKER)  # a marker hides nothing physically
+        visible = (obj_depth <= depth + 0.003) | under_marker
+        own = _iou_per_frame(seg == LABEL_OBJECT, visible)  # the object's own labels
+        iou = _iou_per_frame((seg == LABEL_OBJECT) | under_marker, visible)
+        assert iou.min() > 0.85, (cam, iou.argmin(), iou.min())  # every frame, not the median
+        assert hole[under_marker].all()  # the marker is erased where it covers the object
+        assert plates["labels"][cam]["min_iou"] > 0.85
+        if cam == "robot0_eye_in_hand":  # the marker covers the milk at the end of the carry
+            assert own.min() < 0.6 and plates["labels"][cam]["marker_pixels_on_object"] > 0

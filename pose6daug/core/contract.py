@@ -19,8 +19,10 @@ from pose6daug.core.io_utils import atomic_dir, load_npz, read_json, save_npz, w
 from pose6daug.core.settings import SceneParams
 from pose6daug.core.video import write_preview
 
-# Labels of ``frames/<cam>.npz: seg`` (DESIGN.md section 3).
-LABEL_BACKGROUND, LABEL_ROBOT, LABEL_OBJECT, LABEL_FIXTURE = 0, 1, 2, 3
+# Labels of ``frames/<cam>.npz: seg`` (DESIGN.md section 3), plus LABEL_MARKER: a visual-only marker, rendered but
+# not physical (robosuite's Visual* objects, e.g. the goal markers of PickPlace), which hides nothing it stands in
+# front of: the plates erase it where it covers the object.
+LABEL_BACKGROUND, LABEL_ROBOT, LABEL_OBJECT, LABEL_FIXTURE, LABEL_MARKER = 0, 1, 2, 3, 4
 
 MATRIX_COLUMNS = ("T_world_eef", "T_world_obj")
 VECTOR_COLUMNS = ("action", "joint_pos")

@@ -157,7 +157,8 @@ class SwapParams(Settings):
     max_pose_error_mm: float = 20.0  # kinematic against recorded pose, beyond which on_pose_error applies
     on_pose_error: str = "sim"  # sim: follow the recorded pose; reject: reject the swap
     max_pad_gap_m: float = 0.006  # either finger pad's distance to the target at grasp onset
-    max_target_lost_to_plate: float = 0.01  # share of the target's interior pixels a filled plate hole may hide
+    max_target_lost_to_plate: float = 0.01
+    min_label_iou: float = 0.5  # the source object's labels against its projection, in every view and frame  # share of the target's interior pixels a filled plate hole may hide
     preview: bool = True  # write preview.mp4 (original and augmented views side by side), ~0.3 CPU s per episode
 
     def __post_init__(self):

@@ -147,7 +147,8 @@ def write_report(rows: list[dict], out_prefix: Path) -> list[dict]:
         "episodes; incl. shared adds the per-episode stages it needs (poses; plates for the image methods).",
         "Rejected by: how many episodes each QC check rejected (an episode may fail several): the swap's height and",
         "width (grasp compatibility), penetration, pads (a pad far from the target at grasp onset), pose (kinematic",
-        "against recorded pose), plate (target pixels hidden by the plate) and depth (invalid written depth);",
+        "against recorded pose), plate (target pixels hidden by the plate), labels (the source's labels against its",
+        "projection, per frame) and depth (invalid written depth);",
         "physics (a MimicGen-style attempt that fails in physics).",
         f"The per-view 2D editing baseline stands in for VACE (a GPU video-editing model); {len(rows)} episodes.",
     ]

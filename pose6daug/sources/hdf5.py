@@ -48,6 +48,7 @@ from pose6daug.sources.model import (
     T_world_body,
     body_id,
     free_bodies,
+    marker_bodies,
     model_lighting,
     model_supports,
     object_mesh,
@@ -58,7 +59,7 @@ from pose6daug.sources.model import (
 
 log = logging.getLogger("pose6daug.sources.hdf5")
 
-SEGMENTATION = {"background": 0, "robot": 1, "object": 2, "fixture": 3}
+SEGMENTATION = {"background": 0, "robot": 1, "object": 2, "fixture": 3, "marker": 4}
 
 
 def make_source_env(env_name: str, env_kwargs: dict, where: str):
@@ -234,6 +235,7 @@ def import_demo(spec: dict, out_dir) -> dict:
         "n_frames": len(rows),
         "success": success,
         "segmentation_labels": SEGMENTATION,
+        "visual_markers": [model.body(b).name for b in marker_bodies(model, obj)],
         "supports": supports,
         "lighting": lighting,
         "source": {

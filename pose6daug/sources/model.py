@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
-from pose6daug.core.contract import LABEL_FIXTURE, LABEL_OBJECT, LABEL_ROBOT
+from pose6daug.core.contract import LABEL_FIXTURE, LABEL_MARKER, LABEL_OBJECT, LABEL_ROBOT
 from pose6daug.core.geometry import T_from_pos_mat, inv_T
 from pose6daug.sim.render import ROBOT_PREFIXES
 
@@ -55,12 +55,28 @@ def subtree(model, body_id: int) -> np.ndarray:
     return inside
 
 
+def marker_bodies(model, object_body: int) -> list[int]:
+    """Visual-only markers: bodies (not the world, the robot or the object) with geoms, none of which collides
+    (``contype`` and ``conaffinity`` 0), as robosuite's ``Visual*`` objects (the goal markers of PickPlace)."""
+    obj = subtree(model, object_body)
+    out = []
+    for b in range(1, model.nbody):
+        geoms = np.flatnonzero(model.geom_bodyid == b)
+        if obj[b] or model.body(b).name.startswith(ROBOT_PREFIXES) or not len(geoms):
+            continue
+        if not (model.geom_contype[geoms].any() or model.geom_conaffinity[geoms].any()):
+            out.append(b)
+    return out
+
+
 def tree_labels(model, object_body: int) -> np.ndarray:
     """Label of every geom (ngeom,) uint8 from the model's body tree: the robot (bodies named with robosuite's robot,
-    gripper and mount prefixes), the object (the subtree of ``object_body``), other fixtures (any other body's
-    geoms) and background (the world body's own geoms: floor, walls)."""
+    gripper and mount prefixes), the object (the subtree of ``object_body``), visual-only markers
+    (:func:`marker_bodies`), other fixtures (any other body's geoms) and background (the world body's own geoms:
+    floor, walls)."""
     obj = subtree(model, object_body)
     robot = np.array([model.body(b).name.startswith(ROBOT_PREFIXES) for b in range(model.nbody)])
+    markers = set(marker_bodies(model, object_body))
     labels = np.zeros(model.ngeom, np.uint8)
     for g in range(model.ngeom):
         b = model.geom_bodyid[g]
@@ -68,6 +84,8 @@ def tree_labels(model, object_body: int) -> np.ndarray:
             labels[g] = LABEL_OBJECT
         elif robot[b]:
             labels[g] = LABEL_ROBOT
+        elif b in markers:
+            labels[g] = LABEL_MARKER
         elif b != 0:
             labels[g] = LABEL_FIXTURE
     return labels

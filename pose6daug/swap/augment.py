@@ -109,12 +109,29 @@ def lost_to_plate(tgt_mask, plate_seg, source_object, nearer) -> tuple[int, int]
     return int(inner.sum()), int(lost.sum())
 
 
-QC_CHECKS = ("height", "width", "penetration", "pads", "pose", "plate", "depth")
+QC_CHECKS = ("height", "width", "penetration", "pads", "pose", "plate", "labels", "depth")
 
 
 def rejected_by(reasons: list[str]) -> list[str]:
     """The QC checks (``QC_CHECKS``) that the reasons name: each reason begins with its check, ``"<check>: ..."``."""
     return sorted({r.split(":", 1)[0] for r in reasons})
+
+
+def label_qc(plates_dir, min_iou: float) -> dict:
+    """The source object's labels against its projection, per frame, as the plates stage measured them
+    (``plates.json: labels``): the worst view and frame, and a reason when its IoU is below ``min_iou`` (labels
+    that miss the object leave it in the plate, beside the target)."""
+    per_view = read_json(Path(plates_dir) / "plates.json").get("labels") or {}
+    out = {"min_iou": None, "view": None, "frame": None, "bound": min_iou, "reason": None}
+    if per_view:
+        view = min(per_view, key=lambda c: per_view[c]["min_iou"])
+        out.update(min_iou=per_view[view]["min_iou"], view=view, frame=per_view[view]["frame_of_min"])
+        if out["min_iou"] < min_iou:
+            out["reason"] = (
+                f"labels: the source object's labels match its projection with IoU {out['min_iou']:.2f} in view "
+                f"{view!r} at frame {out['frame']} (bound {min_iou:g})"
+            )
+    return out
 
 
 def depth_invalid(depth: np.ndarray) -> int:
@@ -182,6 +199,9 @@ def augment_episode(ep_dir, poses_dir, plates_dir, target_dir, seed: int, params
             f"{lost[worst]['frame_of_max']} are hidden by the plate where the source object was (bound "
             f"{100 * params.max_target_lost_to_plate:g}%)"
         )
+    labels = label_qc(plates_dir, params.min_label_iou)
+    if labels["reason"]:
+        reasons.append(labels["reason"])
     invalid = {c: depth_invalid(frames[c].depth_m) for c in ep.cameras}
     if any(invalid.values()):
         reasons.append(f"depth: pixels of invalid depth (not finite and > 0) in the written frames: {invalid}")
@@ -214,6 +234,7 @@ def augment_episode(ep_dir, poses_dir, plates_dir, target_dir, seed: int, params
         "pose": record["pose"],
         "support_gap_m_at_t0": float(lowest0 - support0),
         "target_lost_to_plate": lost,
+        "source_labels": labels,
         "depth_invalid_pixels": invalid,
     }
     augment = {

@@ -14,6 +14,10 @@ Fill order, each method only where the previous ones left a hole:
 
 Every plate depth is valid: finite and positive (:func:`check_plate_depth`).
 
+The labels are checked against the object's mesh projected at its recorded pose, frame by frame
+(:func:`label_check`): the share of the object's visible projection its labels cover.  A visual-only marker in
+front of the object (``LABEL_MARKER``; it hides nothing physically) is erased with the object.
+
 Per camera ``{cam}.npz`` holds ``rgb (T,H,W,3)``, ``depth (T,H,W)``, ``seg (T,H,W)`` (filled pixels carry the label of
 their source; inpainted ones the fixture label), ``hole (T,H,W)`` and ``method (T,H,W)`` (0 kept,
 1 temporal, 2 reprojection, 3 inpaint); ``plates.json`` the share of hole pixels each method filled.
@@ -30,21 +34,23 @@ import time
 
 import numpy as np
 
-from pose6daug.core.contract import LABEL_FIXTURE, LABEL_OBJECT, LABEL_ROBOT, load_episode
+from pose6daug.core.contract import LABEL_FIXTURE, LABEL_MARKER, LABEL_OBJECT, LABEL_ROBOT, load_episode
 from pose6daug.core.geometry import inv_T, transform_points, unproject
 from pose6daug.core.io_utils import atomic_dir, save_npz, write_json
+from pose6daug.objects.library import load_mesh_file
 
 log = logging.getLogger("pose6daug.swap.plates")
 KEPT, TEMPORAL, REPROJECTION, INPAINT = 0, 1, 2, 3
 FILL_METHODS = {TEMPORAL: "temporal", REPROJECTION: "reprojection", INPAINT: "inpaint"}
 
 
-def hole_masks(seg: np.ndarray, dilate_px: int) -> np.ndarray:
-    """Dilated object masks (T, H, W), without the robot's pixels (the robot stays in the plate)."""
+def hole_masks(seg: np.ndarray, dilate_px: int, extra: np.ndarray | None = None) -> np.ndarray:
+    """Dilated object masks (T, H, W), without the robot's pixels (the robot stays in the plate); ``extra``
+    (T, H, W): more pixels to erase with the object (a visual-only marker in front of it)."""
     import cv2
 
     kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * dilate_px + 1, 2 * dilate_px + 1))
-    obj = (seg == LABEL_OBJECT).astype(np.uint8)
+    obj = ((seg == LABEL_OBJECT) | (extra if extra is not None else False)).astype(np.uint8)
     dil = np.stack([cv2.dilate(m, kernel) for m in obj]).astype(bool)
     return dil & (seg != LABEL_ROBOT)
 
@@ -185,14 +191,60 @@ def reprojection_sources(t: int, T: int, cams: list[str], cam: str, per_view: in
     return out
 
 
-def compute_plates(ep, dilate_px: int = 3, reprojection_frames: int = 4, max_depth_m: float = 10.0) -> dict:
-    """Plates of every camera of an episode (``pose6daug.core.contract.Episode`` with frames)."""
+def project_object(renderer, K, T_cam_world, T_world_obj, h: int, w: int) -> np.ndarray:
+    """The object's depth (T, H, W), inf off it: its mesh (``renderer``: a
+    :class:`~pose6daug.swap.raycast.MeshRenderer`) cast into every frame at its recorded pose."""
+    return np.stack([renderer.depth(K, T_cam_world[t], T_world_obj[t], h, w) for t in range(len(T_world_obj))])
+
+
+def label_check(seg, depth, obj_depth, tol_m: float = 0.003, min_px: int = 10) -> tuple[dict, np.ndarray]:
+    """The object's labels against its projection (``obj_depth`` (T, H, W): :func:`project_object`), frame by
+    frame: ``(record, marker_on_object (T, H, W))``.  The visible projection is where the mesh is not behind what
+    the frame shows (within ``tol_m``), or behind a visual-only marker (which hides nothing physically; those
+    marker pixels count as the object's).  The record holds the per-frame IoU of labels and visible projection (frames
+    where either has ``min_px`` pixels): its minimum, the frame of it, its median and the frames checked."""
+    proj = np.isfinite(obj_depth)
+    marker_on_object = proj & (seg == LABEL_MARKER)
+    visible = proj & ((obj_depth <= depth + tol_m) | marker_on_object)
+    labelled = (seg == LABEL_OBJECT) | marker_on_object
+    inter = (visible & labelled).sum(axis=(1, 2))
+    union = (visible | labelled).sum(axis=(1, 2))
+    checked = (visible.sum(axis=(1, 2)) >= min_px) | (labelled.sum(axis=(1, 2)) >= min_px)
+    iou = np.where(checked, inter / np.maximum(union, 1), 1.0)
+    record = {
+        "min_iou": float(iou.min()),
+        "frame_of_min": int(iou.argmin()),
+        "median_iou": float(np.median(iou[checked])) if checked.any() else None,
+        "frames_checked": int(checked.sum()),
+        "marker_pixels_on_object": int(marker_on_object.sum()),
+    }
+    return record, marker_on_object
+
+
+def compute_plates(
+    ep, dilate_px: int = 3, reprojection_frames: int = 4, max_depth_m: float = 10.0, mesh=None
+) -> dict:
+    """Plates of every camera of an episode (``pose6daug.core.contract.Episode`` with frames); ``mesh``: the
+    object's (trimesh, in the frame ``T_world_obj`` refers to), for the label check and the markers in front of
+    it (:func:`label_check`; none without it)."""
     import cv2
+
+    renderer = None
+    if mesh is not None:
+        from pose6daug.swap.raycast import MeshRenderer
+
+        renderer = MeshRenderer(mesh)
+        T_world_obj = ep.matrices("T_world_obj")
 
     cams = ep.cameras
     T = ep.n_frames
     H, W = ep.meta["image_size"]
-    out, stats = {}, {}
+    out, stats, labels = {}, {}, {}
+    markers = {c: None for c in cams}
+    for c in cams if renderer is not None else []:
+        f = ep.frames[c]
+        obj_depth = project_object(renderer, ep.K[c], ep.T_cam_world[c], T_world_obj, H, W)
+        labels[c], markers[c] = label_check(f.seg, f.depth_m, obj_depth)
     clean = {
         c: (ep.frames[c].seg != LABEL_OBJECT)
         & (ep.frames[c].seg != LABEL_ROBOT)
@@ -205,7 +257,7 @@ def compute_plates(ep, dilate_px: int = 3, reprojection_frames: int = 4, max_dep
         # Colour and label travel together (4 channels), so filled pixels take their source's label.
         rgbl = np.concatenate([f.rgb, f.seg[..., None].astype(np.uint8)], -1)
         depth = f.depth_m.copy()
-        hole = hole_masks(f.seg, dilate_px)
+        hole = hole_masks(f.seg, dilate_px, markers[c])
         clean_c = clean[c] & ~hole
         method = np.zeros((T, H, W), np.uint8)
         fixed = np.allclose(ep.T_cam_world[c], ep.T_cam_world[c][0], atol=1e-9)
@@ -257,7 +309,7 @@ def compute_plates(ep, dilate_px: int = 3, reprojection_frames: int = 4, max_dep
             "hole": hole,
             "method": method,
         }
-    return {"plates": out, "stats": stats}
+    return {"plates": out, "stats": stats, "labels": labels}
 
 
 def write_plates(out_dir, result: dict, episode: str, params: dict, cpu_seconds: float | None = None) -> None:
@@ -266,7 +318,13 @@ def write_plates(out_dir, result: dict, episode: str, params: dict, cpu_seconds:
             save_npz(tmp / f"{c}.npz", **arrays)
         write_json(
             tmp / "plates.json",
-            {"episode": episode, "params": params, "fill_share": result["stats"], "cpu_seconds": cpu_seconds},
+            {
+                "episode": episode,
+                "params": params,
+                "fill_share": result["stats"],
+                "labels": result.get("labels", {}),
+                "cpu_seconds": cpu_seconds,
+            },
         )
 
 
@@ -281,8 +339,13 @@ def main(argv=None) -> int:
     t0 = time.process_time()
     ep = load_episode(args.episode)
     params = {"dilate_px": args.dilate_px, "reprojection_frames": args.reprojection_frames}
-    result = compute_plates(ep, **params)
+    result = compute_plates(ep, **params, mesh=load_mesh_file(ep.dir / "object_mesh.glb"))
     write_plates(args.out, result, ep.meta["episode"], params, time.process_time() - t0)
+    for c, lab in result["labels"].items():
+        log.info(
+            "%s %s: object labels against its projection: IoU min %.2f (frame %d), median %.2f over %d frames",
+            args.episode, c, lab["min_iou"], lab["frame_of_min"], lab["median_iou"] or 1.0, lab["frames_checked"],
+        )  # fmt: skip
     for c, s in result["stats"].items():
         log.info(
             "%s %s: %d hole pixels; temporal %.1f%%, reprojection %.1f%%, inpaint %.1f%%",

@@ -67,19 +67,23 @@ class MeshRenderer:
             cache[key] = np.stack([u, v, np.ones_like(u)], -1).reshape(-1, 3) @ np.linalg.inv(K).T
         return cache[key]
 
+    def _cast(self, K, T_cam_world, T_world_obj, height: int, width: int):
+        T_obj_cam = inv_T(T_cam_world @ T_world_obj)
+        d_obj = self._pixel_rays(K, height, width) @ T_obj_cam[:3, :3].T
+        o_obj = np.broadcast_to(T_obj_cam[:3, 3], d_obj.shape)
+        hits = self.scene.cast_rays(self._o3d.core.Tensor(np.concatenate([o_obj, d_obj], 1).astype(np.float32)))
+        t = hits["t_hit"].numpy()  # rays of unit camera z: the hit distance is the camera-frame depth
+        mask = np.isfinite(t)
+        return hits, mask, np.where(mask, t, np.inf).astype(np.float32).reshape(height, width)
+
+    def depth(self, K: np.ndarray, T_cam_world: np.ndarray, T_world_obj: np.ndarray, height: int, width: int):
+        """The mesh's depth (H, W) float32, inf off the mesh: :meth:`render` without the shading."""
+        return self._cast(K, T_cam_world, T_world_obj, height, width)[2]
+
     def render(self, K: np.ndarray, T_cam_world: np.ndarray, T_world_obj: np.ndarray, height: int, width: int):
         """``(rgb uint8 (H, W, 3), depth float32 (H, W) with inf off the mesh, mask bool (H, W))`` of the mesh at
         ``T_world_obj`` seen by the camera ``(K, T_cam_world)``."""
-        T_cam_obj = T_cam_world @ T_world_obj
-        d_cam = self._pixel_rays(K, height, width)
-        T_obj_cam = inv_T(T_cam_obj)
-        d_obj = d_cam @ T_obj_cam[:3, :3].T
-        o_obj = np.broadcast_to(T_obj_cam[:3, 3], d_obj.shape)
-        rays = self._o3d.core.Tensor(np.concatenate([o_obj, d_obj], 1).astype(np.float32))
-        hits = self.scene.cast_rays(rays)
-        t = hits["t_hit"].numpy()
-        mask = np.isfinite(t)
-        depth = np.where(mask, t, np.inf).astype(np.float32).reshape(height, width)
+        hits, mask, depth = self._cast(K, T_cam_world, T_world_obj, height, width)
         rgb = np.zeros((height * width, 3), np.float64)
         if mask.any():
             prim = hits["primitive_ids"].numpy()[mask].astype(np.int64)

@@ -278,6 +278,14 @@ properties:
           QC bound: the largest share of the target's interior pixels, in any view and frame, that the plate's
           filled hole may hide (a filled hole is what lies behind the source object; hiding the target means its
           depth is wrong).
+      min_label_iou:
+        type: number
+        minimum: 0
+        maximum: 1
+        default: 0.5
+        description: >-
+          QC bound: the least IoU, in any view and frame, of the source object's labels against its mesh projected
+          at its recorded pose (plates.json: labels); labels that miss the object leave it in the plate.
       preview: {type: boolean, default: true, description: "Write preview.mp4 of each augmented episode (original and augmented views side by side; about 0.3 CPU s each)."}
   baselines:
     type: object

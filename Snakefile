@@ -7,11 +7,13 @@
 #   results/episodes/{ep}/              source episode: frames (rgb, depth, seg), cameras, trajectory, preview
 #   results/poses/{ep}/                 object pose trajectories (simulator, kinematic), grasp interval, errors
 #   results/plates/{ep}/                background plates: the object erased and filled, per camera
+#   results/compat/{ep}.json           which library targets fit the episode's grasp (scales, reasons), per seed
 #   results/augmented/{ep}/{target}/{seed}/   augmented episode (source layout) + augment.json, qc.json, previews
 #   results/baselines/mimicgen/{ep}/{target}/{attempt}/   MimicGen-style attempt: attempt.json (+ episode if valid)
 #   results/baselines/edit2d/{ep}/{target}/{seed}/         per-view 2D editing baseline (source layout)
 #   results/quality/{method}/{ep}/{target}/{seed}.json     quality of one augmented episode (any method)
-#   results/report/augmentation_quality.{md,csv}           quality, yield and cost by method
+#   results/report/augmentation_quality.{md,csv}           quality, yield, rejections by QC check and cost by method
+#   results/report/compatibility.{md,csv}                   every library target against every episode's grasp
 #   results/dataset_parts/{source}/{k}/    part k of one dataset source, encoded once (LeRobot v3.0) + sources.json
 #   results/datasets/{name}/                LeRobot v3.0 dataset assembled from parts + sources.json
 #   results/policies/{policy}/{seed}/       trained policy: checkpoint.pt (weights_only), train.json
@@ -76,6 +78,7 @@ rule all:
         expand("results/plates/{ep}", ep=jobs.swap_episodes(config)),
         jobs.augmented_outputs(config),
         jobs.baseline_outputs(config),
+        rules.compat_report.output,
         rules.quality_report.output if config["quality"]["enabled"] else [],
         expand("results/datasets/{name}", name=config["datasets"]),
         expand(

@@ -33,6 +33,58 @@ rule augment:
         " --params {params.swap:q} --out {output.aug} > {log} 2>&1"
 
 
+rule compat:
+    """Which library targets fit an episode's grasp, before any rendering: every target planned against the
+    episode and put through the swap's grasp checks (height, width, penetration, pads at grasp onset, pose), for
+    each perturbation seed, with the scales it would need; the failure-driven pairing pairs only fitting targets."""
+    input:
+        ep=rules.episode.output.ep,
+        poses=rules.poses.output.poses,
+        targets=expand("results/objects/{obj}", obj=OBJECTS),
+    output:
+        compat=jobs.COMPAT,
+    params:
+        targets=as_json(list(OBJECTS)),
+        seeds=as_json(jobs.compat_seeds(config)),
+        swap=get_swap_params,
+    log:
+        "results/logs/compat/{ep}.log",
+    benchmark:
+        "results/benchmarks/compat/{ep}.tsv"
+    threads: 1
+    priority: 5  # the failure-driven pairing waits for them
+    resources:
+        mem_mb=1500,
+        runtime=10,
+    conda:
+        "../envs/swap.yaml"
+    shell:
+        "python -m pose6daug.swap.compat --episode {input.ep} --poses {input.poses} --objects results/objects"
+        " --targets {params.targets:q} --seeds {params.seeds:q} --params {params.swap:q} --out {output.compat}"
+        " > {log} 2>&1"
+
+
+rule compat_report:
+    """The compatibility of every library target with every episode, as one table."""
+    input:
+        expand(jobs.COMPAT, ep=EPISODES),
+    output:
+        md="results/report/compatibility.md",
+        csv="results/report/compatibility.csv",
+    log:
+        "results/logs/compat_report.log",
+    benchmark:
+        "results/benchmarks/compat_report.tsv"
+    threads: 1
+    resources:
+        mem_mb=1000,
+        runtime=5,
+    conda:
+        "../envs/report.yaml"
+    shell:
+        "python -m pose6daug.report.compat --inputs {input:q} --out-prefix results/report/compatibility > {log} 2>&1"
+
+
 rule augment_batch:
     """Several augmented episodes of one source episode in one job (swap.per_job > 1): the same folders as rule
     augment writes, one at a time and atomically, then the manifest listing them; a rerun after a crash keeps the

@@ -45,6 +45,7 @@ checkpoint hard_objects:
     category; datasets with hard_* sources augment for these pairs."""
     input:
         rollouts=jobs.base_rollout_outputs(config),  # exactly the script reads: stale files in results/ never enter
+        compat=jobs.pairing_compat_outputs(config),
     output:
         targets=HARD_TARGETS,
     params:
@@ -75,7 +76,8 @@ checkpoint hard_objects:
         "printf '%s\\n' {input.rollouts:q} | python -m pose6daug.report.hard_objects --rollouts -"
         " --pool {params.pool:q} --threshold {params.threshold:q} --include-unseen {params.unseen:q}"
         " --seen {params.seen:q} --categories {params.categories:q} --episodes {params.episodes:q}"
-        " --pairing {params.pairing:q} --per-object {params.per_object:q} --out {output.targets} > {log} 2>&1"
+        " --pairing {params.pairing:q} --per-object {params.per_object:q} --compat {input.compat:q}"
+        " --out {output.targets} > {log} 2>&1"
 
 
 rule report:

@@ -141,6 +141,17 @@ def test_hard_objects_and_category_pairing():
         pair_sources(["can_1"], cats, eps, pairing="nearest")
 
 
+def test_the_pairing_takes_only_episodes_whose_grasp_the_target_fits():
+    cats = {"can_1": "can", "jar_0": "jar"}
+    eps = {"e0": "can", "e1": "cup", "e2": "can"}
+    fits = {"e0": {"jar_0"}, "e1": {"jar_0"}, "e2": {"can_1", "jar_0"}}
+    pairs, notes = pair_sources(["can_1"], cats, eps, per_object=1, fits=fits)
+    assert pairs == [{"episode": "e2", "target": "can_1"}] and not notes  # e0 is first, but can_1 does not fit it
+    pairs, notes = pair_sources(["can_1", "jar_0"], cats, eps, fits={"e0": set(), "e1": {"jar_0"}})
+    assert pairs == [{"episode": "e1", "target": "jar_0"}]
+    assert "fits no source episode" in notes["can_1"] and "that it fits" in notes["jar_0"]
+
+
 def test_tables_mean_and_spread_over_seeds():
     rows = _outcomes("base", 0, BASE) + _outcomes("base", 1, BASE) + _outcomes("aug", 0, NEW)
     rows += _outcomes("aug", 1, {**NEW, "b": ("id", [0, 0, 0, 0])})  # seed 1: b does not turn over

@@ -64,6 +64,11 @@ def make_workdir(wd: Path, stale: bool) -> dict:
     if stale:
         for f, outcomes in STALE.items():
             write_rollout(wd / f, outcomes, seed=int(Path(f).stem))
+    for f in jobs.pairing_compat_outputs(cfg):  # every pool object fits every episode's grasp
+        (wd / f).parent.mkdir(parents=True, exist_ok=True)
+        (wd / f).write_text(
+            json.dumps({"episode": Path(f).stem, "fitting": jobs.eval_objects(cfg), "targets": {}})
+        )
     return cfg
 
 
@@ -106,7 +111,9 @@ def runs(tmp_path_factory):
 @pytest.mark.parametrize("stale", [False, True])
 def test_the_rules_declare_exactly_the_configured_rollouts(runs, stale):
     cfg, planned = runs[stale]["cfg"], runs[stale]["planned"]
-    assert sorted(planned["hard_objects"]["input"]) == sorted(jobs.rollout_outputs(cfg, ["base"]))
+    assert sorted(planned["hard_objects"]["input"]) == sorted(
+        jobs.rollout_outputs(cfg, ["base"]) + jobs.pairing_compat_outputs(cfg)
+    )
     assert sorted(planned["report"]["input"]) == sorted(jobs.rollout_outputs(cfg) + [jobs.HARD_TARGETS])
 
 

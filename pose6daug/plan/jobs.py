@@ -13,6 +13,7 @@ from functools import cache
 from pose6daug.core.methods import METHODS, Method, get_method, source_method
 
 HARD_TARGETS = "results/hard/targets.json"
+COMPAT = "results/compat/{ep}.json"
 ROLLOUT = "results/rollouts/{policy}/{tseed}/{obj}/{rseed}.parquet"
 
 
@@ -332,6 +333,17 @@ def rollout_outputs(config: dict, policies: list[str] | None = None) -> list[str
         for o in eval_objects(config)
         for rs in config["evaluation"]["seeds"]
     ]
+
+
+def compat_seeds(config: dict) -> list[int]:
+    """The perturbation seeds the compatibility report plans: the swap's and the failure-driven pairs'."""
+    return sorted({int(s) for s in config["swap"]["seeds"]} | {int(s) for s in config["failure_driven"]["seeds"]})
+
+
+def pairing_compat_outputs(config: dict) -> list[str]:
+    """The compatibility reports the failure-driven pairing reads: those of the episodes it pairs from (the
+    expert's)."""
+    return [COMPAT.format(ep=e) for e in episodes_of_kind(config, "expert")]
 
 
 def base_rollout_outputs(config: dict) -> list[str]:

@@ -4,7 +4,8 @@ The base policy is rolled out over the object pool; an object is *hard* when its
 of every training seed) is at most ``threshold``, or, with ``include_unseen``, when no episode of the policy's
 training data shows it.  Each hard object is paired with the source episodes of its category (``pairing:
 category``; an object whose category no source episode has falls back to every source episode, and says so), or
-with every source episode (``pairing: any``); ``per_object`` > 0 keeps the first that many.
+with every source episode (``pairing: any``); ``per_object`` > 0 keeps the first that many.  With the episodes'
+compatibility reports (``--compat``), a hard object is paired only with episodes whose grasp it fits.
 
     python -m pose6daug.report.hard_objects --rollouts results/rollouts/base/0/rs_can/0.parquet ... \\
         --pool '["rs_can", ...]' --threshold 0.3 --episodes '{"ep000": "can"}' --seen '["rs_can"]' \\
@@ -23,7 +24,7 @@ import logging
 import sys
 from pathlib import Path
 
-from pose6daug.core.io_utils import write_json
+from pose6daug.core.io_utils import read_json, write_json
 from pose6daug.report.tables import add_rollouts_argument, load_rollouts, rollout_paths
 
 log = logging.getLogger("pose6daug.report.hard_objects")
@@ -44,19 +45,36 @@ def hard_objects(
 
 
 def pair_sources(
-    hard: list[str], categories: dict[str, str], episodes: dict[str, str], pairing: str = "category", per_object=0
+    hard: list[str],
+    categories: dict[str, str],
+    episodes: dict[str, str],
+    pairing: str = "category",
+    per_object=0,
+    fits: dict[str, set[str]] | None = None,
 ) -> tuple[list[dict], dict[str, str]]:
     """(episode, target) pairs for the hard objects (``episodes``: episode id -> its object's category), and a note
-    per object paired outside its category."""
+    per object paired outside its category or left unpaired.  ``fits``: episode id -> the targets that fit its
+    grasp (the compatibility reports, ``pose6daug.swap.compat``); only fitting pairs are made, where given."""
     if pairing not in ("category", "any"):
         raise ValueError(f"failure_driven.pairing: {pairing!r} is not 'category' or 'any'")
     pairs, notes = [], {}
     for obj in hard:
-        eps = [e for e, c in episodes.items() if c == categories[obj]] if pairing == "category" else []
+        fitting = {e for e in episodes if fits is None or obj in fits.get(e, set())}
+        eps = (
+            [e for e, c in episodes.items() if c == categories[obj] and e in fitting]
+            if pairing == "category"
+            else []
+        )
         if not eps:
-            eps = list(episodes)
-            if pairing == "category":
-                notes[obj] = f"no source episode of category {categories[obj]!r}: paired with every episode"
+            eps = [e for e in episodes if e in fitting]
+            if pairing == "category" and eps:
+                fit_words = "" if fits is None else " that it fits"
+                notes[obj] = (
+                    f"no source episode of category {categories[obj]!r}{fit_words}: paired with every episode"
+                    f"{fit_words}"
+                )
+        if not eps:
+            notes[obj] = "fits no source episode's grasp (results/compat): not augmented"
         pairs += [{"episode": e, "target": obj} for e in (eps[:per_object] if per_object > 0 else eps)]
     return pairs, notes
 
@@ -72,6 +90,7 @@ def main(argv=None) -> int:
     ap.add_argument("--episodes", required=True, help="JSON source episode id -> its object's category")
     ap.add_argument("--pairing", default="category")
     ap.add_argument("--per-object", type=int, default=0)
+    ap.add_argument("--compat", nargs="*", help="the episodes' compatibility reports (results/compat/{ep}.json)")
     ap.add_argument("--out", required=True)
     args = ap.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s %(levelname)s %(message)s")
@@ -88,7 +107,12 @@ def main(argv=None) -> int:
     seen = set(json.loads(args.seen))
     hard = hard_objects(rates, seen, args.threshold, bool(args.include_unseen))
     categories = json.loads(args.categories)
-    pairs, notes = pair_sources(list(hard), categories, json.loads(args.episodes), args.pairing, args.per_object)
+    fits = None
+    if args.compat is not None:
+        fits = {r["episode"]: set(r["fitting"]) for r in (read_json(p) for p in args.compat)}
+    pairs, notes = pair_sources(
+        list(hard), categories, json.loads(args.episodes), args.pairing, args.per_object, fits
+    )
     objects = {
         o: {
             "success": rates[o],

@@ -31,8 +31,8 @@ def imported_meta(path, episode: str, category: str | None = None) -> dict:
     if not isinstance(meta, dict):
         raise ValueError(f"{path / 'meta.json'}: must hold a JSON object, got {type(meta).__name__}")
     source = {"kind": "folder", "path": str(path.resolve()), "episode": meta.get("episode")}
-    if "source" in meta:
-        source["original"] = meta["source"]
+    if "source" in meta:  # whatever the folder says of its source, kept as it is
+        source["original"] = meta.get("source")
     meta = dict(meta, episode=episode, source=source)
     if category:
         meta["object_category"] = category

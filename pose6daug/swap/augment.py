@@ -36,9 +36,7 @@ from pose6daug.core.geometry import transform_points
 from pose6daug.core.io_utils import atomic_dir, folder_fingerprint, read_json, write_job, write_json
 from pose6daug.core.settings import SwapParams
 from pose6daug.swap.composite import composite
-from pose6daug.sim.gripper import pad_gaps
-from pose6daug.swap.grasp import penetration_depths
-from pose6daug.swap.plan import load_plates, plan_target
+from pose6daug.swap.plan import grasp_checks, load_plates, plan_target
 from pose6daug.swap.raycast import Lighting, MeshRenderer
 from pose6daug.swap.writer import augmented_meta, write_augmented_files
 
@@ -147,33 +145,17 @@ def augment_episode(ep_dir, poses_dir, plates_dir, target_dir, seed: int, params
     plan = plan_target(ep_dir, poses_dir, target_dir, seed, params)
     ep, target, grasp = plan.ep, plan.target, plan.grasp
     onset, release, record = plan.onset, plan.release, plan.record
-    vertices, faces, src_mesh = plan.vertices, plan.faces, plan.src_mesh
+    vertices, faces = plan.vertices, plan.faces
     T_world_tgt = plan.T_world_tgt  # the perturbation is baked into the target's vertices
     plates = load_plates(plates_dir, ep)
 
-    # Penetration over the whole trajectory: descending around a too-wide target is caught as well as squeezing it.
-    frames_all = np.arange(ep.n_frames)
-    pen = penetration_depths(plan.pads_world, T_world_tgt, vertices, faces, frames_all)
-    src_v, src_f = np.asarray(src_mesh.vertices), np.asarray(src_mesh.faces)
-    pen_src = penetration_depths(
-        plan.pads_world, T_world_tgt, src_v, src_f, frames_all[:: max(1, ep.n_frames // 30)]
-    )
+    reasons, checks = grasp_checks(plan, params)
+    record.pop("reasons")
+    pen, pen_src, gaps = checks["penetration"], checks["penetration_source"], checks["pad_gaps"]
     lowest0 = transform_points(T_world_tgt[0], vertices)[:, 2].min()
     # the episode's supports, or those the poses stage estimated from its depth
     supports = ep.meta.get("supports") or read_json(Path(poses_dir) / "poses.json").get("supports", [])
     support0 = min((s["z"] for s in supports), key=lambda z: abs(z - lowest0), default=lowest0)
-    reasons = list(record.pop("reasons"))
-    if pen.max() > params.max_penetration_m + pen_src.max():
-        reasons.append(
-            f"penetration: finger pads {pen.max() * 1000:.1f} mm inside the target (source object: "
-            f"{pen_src.max() * 1000:.1f} mm)"
-        )
-    gaps = pad_gaps(plan.pads_world[onset], T_world_tgt[onset], vertices, faces)
-    if max(gaps) > params.max_pad_gap_m:
-        reasons.append(
-            f"pads: at grasp onset (frame {onset}) the finger pads are {gaps[0] * 1000:.1f} and "
-            f"{gaps[1] * 1000:.1f} mm from the target (bound {params.max_pad_gap_m * 1000:g} mm)"
-        )
 
     tgt_tm = trimesh.Trimesh(vertices, faces, visual=plan.visual, process=False)
     # the lights of the episode's own model where its import recorded them (meta.json: lighting), else the default

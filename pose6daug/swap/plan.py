@@ -14,7 +14,8 @@ from pose6daug.core.io_utils import load_npz
 from pose6daug.core.settings import SwapParams
 from pose6daug.objects import load_object
 from pose6daug.objects.library import load_mesh_file
-from pose6daug.swap.grasp import GraspGeometry, grasp_geometry, plan_swap
+from pose6daug.sim.gripper import pad_gaps
+from pose6daug.swap.grasp import GraspGeometry, grasp_geometry, penetration_depths, plan_swap
 from pose6daug.swap.perturb import perturbation_rng
 from pose6daug.swap.pose_files import load_gripper, load_poses
 
@@ -37,11 +38,11 @@ class SwapPlan:
     pads_world: np.ndarray  # (T, P, 3) points on the finger pads
 
 
-def plan_target(ep_dir, poses_dir, target_dir, seed: int, params: SwapParams):
+def plan_target(ep_dir, poses_dir, target_dir, seed: int, params: SwapParams, frames: bool = True):
     """Load a source episode and plan the target for ``seed`` (no simulator: the gripper geometry comes from
-    ``results/poses``)."""
+    ``results/poses``; ``frames=False``: without the episode's images, for checks before rendering)."""
 
-    ep = load_episode(ep_dir)
+    ep = load_episode(ep_dir, frames=frames)
     target = load_object(target_dir)
     T_world_obj, (onset, release) = load_poses(poses_dir, params.pose_source)
     pose = pose_check(poses_dir, params)
@@ -88,6 +89,33 @@ def plan_target(ep_dir, poses_dir, target_dir, seed: int, params: SwapParams):
         pads,
     )
     return plan
+
+
+def grasp_checks(plan: SwapPlan, params: SwapParams) -> tuple[list[str], dict]:
+    """The grasp's QC of a planned target, before any rendering: ``(reasons, measures)``.  The reasons are the
+    plan's (height, width, pose) and: ``penetration``, the finger pads deeper inside the target than inside the
+    source over the whole trajectory (descending around a too-wide target is caught as well as squeezing it), and
+    ``pads``, either pad farther than ``max_pad_gap_m`` from the target at grasp onset (a target too narrow for
+    the grasp)."""
+    frames = np.arange(len(plan.T_world_tgt))
+    pen = penetration_depths(plan.pads_world, plan.T_world_tgt, plan.vertices, plan.faces, frames)
+    src_v, src_f = np.asarray(plan.src_mesh.vertices), np.asarray(plan.src_mesh.faces)
+    pen_src = penetration_depths(
+        plan.pads_world, plan.T_world_tgt, src_v, src_f, frames[:: max(1, len(frames) // 30)]
+    )
+    gaps = pad_gaps(plan.pads_world[plan.onset], plan.T_world_tgt[plan.onset], plan.vertices, plan.faces)
+    reasons = list(plan.record["reasons"])
+    if pen.max() > params.max_penetration_m + pen_src.max():
+        reasons.append(
+            f"penetration: finger pads {pen.max() * 1000:.1f} mm inside the target (source object: "
+            f"{pen_src.max() * 1000:.1f} mm)"
+        )
+    if max(gaps) > params.max_pad_gap_m:
+        reasons.append(
+            f"pads: at grasp onset (frame {plan.onset}) the finger pads are {gaps[0] * 1000:.1f} and "
+            f"{gaps[1] * 1000:.1f} mm from the target (bound {params.max_pad_gap_m * 1000:g} mm)"
+        )
+    return reasons, {"penetration": pen, "penetration_source": pen_src, "pad_gaps": gaps}
 
 
 def pose_check(poses_dir, params: SwapParams) -> dict:

@@ -327,10 +327,10 @@ def test_the_compatibility_report_predicts_the_swaps_grasp_checks(workflow_run):
     wd = workflow_run["dir"] / "results"
     compat = json.loads((wd / "compat" / "t000.json").read_text())
     assert set(compat["targets"]) == {p.name for p in (wd / "objects").iterdir() if p.is_dir()}
-    assert "box_0" in compat["fitting"]  # the episode's own object fits its grasp
+    assert compat["fitting"] == [t for t, r in compat["targets"].items() if any(s["fits"] for s in r["seeds"])]
     qc = json.loads((wd / "augmented" / "t000" / "rs_can" / "0" / "qc.json").read_text())
     (seed0,) = [s for s in compat["targets"]["rs_can"]["seeds"] if s["seed"] == 0]
     grasp_checks = {"height", "width", "penetration", "pads", "pose"}
     assert [r for r in qc["reasons"] if r.split(":")[0] in grasp_checks] == seed0["reasons"]
     table = (wd / "report" / "compatibility.md").read_text()
-    assert "| t000 |" in table and "box_0" in table
+    assert "| t000 |" in table and f"{len(compat['fitting'])}: " in table

@@ -37,6 +37,8 @@ def test_dry_run_lists_the_expected_jobs(workflow_run):
         "train": 4,  # base, swap, hard_ft and the expert's record
         "rollout": 6,
         "rollout_expert": 2,  # the scripted expert's, at priority 0
+        "compat": 1,
+        "compat_report": 1,
         "hard_objects": 1,
         "report": 1,
         "all": 1,
@@ -67,6 +69,8 @@ def test_new_episode_schedules_only_its_job(workflow_run, tmp_path):
         "dataset_part": 2,
         "train": 3,  # base, swap, hard_ft; not the expert, which has no dataset
         "rollout": 6,
+        "compat": 1,
+        "compat_report": 1,
         "hard_objects": 1,
         "report": 1,
         "all": 1,
@@ -80,9 +84,10 @@ def test_new_target_schedules_only_the_new_swap_jobs(workflow_run, tmp_path):
     extra = tmp_path / "more.yaml"
     extra.write_text(yaml.safe_dump(cfg))
     out = run_snakemake(workflow_run["dir"], "-n", "--configfile", str(extra))
-    hard = json.loads((workflow_run["dir"] / "results" / "hard" / "targets.json").read_text())["hard"]
+    pairs = json.loads((workflow_run["dir"] / "results" / "hard" / "targets.json").read_text())["pairs"]
+    made = {"episode": "t000", "target": "box_0"} in pairs
     assert job_counts(out.stdout + out.stderr) == {
-        "augment": 3 - ("box_0" in hard),  # t000/box_0/0 exists if the failure-driven pairs made it
+        "augment": 3 - made,  # t000/box_0/0 exists if the failure-driven pairs made it
         "edit2d": 3,
         "mimicgen": 2,
         "quality": 8,
@@ -174,7 +179,9 @@ def test_default_config_dry_run_lists_the_default_jobs(tmp_path):
         "objects": n_objects,
         "object_library": 1,
         "episode": len(cfg["episodes"]),
-        "poses": len(swap_eps),  # the others' on demand, for the failure-driven pairs
+        "poses": len(cfg["episodes"]),  # every episode's, for its compatibility report
+        "compat": len(cfg["episodes"]),
+        "compat_report": 1,
         "plates": len(swap_eps),
         "augment": n_swaps,
         "mimicgen": n_attempts,

@@ -124,6 +124,18 @@ def project_points(K: np.ndarray, T_cam_world: np.ndarray, p_world: np.ndarray) 
     return uv, z
 
 
+def pixel_box(K, T_cam_obj, corners, height: int, width: int):
+    """``(v0, v1, u0, u1)``: the pixels whose centres can see the box ``corners`` (object frame), a one-pixel margin
+    included; ``None`` when none can, the whole image when a corner is not in front of the camera."""
+    p = transform_points(T_cam_obj, corners)
+    if (p[:, 2] <= 1e-6).any():
+        return 0, height, 0, width
+    uv = (p @ K.T)[:, :2] / p[:, 2:]
+    u0, v0 = np.maximum(np.floor(uv.min(0)).astype(int) - 1, 0)
+    u1, v1 = np.minimum(np.ceil(uv.max(0)).astype(int) + 2, (width, height))
+    return (v0, v1, u0, u1) if u0 < u1 and v0 < v1 else None
+
+
 def unproject(depth, K, T_cam_world, mask):
     """World points (N, 3) of the pixels in ``mask``: each pixel's ray through ``K`` at its ``depth`` (metres along
     the camera's z axis), moved into the world by ``inv(T_cam_world)``."""

@@ -72,6 +72,8 @@ def import_spec(config: dict, ep: str) -> dict:
     """What the HDF5 importer reads for one episode (defaults filled in)."""
     spec = config["episodes"][ep]
     render = {k: v for k, v in config["render"].items() if k != "cameras"}
+    geometry = config["scene"]["geometry"]  # the robot's visual meshes, as the project's scene renders them
+    render |= {k: geometry[k] for k in ("robot_visual", "robot_visual_faces") if k in geometry}
     return {
         "episode": ep,
         "hdf5": spec["hdf5"],
@@ -336,8 +338,9 @@ def rollout_outputs(config: dict, policies: list[str] | None = None) -> list[str
 
 
 def compat_seeds(config: dict) -> list[int]:
-    """The perturbation seeds the compatibility report plans: the swap's and the failure-driven pairs'."""
-    return sorted({int(s) for s in config["swap"]["seeds"]} | {int(s) for s in config["failure_driven"]["seeds"]})
+    """The perturbation seeds the compatibility report plans: the failure-driven pairs' (what the pairing reads; a
+    change of swap.seeds must not re-plan the pairs)."""
+    return sorted({int(s) for s in config["failure_driven"]["seeds"]})
 
 
 def pairing_compat_outputs(config: dict) -> list[str]:

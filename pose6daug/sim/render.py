@@ -124,6 +124,13 @@ class MultiCameraRenderer:
             mujoco.mjr_readPixels(rgb, zbuf, self._rect, self._con)
             seg = None
             if segmentation:
+                # ids need no shadow maps or reflections: each would re-render the whole scene once more
+                flags = {
+                    f: self._scene.flags[f]
+                    for f in (mujoco.mjtRndFlag.mjRND_SHADOW, mujoco.mjtRndFlag.mjRND_REFLECTION)
+                }
+                for f in flags:
+                    self._scene.flags[f] = False
                 self._scene.flags[mujoco.mjtRndFlag.mjRND_SEGMENT] = True
                 self._scene.flags[mujoco.mjtRndFlag.mjRND_IDCOLOR] = True
                 ids = np.empty((h, w, 3), np.uint8)
@@ -131,6 +138,8 @@ class MultiCameraRenderer:
                 mujoco.mjr_readPixels(ids, None, self._rect, self._con)
                 self._scene.flags[mujoco.mjtRndFlag.mjRND_SEGMENT] = False
                 self._scene.flags[mujoco.mjtRndFlag.mjRND_IDCOLOR] = False
+                for f, v in flags.items():
+                    self._scene.flags[f] = v
                 seg = np.flipud(self._decode_labels(ids))
             out[name] = (np.flipud(rgb), np.flipud(self._linear_depth(zbuf)) if depth else None, seg)
         return out

@@ -127,3 +127,26 @@ def use_lowpoly_visuals(model, faces: int, cache: Path | None = None) -> dict[st
         if budget[name] < counts[name]:
             m.set("file", str(decimated_mesh(m.get("file"), budget[name], cache)))
     return budget
+
+
+def use_lowpoly_visuals_xml(
+    root, faces: int, prefixes: tuple[str, ...], cache: Path | None = None
+) -> dict[str, int]:
+    """:func:`use_lowpoly_visuals` for a whole model's XML (``root``: its ``<mujoco>`` element, edited in place), as
+    an imported episode's model comes: only the meshes that the robot's bodies (names starting with ``prefixes``)
+    use, and only as visual geoms, are decimated; the objects' and fixtures' meshes stay as they are."""
+    robot, other = set(), set()
+    for body in root.iter("body"):
+        is_robot = (body.get("name") or "").startswith(prefixes)
+        for g in body.findall("geom"):
+            if g.get("mesh") is None:
+                continue
+            visual = g.get("contype") == "0" and g.get("conaffinity") == "0"
+            (robot if is_robot and visual else other).add(g.get("mesh"))
+    meshes = {m.get("name"): m for m in root.iter("mesh") if m.get("name") in robot - other and m.get("file")}
+    counts = {name: source_faces(m.get("file")) for name, m in meshes.items()}
+    budget = face_budget(counts, faces)
+    for name, m in meshes.items():
+        if budget[name] < counts[name]:
+            m.set("file", str(decimated_mesh(m.get("file"), budget[name], cache)))
+    return budget

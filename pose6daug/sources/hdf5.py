@@ -17,6 +17,9 @@ RGB, metric depth and labels (robot, object and fixtures, from the model's body 
 eef site), the gripper opening (its two finger joints) and closing command (the action's last entry > 0), the
 object body's pose, the finger-pad points (``gripper.npz``), the object's mesh from its geoms in its body frame, and
 the supports (the top faces of the model's fixed boxes).  The resolved model XML is kept as ``source_model.xml``.
+With ``render.robot_visual: lowpoly`` (the config's ``scene.geometry.robot_visual``), the robot's visual-only
+meshes are decimated as in the project's scene (``pose6daug.sim.robot_mesh``); physics and collision meshes are
+untouched.
 
     python -m pose6daug.sources.hdf5 --spec '{"episode": "lift0", "hdf5": "demo.hdf5", "demo": "demo_1", ...}' \\
         --out results/episodes/lift0
@@ -42,6 +45,8 @@ from pose6daug.core.contract import Episode, write_episode_files
 from pose6daug.core.io_utils import atomic_dir
 from pose6daug.sim.episode import render_states, robot_joints
 from pose6daug.sim.gripper import eef_pose, finger_pad_geoms, grasp_interval, pad_gaps, record_gripper
+from pose6daug.sim.render import ROBOT_PREFIXES
+from pose6daug.sim.robot_mesh import use_lowpoly_visuals_xml
 from pose6daug.sim.scene import quat_wxyz_look_at
 from pose6daug.sources.demos import read_demo
 from pose6daug.sources.model import (
@@ -158,6 +163,11 @@ def import_demo(spec: dict, out_dir) -> dict:
     env = make_source_env(d["env_name"], d["env_kwargs"], str(path))
     xml = resolve_assets(d["xml"], env, where=f"{where}.attrs['model_file']")
     xml, cameras = add_cameras(xml, spec["cameras"])
+    render = spec.get("render", {})
+    if render.get("robot_visual", "full") == "lowpoly":  # as the project's scene: a third of a render pass
+        root = ET.fromstring(xml)
+        use_lowpoly_visuals_xml(root, int(render.get("robot_visual_faces", 20000)), ROBOT_PREFIXES)
+        xml = ET.tostring(root, encoding="unicode")
     env.reset_from_xml_string(xml)
     n = env.sim.get_state().flatten().shape[0]
     if states.shape[1] != n:
@@ -205,7 +215,6 @@ def import_demo(spec: dict, out_dir) -> dict:
     jitter = np.ptp([r["T_world_obj"][:3, 3] for r in rows], 0).max()
     if jitter < 0.005:
         raise ValueError(f"{where}: object body {model.body(obj).name!r} never moves (by {jitter * 1000:.1f} mm)")
-    render = spec.get("render", {})
     t1 = time.process_time()
     frames, K, T_cam_world = render_states(
         env, states, cameras, render.get("width", 128), render.get("height", 128), render.get("shadows", True),

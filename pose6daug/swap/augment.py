@@ -32,7 +32,7 @@ from pathlib import Path
 import numpy as np
 
 from pose6daug.core.contract import LABEL_OBJECT, LABEL_ROBOT, CameraFrames
-from pose6daug.core.geometry import transform_points
+from pose6daug.core.geometry import pixel_box, transform_points
 from pose6daug.core.io_utils import atomic_dir, folder_fingerprint, read_json, write_job, write_json
 from pose6daug.core.settings import SwapParams
 from pose6daug.swap.composite import composite
@@ -48,18 +48,6 @@ def input_fingerprints(ep_dir, poses_dir, plates_dir, target_dir) -> dict:
     have been made from inputs with these fingerprints."""
     folders = {"episode": ep_dir, "poses": poses_dir, "plates": plates_dir, "target": target_dir}
     return {k: folder_fingerprint(v) for k, v in folders.items()}
-
-
-def pixel_box(K, T_cam_obj, corners, height: int, width: int):
-    """``(v0, v1, u0, u1)``: the pixels whose centres can see the box ``corners`` (object frame), a one-pixel margin
-    included; ``None`` when none can, the whole image when a corner is not in front of the camera."""
-    p = transform_points(T_cam_obj, corners)
-    if (p[:, 2] <= 1e-6).any():
-        return 0, height, 0, width
-    uv = (p @ K.T)[:, :2] / p[:, 2:]
-    u0, v0 = np.maximum(np.floor(uv.min(0)).astype(int) - 1, 0)
-    u1, v1 = np.minimum(np.ceil(uv.max(0)).astype(int) + 2, (width, height))
-    return (v0, v1, u0, u1) if u0 < u1 and v0 < v1 else None
 
 
 def render_composite(renderer, K, T_cam_world, T_world_tgt, corners, plate: dict):

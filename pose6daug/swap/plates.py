@@ -35,7 +35,7 @@ import time
 import numpy as np
 
 from pose6daug.core.contract import LABEL_FIXTURE, LABEL_MARKER, LABEL_OBJECT, LABEL_ROBOT, load_episode
-from pose6daug.core.geometry import inv_T, transform_points, unproject
+from pose6daug.core.geometry import inv_T, pixel_box, transform_points, unproject
 from pose6daug.core.io_utils import atomic_dir, save_npz, write_json
 from pose6daug.objects.library import load_mesh_file
 
@@ -193,8 +193,20 @@ def reprojection_sources(t: int, T: int, cams: list[str], cam: str, per_view: in
 
 def project_object(renderer, K, T_cam_world, T_world_obj, h: int, w: int) -> np.ndarray:
     """The object's depth (T, H, W), inf off it: its mesh (``renderer``: a
-    :class:`~pose6daug.swap.raycast.MeshRenderer`) cast into every frame at its recorded pose."""
-    return np.stack([renderer.depth(K, T_cam_world[t], T_world_obj[t], h, w) for t in range(len(T_world_obj))])
+    :class:`~pose6daug.swap.raycast.MeshRenderer`) cast into every frame at its recorded pose, rays only inside
+    its projected bounding box."""
+    v = renderer.vertices
+    corners = np.array(np.meshgrid(*zip(v.min(0), v.max(0)))).reshape(3, -1).T
+    out = np.full((len(T_world_obj), h, w), np.inf, np.float32)
+    for t in range(len(T_world_obj)):
+        box = pixel_box(K, T_cam_world[t] @ T_world_obj[t], corners, h, w)
+        if box is None:
+            continue
+        v0, v1, u0, u1 = box
+        K_box = K.copy()
+        K_box[:2, 2] -= (u0, v0)
+        out[t, v0:v1, u0:u1] = renderer.depth(K_box, T_cam_world[t], T_world_obj[t], v1 - v0, u1 - u0)
+    return out
 
 
 def label_check(seg, depth, obj_depth, tol_m: float = 0.003, min_px: int = 10) -> tuple[dict, np.ndarray]:

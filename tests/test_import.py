@@ -359,6 +359,9 @@ def test_a_folder_written_to_the_contract_imports_and_swaps_through_the_workflow
 def test_the_gripper_opening_is_the_gap_between_the_pads_in_metres(robot, gripper, open_range):
     """A Robotiq gripper's joint angles rise as it closes (-0.05 open, 0.83 closed): an opening is measured between
     the pads, for every gripper.  Robotiq's 2F-140 opens to 140 mm."""
+    from pose6daug.core import runtime
+
+    runtime.configure_gl()  # before robosuite imports mujoco: later tests render
     import robosuite as suite
 
     from pose6daug.sim.episode import robot_joints
@@ -494,3 +497,55 @@ def test_a_visual_marker_on_the_object_is_labelled_apart_and_erased_with_it(milk
         assert plates["labels"][cam]["min_iou"] > 0.85
         if cam == "robot0_eye_in_hand":  # the marker covers the milk at the end of the carry
             assert own.min() < 0.6 and plates["labels"][cam]["marker_pixels_on_object"] > 0
+
+
+@pytest.mark.slow
+def test_a_ur5e_with_a_robotiq_gripper_imports_with_its_opening_in_metres(tmp_path):
+    """Lift with a UR5e and a Robotiq 2F-140 (a linkage gripper on revolute joints): the opening recorded is the
+    gap between its pads, which at grasp onset is the width of the cube they hold, and falls as it closes."""
+    from pose6daug.core import runtime
+
+    runtime.configure_gl()  # before robosuite imports mujoco
+    import robosuite as suite
+
+    from pose6daug.sim.gripper import grasp_interval
+    from pose6daug.sources.hdf5 import import_demo
+    from pose6daug.sources.stock import record
+
+    path = record("Lift", [0, 1], tmp_path / "demos", robot="UR5e", gripper="Robotiq140Gripper")
+    import_demo(_spec("ur5e0", path, cameras=CAMERAS[:1]), tmp_path / "ur5e0")
+    ep = load_episode(tmp_path / "ur5e0", frames=False)
+    opening = ep.trajectory["gripper_opening_m"].to_numpy()
+    onset, _ = grasp_interval(ep.trajectory["gripper_closed"].to_numpy(), opening)
+    env = suite.make("Lift", robots="UR5e", has_renderer=False, has_offscreen_renderer=False, use_camera_obs=False)
+    cube = 2 * float(env.cube.size[0])  # robosuite's Lift cube, its edge
+    env.close()
+    assert 0.10 < opening[0] < 0.15  # open: Robotiq's 2F-140 opens to 140 mm
+    assert abs(opening[onset] - cube) < 0.006, (opening[onset], cube)
+    closing = np.flatnonzero(ep.trajectory["gripper_closed"].to_numpy())[0]
+    assert opening[closing] > opening[onset]
+
+
+@pytest.mark.slow
+def test_a_robomimic_layout_copy_of_the_stack_file_imports_alike(stack_demo, tmp_path):
+    """robomimic keeps the env in ``data.attrs['env_args']`` (env_name, env_kwargs, type), where robosuite's
+    collection script writes ``env`` and ``env_info``: the same demo imports to the same episode."""
+    from pose6daug.sources.hdf5 import import_demo
+
+    def to_robomimic(f):
+        info = json.loads(f["data"].attrs["env_info"])
+        info.pop("env_name", None)
+        env = f["data"].attrs["env"]
+        for key in ("env", "env_info", "repository_version", "date", "time"):
+            if key in f["data"].attrs:
+                del f["data"].attrs[key]
+        f["data"].attrs["env_args"] = json.dumps({"env_name": env, "type": 1, "env_kwargs": info})
+
+    path = _copy_demo(stack_demo["hdf5"], tmp_path / "robomimic.hdf5", to_robomimic)
+    import_demo(_spec("stack_rm", path, cameras=CAMERAS[:2]), tmp_path / "stack_rm")
+    ours, theirs = load_episode(tmp_path / "stack_rm"), load_episode(stack_demo["episode"])
+    assert ours.meta["object_body"] == "cubeA_main" and ours.meta["source"]["env_name"] == "Stack"
+    np.testing.assert_allclose(ours.matrices("T_world_obj"), theirs.matrices("T_world_obj"))
+    for c in theirs.cameras:
+        np.testing.assert_array_equal(ours.frames[c].seg, theirs.frames[c].seg)
+        assert np.abs(ours.frames[c].rgb.astype(int) - theirs.frames[c].rgb).mean() < 1.0

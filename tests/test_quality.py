@@ -107,3 +107,16 @@ def test_report_counts_every_attempt_and_its_yield(workflow_run, tmp_path):
     assert pd.DataFrame(again).set_index("method")["valid"].to_dict() == table["valid"].to_dict()
     md = (wd / "report" / "augmentation_quality.md").read_text()
     assert "per-view 2D editing (stands in for VACE)" in md and "by construction" in md
+
+
+def test_the_quality_table_counts_the_episodes_each_check_rejected(tmp_path):
+    from pose6daug.quality.report import write_report
+
+    def row(valid, rejected_by):
+        return {"method": "pose6daug", "source_episode": "e", "valid": valid, "method_cpu_seconds": 1.0,
+                "rejected_by": rejected_by, "fidelity": {}, "cross_view_px": {}}  # fmt: skip
+
+    rows = [row(True, []), row(False, ["plate", "width"]), row(False, ["width"]), row(False, ["labels"])]
+    (table,) = write_report(rows, tmp_path / "q")
+    assert table["rejected_by"] == "labels 1, plate 1, width 2" and table["valid"] == 1
+    assert "labels 1, plate 1, width 2" in (tmp_path / "q.md").read_text()

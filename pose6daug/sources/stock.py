@@ -103,12 +103,13 @@ def controller() -> dict:
     return load_composite_controller_config(controller="BASIC")
 
 
-def make_stock_env(env_name: str, seed: int):
+def make_stock_env(env_name: str, seed: int, robot: str = "Panda", gripper: str | None = None):
     import robosuite as suite
 
     return suite.make(
         env_name,
-        robots="Panda",
+        robots=robot,
+        **({"gripper_types": gripper} if gripper else {}),
         controller_configs=controller(),
         has_renderer=False,
         has_offscreen_renderer=False,
@@ -120,9 +121,17 @@ def make_stock_env(env_name: str, seed: int):
     )
 
 
-def record(env_name: str, seeds: list[int], out_dir, max_steps: int = 400) -> Path:
+def record(
+    env_name: str,
+    seeds: list[int],
+    out_dir,
+    max_steps: int = 400,
+    robot: str = "Panda",
+    gripper: str | None = None,
+) -> Path:
     """Record one scripted demonstration per seed of ``env_name`` through robosuite's collection path; returns
-    the ``demo.hdf5`` that ``gather_demonstrations_as_hdf5`` wrote in ``out_dir`` (the successful demos)."""
+    the ``demo.hdf5`` that ``gather_demonstrations_as_hdf5`` wrote in ``out_dir`` (the successful demos).
+    ``robot``, ``gripper``: robosuite's robot and gripper type (default: its Panda and the Panda gripper)."""
     from robosuite.scripts.collect_human_demonstrations import gather_demonstrations_as_hdf5
     from robosuite.wrappers import DataCollectionWrapper
 
@@ -130,7 +139,7 @@ def record(env_name: str, seeds: list[int], out_dir, max_steps: int = 400) -> Pa
     out_dir.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory() as raw:
         for seed in seeds:
-            base = make_stock_env(env_name, seed)
+            base = make_stock_env(env_name, seed, robot, gripper)
             env = DataCollectionWrapper(base, raw)
             env.reset()
             expert = ScriptedGrasp(base)
@@ -143,7 +152,9 @@ def record(env_name: str, seeds: list[int], out_dir, max_steps: int = 400) -> Pa
                 env.step(np.r_[np.zeros(6), -1.0 if expert.pick_place else 1.0])
             env.close()
         # env_info as the collection script writes it
-        info = {"env_name": env_name, "robots": ["Panda"], "controller_configs": controller()}
+        info = {"env_name": env_name, "robots": [robot], "controller_configs": controller()}
+        if gripper:
+            info["gripper_types"] = gripper
         gather_demonstrations_as_hdf5(raw, str(out_dir), json.dumps(info))
     return out_dir / "demo.hdf5"
 
@@ -152,9 +163,11 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--env", required=True, help="a robosuite environment (Lift, PickPlaceCan)")
     ap.add_argument("--seeds", type=int, nargs="+", default=[0])
+    ap.add_argument("--robot", default="Panda")
+    ap.add_argument("--gripper", default=None, help="a robosuite gripper type (e.g. Robotiq140Gripper)")
     ap.add_argument("--out", required=True)
     args = ap.parse_args(argv)
-    print(record(args.env, args.seeds, args.out))
+    print(record(args.env, args.seeds, args.out, robot=args.robot, gripper=args.gripper))
     return 0
 
 

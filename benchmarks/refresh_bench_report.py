@@ -86,13 +86,18 @@ def main(argv=None) -> int:
     why = hard_reasons((d / "policies.md").read_text(), hard)
     n_rollouts = int(appendix["rollouts"].sum())
     write_report(d, n_rollouts, base, jobs.policy_meta(cfg), t1, t2, cmp, why, appendix, progress)
-    commit = subprocess.run(["git", "rev-parse", "HEAD"], cwd=REPO, capture_output=True, text=True).stdout.strip()
+    git = ["git", "-C", str(REPO)]
+    commit = subprocess.run([*git, "rev-parse", "HEAD"], capture_output=True, text=True).stdout.strip()
+    dirty = bool(subprocess.run([*git, "status", "--porcelain", "--", "pose6daug", "benchmarks"],
+                                capture_output=True, text=True).stdout.strip())  # fmt: skip
     run["report_refreshed"] = {
         "by": "benchmarks/refresh_bench_report.py",
         "commit": commit,
-        "what": "average_ci_* (appendix, Table 1) as the interval of the mean of the ID and OOD rates, and Table 1's "
-        "failure_episodes as the total over training seeds, from the committed counts; policies.md and the plots "
-        "rewritten; every other number as the run wrote it",
+        "dirty": dirty,
+        "what": "average_ci_* (appendix, Table 1) as the interval of the mean of the ID and OOD rates (its effective "
+        "number of rollouts at most the rollouts behind it), and Table 1's failure_episodes as the total over "
+        "training seeds, from the committed counts; policies.md and the plots rewritten; every other number as the "
+        "run wrote it",
     }
     (d / "run.json").write_text(json.dumps(run, indent=1) + "\n")
     for p, (lo, hi) in ci.items():

@@ -30,11 +30,20 @@ def test_the_interval_of_a_mean_of_rates_holds_the_mean_when_the_pooled_one_does
     mean = (70 / 180 + 3 / 60) / 2
     lo, hi = stratified_wilson([70, 3], [180, 60])
     assert lo < mean < hi and not wilson(73, 240)[0] < mean < wilson(73, 240)[1]
-    # by hand: var = (0.25 * 0.75 / 16 + 0.125 * 0.875 / 16) / 4, n_eff = p (1 - p) / var with p = 0.1875
-    n_eff = 0.1875 * 0.8125 / ((0.25 * 0.75 / 16 + 0.125 * 0.875 / 16) / 4)
-    assert stratified_wilson([4, 2], [16, 16]) == pytest.approx(wilson(0.1875 * n_eff, n_eff))
+    # by hand, a small uncertain stratum beside a large sure one: var = (0.05 * 0.95 / 100 + 0.5 * 0.5 / 10) / 4,
+    # n_eff = p (1 - p) / var with p = 0.275: 31.3 of the 110 trials
+    n_eff = 0.275 * 0.725 / ((0.05 * 0.95 / 100 + 0.5 * 0.5 / 10) / 4)
+    assert n_eff < 110 and stratified_wilson([5, 5], [100, 10]) == pytest.approx(wilson(0.275 * n_eff, n_eff))
     assert stratified_wilson([0, 0], [8, 8]) == pytest.approx(wilson(0, 16))  # no variance: all the trials
     assert all(np.isnan(stratified_wilson([], [])))
+
+
+def test_the_effective_size_of_a_mean_of_rates_never_exceeds_its_trials():
+    """ID 9 of 10 and OOD 1 of 10: p = 0.5 with a variance of the mean that a Wilson interval reads as 55.6
+    trials, where there are 20."""
+    assert stratified_wilson([9, 1], [10, 10]) == pytest.approx(wilson(10, 20))
+    # 4 of 16 and 2 of 16: 32.8 effective trials by the formula, 32 behind it
+    assert stratified_wilson([4, 2], [16, 16]) == pytest.approx(wilson(0.1875 * 32, 32))
 
 
 def test_mcnemar_exact_is_the_binomial_test_on_discordant_pairs():

@@ -32,8 +32,10 @@ def stratified_wilson(ks, ns, z: float = 1.96) -> tuple[float, float]:
     strata with no trials are left out), e.g. the average of the ID and OOD success rates: the Wilson interval at
     the effective sample size ``p (1 - p) / var`` of the mean ``p`` of the strata's rates (``var``: the sum of
     their binomial variances, each weighted by the square of its weight), the weighted Wilson interval of survey
-    statistics (Kish's design effect).  One stratum gives :func:`wilson`; the mean always lies inside.  With the
-    mean at 0 or 1 (no variance) the effective size is the total number of trials."""
+    statistics (Kish's design effect), never more than the trials behind it (strata far apart, ID 0.9 and OOD 0.1,
+    have a small variance of the mean for a middling ``p``, whose Wilson interval would then count more trials
+    than there are).  One stratum gives :func:`wilson`; the mean always lies inside.  With the mean at 0 or 1 (no
+    variance) the effective size is the total number of trials."""
     kn = [(float(k), float(n)) for k, n in zip(ks, ns) if n > 0]
     if not kn:
         return np.nan, np.nan
@@ -41,7 +43,7 @@ def stratified_wilson(ks, ns, z: float = 1.96) -> tuple[float, float]:
     sizes = np.array([n for _, n in kn])
     p = float(rates.mean())
     var = float((rates * (1 - rates) / sizes).sum()) / len(kn) ** 2
-    n_eff = p * (1 - p) / var if var > 0 else float(sizes.sum())
+    n_eff = min(p * (1 - p) / var, float(sizes.sum())) if var > 0 else float(sizes.sum())
     return wilson(p * n_eff, n_eff, z)
 
 

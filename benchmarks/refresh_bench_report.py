@@ -88,7 +88,7 @@ def main(argv=None) -> int:
     write_report(d, n_rollouts, base, jobs.policy_meta(cfg), t1, t2, cmp, why, appendix, progress)
     git = ["git", "-C", str(REPO)]
     commit = subprocess.run([*git, "rev-parse", "HEAD"], capture_output=True, text=True).stdout.strip()
-    dirty = bool(subprocess.run([*git, "status", "--porcelain", "--", "pose6daug", "benchmarks"],
+    dirty = bool(subprocess.run([*git, "status", "--porcelain", "--", "pose6daug", "benchmarks", ":!benchmarks/results"],
                                 capture_output=True, text=True).stdout.strip())  # fmt: skip
     run["report_refreshed"] = {
         "by": "benchmarks/refresh_bench_report.py",

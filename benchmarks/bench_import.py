@@ -29,7 +29,9 @@ def main(argv=None) -> int:
     ap.add_argument("--robot-visual", choices=["full", "lowpoly"], default="lowpoly")
     args = ap.parse_args(argv)
     out = Path(args.out)
-    print("| task | demo | frames | replay CPU s | render CPU s | import CPU s | ms per frame | ms per frame and camera |")
+    print(
+        "| task | demo | frames | replay CPU s | render CPU s | import CPU s | ms per frame | ms per frame and camera |"
+    )
     print("|---|---|---|---|---|---|---|---|")
     for task in ("Lift", "PickPlaceCan"):
         path = out / task / "demo.hdf5"

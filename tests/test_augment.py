@@ -334,3 +334,23 @@ def test_the_compatibility_report_predicts_the_swaps_grasp_checks(workflow_run):
     assert [r for r in qc["reasons"] if r.split(":")[0] in grasp_checks] == seed0["reasons"]
     table = (wd / "report" / "compatibility.md").read_text()
     assert "| t000 |" in table and f"{len(compat['fitting'])}: " in table
+
+
+def test_the_papers_rescale_keeps_a_target_its_true_size_unless_too_short():
+    """rescale_mode: paper scales up vertically only a target too short for the grasp; a tall one keeps its height
+    (fit shrinks it into the band), and one wider than the finger gap is rejected (fit narrows it)."""
+    paper, fit = SwapParams(rotation_deg=0, rescale_mode="paper"), SwapParams(rotation_deg=0)
+    tall_v, f = _box(0.05, 0.05, 0.2)
+    out, rec = plan_swap(tall_v, f, _grasp(tip_z=0.08), paper, perturbation_rng(0, "e", "t"))
+    assert rec["scale_z"] == 1.0 and out[:, 2].max() == pytest.approx(0.2) and not rec["reasons"]
+    _, rec = plan_swap(tall_v, f, _grasp(tip_z=0.08), fit, perturbation_rng(0, "e", "t"))
+    assert rec["scale_z"] == pytest.approx(0.12 / 0.2)
+    short_v, f = _box(0.05, 0.05, 0.05)
+    out, rec = plan_swap(short_v, f, _grasp(tip_z=0.08), paper, perturbation_rng(0, "e", "t"))
+    assert rec["scale_z"] > 1 and out[:, 2].max() == pytest.approx(0.08 + 0.015)
+    wide_v, f = _box(0.075, 0.075, 0.1)
+    _, rec = plan_swap(wide_v, f, _grasp(width=0.06), paper, perturbation_rng(0, "e", "t"))
+    assert rec["scale_xy"] == 1.0 and any("closed fingers would be 7.5 mm inside" in r for r in rec["reasons"])
+    narrow_v, f = _box(0.05, 0.05, 0.1)
+    _, rec = plan_swap(narrow_v, f, _grasp(width=0.06), paper, perturbation_rng(0, "e", "t"))
+    assert rec["scale_xy"] == 1.0 and not rec["reasons"]  # the pads' gap at grasp onset decides

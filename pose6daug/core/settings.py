@@ -149,6 +149,9 @@ class SwapParams(Settings):
     flip_prob: float = 0.0
     shift_m: float = 0.02  # along the horizontal part of the approach axis, uniformly in [-shift_m, shift_m]
     rescale: bool = True
+    # fit: the target's height into the band above the fingertips and its width to the finger gap, both ways;
+    # paper: up only, when it is too short for the grasp, and its true width (wider than the gap: rejected)
+    rescale_mode: str = "fit"
     grasp_band_m: tuple[float, float] = (0.015, 0.04)  # target top above the fingertips
     vertical_scale_bounds: tuple[float, float] = (0.5, 2.0)
     width_tolerance_m: float = 0.004
@@ -168,6 +171,13 @@ class SwapParams(Settings):
             "pose_source",
             "must be 'kinematic' or 'sim'",
             self.pose_source,
+        )
+        _check(
+            self.rescale_mode in ("fit", "paper"),
+            self.SECTION,
+            "rescale_mode",
+            "must be 'fit' or 'paper'",
+            self.rescale_mode,
         )
         _check(
             self.on_pose_error in ("sim", "reject"),

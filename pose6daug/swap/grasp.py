@@ -80,7 +80,10 @@ def plan_swap(tgt_vertices, tgt_faces, grasp: GraspGeometry, params: SwapParams,
     gh = float(grasp.fingertip_canon[2])
     height = float(v[:, 2].max())
     lo, hi = params.grasp_band_m
-    if params.rescale and not (gh + lo <= height <= gh + hi):
+    paper = params.rescale_mode == "paper"
+    # fit: into the band above the fingertips, both ways; paper: up only, when too short for the grasp
+    out_of_band = height < gh + lo if paper else not (gh + lo <= height <= gh + hi)
+    if params.rescale and out_of_band:
         s = (gh + lo) / height if height < gh + lo else (gh + hi) / height
         if params.vertical_scale_bounds[0] <= s <= params.vertical_scale_bounds[1]:
             v[:, 2] *= s
@@ -96,7 +99,16 @@ def plan_swap(tgt_vertices, tgt_faces, grasp: GraspGeometry, params: SwapParams,
     record["source_width_m"] = grasp.source_width_m
     if w <= 0:
         record["reasons"].append("width: the target has no cross-section at fingertip height")
-    elif params.rescale and abs(w - grasp.source_width_m) > params.width_tolerance_m:
+    elif paper or not params.rescale:
+        # its true width: wider than the gap the fingers closed to, they would be inside it; narrower, the pads'
+        # gap at grasp onset decides (pose6daug.swap.plan.grasp_checks)
+        if w - grasp.source_width_m > params.width_tolerance_m:
+            record["reasons"].append(
+                f"width: {w * 100:.1f} cm across the fingers against the {grasp.source_width_m * 100:.1f} cm they "
+                f"closed to: the closed fingers would be {(w - grasp.source_width_m) * 500:.1f} mm inside it each "
+                f"({'kept at its true width, swap.rescale_mode: paper' if paper else 'rescaling disabled'})"
+            )
+    elif abs(w - grasp.source_width_m) > params.width_tolerance_m:
         s = grasp.source_width_m / w
         if params.width_scale_bounds[0] <= s <= params.width_scale_bounds[1]:
             centre = np.array([0.0, 0.0]) + shift * grasp.approach_xy
@@ -108,11 +120,6 @@ def plan_swap(tgt_vertices, tgt_faces, grasp: GraspGeometry, params: SwapParams,
                 f"width: {w * 100:.1f} cm across the fingers against the {grasp.source_width_m * 100:.1f}"
                 f" cm they closed to; it would need {out_of_bounds(s, params.width_scale_bounds)}"
             )
-    elif abs(w - grasp.source_width_m) > params.width_tolerance_m:
-        record["reasons"].append(
-            f"width: {w * 100:.1f} cm across the fingers against {grasp.source_width_m * 100:.1f} cm "
-            "(rescaling disabled)"
-        )
     return v, record
 
 

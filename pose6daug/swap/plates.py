@@ -354,6 +354,11 @@ def main(argv=None) -> int:
     result = compute_plates(ep, **params, mesh=load_mesh_file(ep.dir / "object_mesh.glb"))
     write_plates(args.out, result, ep.meta["episode"], params, time.process_time() - t0)
     for c, lab in result["labels"].items():
+        if lab["min_iou"] < 0.5:
+            log.warning(
+                "%s %s: the object's labels miss its projection at frame %d (IoU %.2f): a swap of this episode "
+                "is rejected (swap.min_label_iou)", args.episode, c, lab["frame_of_min"], lab["min_iou"],
+            )  # fmt: skip
         log.info(
             "%s %s: object labels against its projection: IoU min %.2f (frame %d), median %.2f over %d frames",
             args.episode, c, lab["min_iou"], lab["frame_of_min"], lab["median_iou"] or 1.0, lab["frames_checked"],

@@ -225,6 +225,14 @@ properties:
         default: 0.02
         description: "Shift along the horizontal approach axis, drawn in [-x, x] m."
       rescale: {type: boolean, default: true, description: Rescale the target to the grasp (vertical band, finger gap).}
+      rescale_mode:
+        enum: [fit, paper]
+        default: fit
+        description: >-
+          fit: the target's height into grasp_band_m above the fingertips and its width across the fingers to the
+          gap they closed to, both ways (within the scale bounds); paper: scaled up vertically only when it is too
+          short for the grasp, otherwise its true size, and rejected when wider than the gap (the closed fingers
+          would be inside it).
       grasp_band_m:
         type: array
         description: The target's top must end this far above the fingertips [min, max] (m).

@@ -115,6 +115,7 @@ rule report:
         policies=lambda wc: as_json(jobs.policy_meta(config)),
         hard=lambda wc, input: ["--hard", input.hard] if input.hard else [],
         threshold=config["evaluation"]["hard_threshold"],
+        primary=as_json(config["evaluation"]["primary_comparisons"]),
     log:
         "results/logs/report.log",
     benchmark:
@@ -128,5 +129,6 @@ rule report:
     shell:
         # the rollout files through a pipe, as in hard_objects
         "printf '%s\\n' {input.rollouts:q} | python -m pose6daug.report --rollouts - --base {params.base:q}"
-        " --policies {params.policies:q} {params.hard:q} --hard-threshold {params.threshold:q} --out-dir results/report"
+        " --policies {params.policies:q} {params.hard:q} --hard-threshold {params.threshold:q}"
+        " --primary {params.primary:q} --out-dir results/report"
         " > {log} 2>&1"

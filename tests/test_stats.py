@@ -136,3 +136,50 @@ def test_the_committed_bench_report_is_what_the_report_computes_from_its_counts(
     t1 = pd.read_csv(bench / "table1_failure_episodes.csv")
     assert (t1["average_ci_lo"] <= t1["average_mean"]).all() and (t1["average_mean"] <= t1["average_ci_hi"]).all()
     assert (t1["failure_episodes"] == t1["failure_success_n"]).all()
+
+
+def test_holm_adjusts_a_family_step_down():
+    from pose6daug.report.stats import holm
+
+    # by hand: sorted 0.01, 0.02, 0.04 -> 3 * 0.01, max(0.03, 2 * 0.02), max(0.04, 1 * 0.04)
+    np.testing.assert_allclose(holm([0.04, 0.01, 0.02]), [0.04, 0.03, 0.04])
+    np.testing.assert_allclose(holm([0.5, 0.6]), [1.0, 1.0])  # capped at 1
+    out = holm([0.01, np.nan, 0.03])  # a comparison without pairs is not in the family
+    assert np.isnan(out[1]) and out[0] == pytest.approx(0.02) and out[2] == pytest.approx(0.03)
+
+
+def test_declared_primary_comparisons_are_holm_adjusted_and_the_rest_exploratory():
+    from pose6daug.report.tables import comparisons
+
+    def rollouts(policy, outcomes, obj, split):
+        d = _rollouts(policy, outcomes, obj=obj)
+        d["object_split"] = split
+        return d
+
+    df = pd.concat(
+        [rollouts(p, o, obj, split) for p, per in {
+            "base": {"a": [0] * 10, "b": [1] * 10}, "swap": {"a": [1] * 8 + [0] * 2, "b": [1] * 10},
+            "ctrl": {"a": [1] * 3 + [0] * 7, "b": [1] * 9 + [0]},
+        }.items() for (obj, split), o in zip([("a", "ood"), ("b", "id")], per.values())]
+    )  # fmt: skip
+    policies = {
+        "base": {"dataset": "o"},
+        "swap": {"dataset": "s", "init": "base"},
+        "ctrl": {"dataset": "o", "init": "base"},
+    }
+    plain = comparisons(df, "base", ["a"], policies)
+    assert "p_holm" not in plain.columns
+    primary = [{"a": "swap", "b": "ctrl", "scope": "hard"}, {"a": "swap", "b": "base", "scope": "id"}]
+    out = comparisons(df, "base", ["a"], policies, primary)
+    rows = out[out["primary"]].set_index(["b", "scope"])
+    assert set(rows.index) == {("ctrl", "all hard objects"), ("base", "in-distribution objects")}
+    p = rows["p_mcnemar"].to_numpy()
+    np.testing.assert_allclose(rows["p_holm"].to_numpy(), holm_by_hand(p))
+    assert out.loc[~out["primary"], "p_holm"].isna().all()
+    assert rows.loc[("base", "in-distribution objects"), "n_pairs"] == 10  # the id split's object only
+
+
+def holm_by_hand(p):
+    lo, hi = sorted(p)
+    adj = {lo: min(1.0, 2 * lo), hi: max(min(1.0, 2 * lo), min(1.0, hi))}
+    return [adj[x] for x in p]

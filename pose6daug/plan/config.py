@@ -256,6 +256,13 @@ def _check_references(config: dict, source: str) -> None:
             if "init" not in p:
                 break
             p = pols[p["init"]]
+    for k, c in enumerate(ev["primary_comparisons"]):
+        for side in ("a", "b"):
+            if c[side] not in pols:
+                raise ConfigError(
+                    f"{source}: evaluation.primary_comparisons[{k}].{side}: unknown policy {c[side]!r}; "
+                    f"known: {', '.join(sorted(pols))}"
+                )
     for o in ev["objects"]:
         if o not in known:
             raise ConfigError(f"{source}: evaluation.objects: unknown object id {o!r}")

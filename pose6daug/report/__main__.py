@@ -67,7 +67,7 @@ def _md(df: pd.DataFrame) -> str:
                 m, sd = float(r[f"{c}_mean"]), float(r[f"{c}_std"])
                 cell = _cell(m) + (f" ± {sd:.2f}" if np.isfinite(sd) else "")
             else:
-                cell = _cell(r[c], c in COUNTS or is_n[c], c == "p_mcnemar" or c.endswith("_p"))
+                cell = _cell(r[c], c in COUNTS or is_n[c], c in ("p_mcnemar", "p_holm") or c.endswith("_p"))
             if f"{c}_ci_lo" in df.columns and np.isfinite(lo := float(r[f"{c}_ci_lo"])):
                 cell += f" [{lo:.2f}, {float(r[f'{c}_ci_hi']):.2f}]"
             cells.append(cell)
@@ -92,6 +92,11 @@ def main(argv=None) -> int:
         "--hard", default="", help="targets.json of the failure-driven choice (else: base <= threshold)"
     )
     ap.add_argument("--hard-threshold", type=float, default=0.3)
+    ap.add_argument(
+        "--primary",
+        default="[]",
+        help="JSON: the primary comparisons [{a, b, scope}] (evaluation.primary_comparisons)",
+    )
     ap.add_argument("--out-dir", required=True)
     args = ap.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s %(levelname)s %(message)s")
@@ -113,7 +118,7 @@ def main(argv=None) -> int:
             hard = list(rates[rates <= args.hard_threshold].index)
             why = {o: f"success {rates[o]:.0%} <= {args.hard_threshold:.0%}" for o in hard}
         t2 = table2(df, base, hard, policies) if hard else pd.DataFrame()
-        cmp = comparisons(df, base, hard, policies)
+        cmp = comparisons(df, base, hard, policies, json.loads(args.primary))
     md = write_report(
         Path(args.out_dir), len(df), base, policies, t1, t2, cmp, why, appendix_table(df), progress_table(df)
     )
@@ -189,7 +194,13 @@ def write_report(
         "Each policy trained on Pose6DAug data (`a`) against the base policy and the other policies of its regime "
         "(`b`), on the same placements: `n_pairs` paired rollouts (same training seed, object, job seed and rollout "
         "index); `diff` = `rate_a` - `rate_b` [hierarchical-bootstrap 95% interval: training seeds, then placements, "
-        "resampled]; `a_only` / `b_only`: pairs only `a` / only `b` succeeded on; `p_mcnemar`: exact McNemar test.",
+        "resampled]; `a_only` / `b_only`: pairs only `a` / only `b` succeeded on; `p_mcnemar`: exact McNemar test."
+        + (
+            " `primary`: a comparison declared before the run (evaluation.primary_comparisons); `p_holm`: the primary "
+            "comparisons' McNemar p-values Holm-adjusted as one family. Every other row is exploratory."
+            if "p_holm" in cmp.columns
+            else ""
+        ),
         "",
         _md(cmp.rename(columns={"ci_lo": "diff_ci_lo", "ci_hi": "diff_ci_hi"}))
         if len(cmp)

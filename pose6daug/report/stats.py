@@ -47,6 +47,22 @@ def stratified_wilson(ks, ns, z: float = 1.96) -> tuple[float, float]:
     return wilson(p * n_eff, n_eff, z)
 
 
+def holm(pvalues) -> np.ndarray:
+    """Holm's step-down adjustment of a family of p-values (the family-wise error rate, no assumption on their
+    dependence): the i-th smallest is multiplied by (m - i), then made non-decreasing in that order, capped at 1.
+    NaN p-values (no pairs) are left out of the family and stay NaN."""
+    p = np.asarray(pvalues, dtype=float)
+    out = np.full(p.shape, np.nan)
+    ok = np.flatnonzero(np.isfinite(p))
+    order = ok[np.argsort(p[ok], kind="stable")]
+    m = len(order)
+    running = 0.0
+    for i, j in enumerate(order):
+        running = max(running, min(1.0, (m - i) * p[j]))
+        out[j] = running
+    return out
+
+
 def mcnemar_exact(a_only: int, b_only: int) -> float:
     """Two-sided exact McNemar test: the binomial test of ``a_only`` successes in ``a_only + b_only`` discordant
     pairs at probability 1/2; 1 when there are no discordant pairs."""

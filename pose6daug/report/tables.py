@@ -36,7 +36,7 @@ import numpy as np
 import pandas as pd
 
 from pose6daug.core.methods import HARD_PREFIX
-from pose6daug.report.stats import PAIR_KEY, compare, stratified_wilson, wilson
+from pose6daug.report.stats import PAIR_KEY, compare, holm, stratified_wilson, wilson
 
 log = logging.getLogger("pose6daug.report.tables")
 
@@ -284,12 +284,22 @@ COMPARISON_COLUMNS = ["a", "b", "scope", "n_pairs", "rate_a", "rate_b", "diff", 
                       "b_only", "p_mcnemar"]  # fmt: skip
 
 
-def comparisons(df: pd.DataFrame, base_policy: str, hard: list[str], policies: dict[str, dict]) -> pd.DataFrame:
+PRIMARY_SCOPES = {"failure": "failure episodes", "hard": "all hard objects", "id": "in-distribution objects"}
+
+
+def comparisons(
+    df: pd.DataFrame, base_policy: str, hard: list[str], policies: dict[str, dict], primary=()
+) -> pd.DataFrame:
     """Paired comparisons (:func:`pose6daug.report.stats.compare`), one row per (policy ``a``, policy ``b``,
     scope): each of the :func:`primaries` against the base policy and against every other non-base policy of its
     regime (trained from scratch, or fine-tuned), each pair once.  Scopes: ``failure episodes`` (the units on which
     the base policy failed, :func:`base_failures`), ``object <id>`` for each hard object (all its units) and ``all
-    hard objects``.  Policies without rollouts are left out."""
+    hard objects``.  Policies without rollouts are left out.
+
+    ``primary``: the comparisons declared before the run (``evaluation.primary_comparisons``: ``{a, b, scope}``,
+    scope ``failure``, ``hard`` or ``id``, the objects of the ``id`` split); they are added where missing, marked
+    ``primary``, and their McNemar p-values Holm-adjusted as one family (``p_holm``); every other row is
+    exploratory (``p_holm`` empty).  Without primaries the table has neither column."""
     present = set(df["policy"])
     scopes = [("failure episodes", base_failures(df, base_policy))]
     scopes += [(f"object {o}", pd.DataFrame({"object_id": [o]})) for o in hard]
@@ -303,7 +313,28 @@ def comparisons(df: pd.DataFrame, base_policy: str, hard: list[str], policies: d
                 continue
             done.add(frozenset((a, b)))
             rows += [{"a": a, "b": b, "scope": name, **compare(df, a, b, scope)} for name, scope in scopes]
-    return pd.DataFrame(rows, columns=COMPARISON_COLUMNS)
+    if not primary:
+        return pd.DataFrame(rows, columns=COMPARISON_COLUMNS)
+    named = dict(scopes)
+    if "object_split" in df.columns:
+        named[PRIMARY_SCOPES["id"]] = pd.DataFrame(
+            {"object_id": sorted(set(df.loc[df["object_split"] == "id", "object_id"]))}
+        )
+    declared = set()
+    for c in primary:
+        name = PRIMARY_SCOPES[c["scope"]]
+        declared.add((c["a"], c["b"], name))
+        if (
+            name in named
+            and {c["a"], c["b"]} <= present
+            and not any((r["a"], r["b"], r["scope"]) == (c["a"], c["b"], name) for r in rows)
+        ):
+            rows.append({"a": c["a"], "b": c["b"], "scope": name, **compare(df, c["a"], c["b"], named[name])})
+    out = pd.DataFrame(rows, columns=COMPARISON_COLUMNS)
+    out["primary"] = [(a, b, sc) in declared for a, b, sc in zip(out["a"], out["b"], out["scope"])]
+    out["p_holm"] = np.nan
+    out.loc[out["primary"], "p_holm"] = holm(out.loc[out["primary"], "p_mcnemar"].to_numpy())
+    return out
 
 
 def load_rollouts(paths: list[str | Path]) -> pd.DataFrame:

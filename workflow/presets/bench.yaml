@@ -54,6 +54,13 @@ evaluation:
   objects: [rs_can, bottle_0, cup_0, jar_0, can_1, cup_1, can_3, jar_3]
   seeds: [0] # one job of 10 rollouts per (policy, training seed, object)
   params: {n: 10, horizon: 400, replan: 8, videos: 0}
+  # declared before the run: Holm-adjusted as one family (comparisons.csv: p_holm); every other row is exploratory
+  primary_comparisons:
+    - {a: swap, b: edit2d, scope: hard}
+    - {a: swap, b: mimicgen, scope: hard}
+    - {a: swap, b: base_ft, scope: hard}
+    - {a: swap, b: base_ft, scope: failure}
+    - {a: swap, b: base, scope: id}
 episodes:
   ep000: {object: rs_can, seed: 0}
   ep001: {object: can_0, seed: 1}

@@ -526,6 +526,22 @@ properties:
         uniqueItems: true
         default: [0]
       hard_threshold: {type: number, minimum: 0, maximum: 1, default: 0.3, description: An object is hard when the base policy succeeds at most this often.}
+      primary_comparisons:
+        type: array
+        default: []
+        description: >-
+          The comparisons declared before the run (policy a against policy b on a scope: failure, the base
+          policy's failure episodes; hard, all hard objects; id, the objects of the id split); the report marks
+          them primary and Holm-adjusts their McNemar p-values as one family (comparisons.csv: p_holm); every other
+          comparison is exploratory.
+        items:
+          type: object
+          additionalProperties: false
+          required: [a, b, scope]
+          properties:
+            a: {type: string, pattern: "^[A-Za-z0-9_-]+$", description: A policy of training.policies.}
+            b: {type: string, pattern: "^[A-Za-z0-9_-]+$", description: A policy of training.policies.}
+            scope: {enum: [failure, hard, id], description: "failure episodes, all hard objects or the id split's objects."}
       params:
         type: object
         description: >-

@@ -303,7 +303,7 @@ def test_the_report_writes_paired_comparisons(tmp_path):
     assert proc.returncode == 0, proc.stderr[-3000:]
     cmp = pd.read_csv(out / "comparisons.csv")
     assert list(cmp.columns) == ["a", "b", "scope", "n_pairs", "rate_a", "rate_b", "diff", "ci_lo", "ci_hi",
-                                 "a_only", "b_only", "p_mcnemar"]  # fmt: skip
+                                 "seed_ci_lo", "seed_ci_hi", "train_seeds", "a_only", "b_only", "p_mcnemar"]  # fmt: skip
     scopes = ["failure episodes", "object b", "all hard objects"]
     pairs = [("aug", "base"), ("aug", "mg"), ("ft", "base")]
     assert list(zip(cmp["a"], cmp["b"], cmp["scope"])) == [(a, b, s) for a, b in pairs for s in scopes]
@@ -363,9 +363,12 @@ def test_workflow_failure_driven_targets_reach_the_hard_dataset(workflow_run):
     assert "never seen in training" in info["objects"]["rs_can"]["reasons"]
     assert ("box_0" in info["hard"]) == (rates["box_0"] <= 0.3)
     assert info["objects"]["rs_can"]["note"].startswith("no source episode of category 'can'")
-    assert [(p["episode"], p["target"]) for p in info["pairs"]] == [("t000", o) for o in info["hard"]]
+    fits = json.loads((wd / "compat" / "t000.json").read_text())["fitting"]  # only targets that fit its grasp
+    paired = [o for o in info["hard"] if o in fits]
+    assert [(p["episode"], p["target"]) for p in info["pairs"]] == [("t000", o) for o in paired]
+    assert all("fits no source episode" in info["objects"][o]["note"] for o in info["hard"] if o not in fits)
     sources = json.loads((wd / "datasets" / "hard" / "sources.json").read_text())
-    assert [r["folder"] for r in sources["episodes"]] == [f"results/augmented/t000/{o}/0" for o in info["hard"]]
+    assert [r["folder"] for r in sources["episodes"]] == [f"results/augmented/t000/{o}/0" for o in paired]
     t2 = pd.read_csv(wd / "report" / "table2_hard_objects.csv")
     assert list(t2["object_id"]) == info["hard"] + ["all hard objects"]
     t1 = pd.read_csv(wd / "report" / "table1_failure_episodes.csv").set_index("policy")

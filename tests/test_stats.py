@@ -183,3 +183,21 @@ def holm_by_hand(p):
     lo, hi = sorted(p)
     adj = {lo: min(1.0, 2 * lo), hi: max(min(1.0, 2 * lo), min(1.0, hi))}
     return [adj[x] for x in p]
+
+
+def test_the_seed_interval_of_a_paired_difference_carries_the_seeds_spread():
+    from pose6daug.report.stats import seed_t_interval
+
+    # seed 0: a - b = +1 on all 4 units, seed 1: 0, seed 2: +0.5 -> mean 0.5, sd 0.5, t(0.975, 2) = 4.303
+    a = np.array([1] * 4 + [1] * 4 + [1, 1, 0, 0])
+    b = np.array([0] * 4 + [1] * 4 + [0, 0, 0, 0])
+    g = np.repeat([0, 1, 2], 4)
+    lo, hi, k = seed_t_interval(a, b, g)
+    half = 4.302652729911275 * 0.5 / np.sqrt(3)
+    assert k == 3 and (lo, hi) == pytest.approx((0.5 - half, 0.5 + half))
+    assert all(np.isnan(seed_t_interval(a[:4], b[:4], g[:4])[:2]))  # one seed: no spread to measure
+    r = compare(pd.concat([_rollouts("a", a[:4], 0), _rollouts("a", a[4:8], 1), _rollouts("a", a[8:], 2),
+                           _rollouts("b", b[:4], 0), _rollouts("b", b[4:8], 1), _rollouts("b", b[8:], 2)]), "a", "b")  # fmt: skip
+    assert (r["seed_ci_lo"], r["seed_ci_hi"], r["train_seeds"]) == pytest.approx((lo, hi, 3))
+    # pooled, the bootstrap's interval is far narrower than the seeds allow
+    assert r["ci_lo"] > lo and r["ci_hi"] < hi

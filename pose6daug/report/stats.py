@@ -96,6 +96,22 @@ def paired_bootstrap(
     return float(d.mean()), float(lo), float(hi)
 
 
+def seed_t_interval(a: np.ndarray, b: np.ndarray, groups: np.ndarray) -> tuple[float, float, int]:
+    """A 95% t-interval of the paired difference over training seeds: each seed's mean of ``a - b`` over its units
+    is one observation, so the interval carries the seeds' spread (which rollouts pooled over seeds ignore);
+    ``(lo, hi, seeds)``, NaN with fewer than two seeds."""
+    from scipy.stats import t as student_t
+
+    d = np.asarray(a, dtype=float) - np.asarray(b, dtype=float)
+    groups = np.asarray(groups)
+    per_seed = np.array([d[groups == g].mean() for g in np.unique(groups)]) if len(d) else np.array([])
+    k = len(per_seed)
+    if k < 2:
+        return np.nan, np.nan, k
+    half = student_t.ppf(0.975, k - 1) * per_seed.std(ddof=1) / np.sqrt(k)
+    return float(per_seed.mean() - half), float(per_seed.mean() + half), k
+
+
 def paired_units(df: pd.DataFrame, a: str, b: str) -> pd.DataFrame:
     """The paired units of policies ``a`` and ``b`` (inner join of their rollouts on :data:`PAIR_KEY`), with their
     outcomes as ``success_a`` / ``success_b``."""
@@ -111,8 +127,10 @@ def compare(
     the :data:`PAIR_KEY` columns it has (e.g. the base policy's failed units, or ``{"object_id": [...]}``).
 
     Returns ``n_pairs``, ``rate_a``, ``rate_b``, ``diff`` (rate_a - rate_b) with its hierarchical-bootstrap 95%
-    interval ``ci_lo`` / ``ci_hi`` (:func:`paired_bootstrap`), the discordant pairs ``a_only`` (a succeeded, b
-    failed) and ``b_only``, and ``p_mcnemar`` (:func:`mcnemar_exact`; NaN when there are no pairs)."""
+    interval ``ci_lo`` / ``ci_hi`` (:func:`paired_bootstrap`), its t-interval over training seeds ``seed_ci_lo`` /
+    ``seed_ci_hi`` (:func:`seed_t_interval`, NaN with one seed) over ``train_seeds``, the discordant pairs ``a_only``
+    (a succeeded, b failed) and ``b_only``, and ``p_mcnemar`` (:func:`mcnemar_exact`; NaN when there are no
+    pairs)."""
     u = paired_units(df, a, b)
     if scope is not None:
         on = [c for c in PAIR_KEY if c in scope.columns]
@@ -120,6 +138,7 @@ def compare(
     sa, sb = u["success_a"].astype(bool).to_numpy(), u["success_b"].astype(bool).to_numpy()
     a_only, b_only = int((sa & ~sb).sum()), int((sb & ~sa).sum())
     diff, lo, hi = paired_bootstrap(sa, sb, u["train_seed"].to_numpy(), n_boot, seed)
+    t_lo, t_hi, n_seeds = seed_t_interval(sa, sb, u["train_seed"].to_numpy())
     return {
         "n_pairs": len(u),
         "rate_a": float(sa.mean()) if len(u) else np.nan,
@@ -127,6 +146,9 @@ def compare(
         "diff": diff,
         "ci_lo": lo,
         "ci_hi": hi,
+        "seed_ci_lo": t_lo,
+        "seed_ci_hi": t_hi,
+        "train_seeds": n_seeds,
         "a_only": a_only,
         "b_only": b_only,
         "p_mcnemar": mcnemar_exact(a_only, b_only) if len(u) else np.nan,

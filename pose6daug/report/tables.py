@@ -280,8 +280,8 @@ def table2(df: pd.DataFrame, base_policy: str, hard: list[str], policies: dict[s
     return out
 
 
-COMPARISON_COLUMNS = ["a", "b", "scope", "n_pairs", "rate_a", "rate_b", "diff", "ci_lo", "ci_hi", "a_only",
-                      "b_only", "p_mcnemar"]  # fmt: skip
+COMPARISON_COLUMNS = ["a", "b", "scope", "n_pairs", "rate_a", "rate_b", "diff", "ci_lo", "ci_hi", "seed_ci_lo",
+                      "seed_ci_hi", "train_seeds", "a_only", "b_only", "p_mcnemar"]  # fmt: skip
 
 
 PRIMARY_SCOPES = {"failure": "failure episodes", "hard": "all hard objects", "id": "in-distribution objects"}

@@ -194,9 +194,14 @@ def write_report(
         "Each policy trained on Pose6DAug data (`a`) against the base policy and the other policies of its regime "
         "(`b`), on the same placements: `n_pairs` paired rollouts (same training seed, object, job seed and rollout "
         "index); `diff` = `rate_a` - `rate_b` [hierarchical-bootstrap 95% interval: training seeds, then placements, "
-        "resampled]; `seed_ci_lo` / `seed_ci_hi`: the 95% t-interval of `diff` over the `train_seeds` (each seed's "
-        "paired mean one observation, so the seeds' spread counts; empty with one seed); `a_only` / `b_only`: pairs "
-        "only `a` / only `b` succeeded on; `p_mcnemar`: exact McNemar test."
+        "resampled]; "
+        + (
+            "`seed_ci_lo` / `seed_ci_hi`: the 95% t-interval of `diff` over the `train_seeds` (each seed's paired "
+            "mean one observation, so the seeds' spread counts; empty with one seed); "
+            if "seed_ci_lo" in cmp.columns
+            else ""
+        )
+        + "`a_only` / `b_only`: pairs only `a` / only `b` succeeded on; `p_mcnemar`: exact McNemar test."
         + (
             " `primary`: a comparison declared before the run (evaluation.primary_comparisons); `p_holm`: the primary "
             "comparisons' McNemar p-values Holm-adjusted as one family. Every other row is exploratory."

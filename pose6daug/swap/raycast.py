@@ -3,8 +3,11 @@
 The mesh stays in its own (canonical) frame: one scene per mesh serves every camera and frame; rays are moved into
 the object frame with ``T_obj_cam = inv(T_cam_world @ T_world_obj)``.  One ray per pixel centre (OpenCV convention) with direction
 ``R_obj_cam @ K^-1 [u, v, 1]``, whose camera-frame z is 1, so the hit parameter is the depth along the camera axis.
-Colour is the mesh's texture at the interpolated UV (or its vertex colours), lit by a directional light and an
-ambient term (two-sided Lambert), which approximates the scene's lighting.
+Colour is the mesh's texture at the interpolated UV, bilinearly filtered (or its vertex colours), lit by a
+directional light and an ambient term (two-sided Lambert) with a Blinn-Phong highlight, as MuJoCo's fixed-function
+lighting does (its default light specular, the library material's specular and shininess), on normals interpolated
+from the face corners: each corner's normal averages the faces around its vertex that meet the corner's face at less
+than ``SMOOTH_ANGLE_DEG`` (curved sides shade smoothly, a box's edges and a can's rims stay sharp).
 """
 
 from __future__ import annotations
@@ -16,11 +19,55 @@ import numpy as np
 from pose6daug.core.geometry import inv_T
 
 
+SMOOTH_ANGLE_DEG = 40.0
+LIGHT_SPECULAR = 0.3  # MuJoCo's default light specular
+MATERIAL_SPECULAR, MATERIAL_SHININESS = 0.2, 0.2  # the library's object material (objects.library)
+
+
+def corner_normals(vertices: np.ndarray, faces: np.ndarray, max_angle_deg: float = SMOOTH_ANGLE_DEG) -> np.ndarray:
+    """Unit normals per face corner ``(F, 3, 3)``: the mean of the normals of the faces around the corner's vertex
+    (vertices at one position count as one, across UV seams) that are within ``max_angle_deg`` of the corner's own
+    face, each weighted by its area (weighting by the angle at the vertex, which is independent of how the sides
+    are split into triangles, matched MuJoCo's render 0.3 dB worse on the default pairs)."""
+    tri = vertices[faces]  # (F, 3, 3)
+    cross = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+    fn = cross / np.maximum(np.linalg.norm(cross, axis=1), 1e-12)[:, None]
+    vid = np.unique(np.round(vertices, 7), axis=0, return_inverse=True)[1].ravel()
+    cv = vid[faces].ravel()  # each corner's (welded) vertex
+    cf = np.repeat(np.arange(len(faces)), 3)  # and face
+    order = np.argsort(cv, kind="stable")
+    sv = cv[order]
+    start = np.searchsorted(sv, cv)
+    deg = np.searchsorted(sv, cv, side="right") - start
+    corner = np.repeat(np.arange(len(cv)), deg)  # every (corner, corner of a face around its vertex) pair
+    other = order[start[corner] + np.arange(deg.sum()) - np.repeat(np.cumsum(deg) - deg, deg)]
+    g = cf[other]
+    near = (fn[cf[corner]] * fn[g]).sum(1) >= np.cos(np.radians(max_angle_deg))
+    acc = np.zeros((len(cv), 3))
+    np.add.at(acc, corner[near], cross[g[near]])  # the cross product's length is twice the face's area
+    acc /= np.maximum(np.linalg.norm(acc, axis=1, keepdims=True), 1e-12)
+    return acc.reshape(len(faces), 3, 3)
+
+
+def bilinear(texture: np.ndarray, row: np.ndarray, col: np.ndarray) -> np.ndarray:
+    """Texels at fractional ``(row, col)`` (N,), bilinearly interpolated, (N, C) float."""
+    h, w = texture.shape[:2]
+    r0, c0 = np.floor(row).astype(int), np.floor(col).astype(int)
+    fr, fc = (row - r0)[:, None], (col - c0)[:, None]
+    r0, c0 = np.clip(r0, 0, h - 1), np.clip(c0, 0, w - 1)
+    r1, c1 = np.clip(r0 + 1, 0, h - 1), np.clip(c0 + 1, 0, w - 1)
+    t = texture.astype(np.float64)
+    top = t[r0, c0] * (1 - fc) + t[r0, c1] * fc
+    bottom = t[r1, c0] * (1 - fc) + t[r1, c1] * fc
+    return top * (1 - fr) + bottom * fr
+
+
 @dataclass
 class Lighting:
     direction_world: tuple[float, float, float] = (-0.2, -0.2, -1.0)  # robosuite's table arena light
     ambient: float = 0.55
     diffuse: float = 0.5
+    specular: float = LIGHT_SPECULAR * MATERIAL_SPECULAR  # the highlight's strength (0: none)
 
 
 class MeshRenderer:
@@ -57,6 +104,7 @@ class MeshRenderer:
             self.vertices[self.faces[:, 2]] - self.vertices[self.faces[:, 0]],
         )
         self.face_normals = normals / np.maximum(np.linalg.norm(normals, axis=1, keepdims=True), 1e-12)
+        self.corner_normals = corner_normals(self.vertices, self.faces)
 
     def _pixel_rays(self, K: np.ndarray, height: int, width: int) -> np.ndarray:
         """Camera-frame ray directions (H*W, 3) with z = 1 through every pixel centre, cached per camera."""
@@ -84,6 +132,7 @@ class MeshRenderer:
         """``(rgb uint8 (H, W, 3), depth float32 (H, W) with inf off the mesh, mask bool (H, W))`` of the mesh at
         ``T_world_obj`` seen by the camera ``(K, T_cam_world)``."""
         hits, mask, depth = self._cast(K, T_cam_world, T_world_obj, height, width)
+        rays_world = self._pixel_rays(K, height, width) @ inv_T(T_cam_world)[:3, :3].T  # view directions
         rgb = np.zeros((height * width, 3), np.float64)
         if mask.any():
             prim = hits["primitive_ids"].numpy()[mask].astype(np.int64)
@@ -95,11 +144,21 @@ class MeshRenderer:
                 th, tw = self.texture.shape[:2]
                 col = np.mod(uv[:, 0], 1.0) * (tw - 1)
                 row = (1.0 - np.mod(uv[:, 1], 1.0)) * (th - 1)  # UV v is up, image rows go down
-                albedo = self.texture[np.rint(row).astype(int), np.rint(col).astype(int)].astype(np.float64)
+                albedo = bilinear(self.texture, row, col)
             else:
                 albedo = np.einsum("nk,nkj->nj", w, self.vertex_colors[tri])
-            n_world = self.face_normals[prim] @ T_world_obj[:3, :3].T
+            n_obj = np.einsum("nk,nkj->nj", w, self.corner_normals[prim])
+            n_world = n_obj @ T_world_obj[:3, :3].T
+            n_world /= np.maximum(np.linalg.norm(n_world, axis=1, keepdims=True), 1e-12)
             to_light = -np.asarray(self.lighting.direction_world, float)
-            lam = np.abs(n_world @ (to_light / np.linalg.norm(to_light)))  # two-sided Lambert
-            rgb[mask] = albedo * (self.lighting.ambient + self.lighting.diffuse * lam)[:, None]
+            to_light /= np.linalg.norm(to_light)
+            # the side the camera sees: normals turned towards it (two-sided, as MuJoCo lights a mesh's back faces)
+            view = -(d_world := rays_world[mask]) / np.linalg.norm(d_world, axis=1, keepdims=True)
+            n_world *= np.sign((n_world * view).sum(1, keepdims=True) + 1e-12)
+            lam = np.clip(n_world @ to_light, 0.0, None)
+            half = to_light + view
+            half /= np.maximum(np.linalg.norm(half, axis=1, keepdims=True), 1e-12)
+            spec = np.clip((n_world * half).sum(1), 0.0, None) ** (128 * MATERIAL_SHININESS) * (lam > 0)
+            shade = self.lighting.ambient + self.lighting.diffuse * lam
+            rgb[mask] = albedo * shade[:, None] + 255.0 * self.lighting.specular * spec[:, None]
         return np.clip(rgb, 0, 255).astype(np.uint8).reshape(height, width, 3), depth, mask.reshape(height, width)

@@ -254,7 +254,9 @@ def test_rollout_observes_what_training_saw(workflow_run, arrays):
         other = np.abs(imgs[[1, 2, 0]] - train_imgs).mean(axis=(1, 2, 3))
         assert (other > 3 * err).all(), (t, err, other)  # the check tells the views apart
         assert state.dtype == np.float32 and state.shape == (17,)
-        np.testing.assert_array_equal(state[:8], arrays["state"][t][:8])  # joints and gripper: exactly
+        np.testing.assert_array_equal(state[:7], arrays["state"][t][:7])  # joints: exactly
+        # the gripper's opening, the gap between its pads: from geom positions, a substep behind when recorded
+        np.testing.assert_allclose(state[7], arrays["state"][t][7], atol=1e-6)
         # the end-effector pose as recorded is MuJoCo's after the step (kinematics of the last substep's start, as
         # the rollout loop sees it too); set from the state and forwarded here, it is at most a substep ahead
         np.testing.assert_allclose(state[8:], arrays["state"][t][8:], atol=2e-3)

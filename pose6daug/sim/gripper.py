@@ -41,24 +41,15 @@ def finger_pad_geoms(env) -> list[str]:
 
 def pad_gap(env, geoms=None) -> float:
     """The gripper's opening now (m), for any gripper robosuite ships (parallel-jaw or linkage, prismatic or
-    revolute joints): the distance between the two finger pads' inner faces, along the line through their centres.
-    A joint-space difference is not a distance (a Robotiq gripper's joint angles rise as it closes); this is, and
-    it falls as the gripper closes (slightly below 0 when the pads press into each other).  ``geoms``: the left and
-    right pad geoms (default: :func:`finger_pad_geoms`)."""
+    revolute joints): the distance between its two finger-pad geoms (MuJoCo's ``mj_geomDistance``; negative when
+    they press into each other).  A joint-space difference is not a distance (a Robotiq gripper's joint angles rise
+    as it closes); this is: closed on an object, it is the object's width.  ``geoms``: the left and right pad geoms
+    (default: :func:`finger_pad_geoms`)."""
+    import mujoco
+
     model, data = env.sim.model._model, env.sim.data._data
     left, right = (model.geom(name).id for name in (geoms or finger_pad_geoms(env)))
-    c = data.geom_xpos[left] - data.geom_xpos[right]
-    dist = float(np.linalg.norm(c))
-    if dist < 1e-9:
-        return 0.0
-    u = c / dist
-
-    def half_thickness(g: int) -> float:
-        R = data.geom_xmat[g].reshape(3, 3)
-        half = model.geom_size[g] if model.geom_type[g] == 6 else model.geom_aabb[g][3:]  # a box, else its bbox
-        return float(np.abs(R.T @ u) @ half)
-
-    return dist - half_thickness(left) - half_thickness(right)
+    return float(mujoco.mj_geomDistance(model, data, left, right, 1.0, None))
 
 
 def pad_points(env, states: np.ndarray, n: int = 4, geoms=PAD_GEOMS) -> np.ndarray:

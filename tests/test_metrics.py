@@ -374,3 +374,14 @@ def test_workflow_failure_driven_targets_reach_the_hard_dataset(workflow_run):
     t1 = pd.read_csv(wd / "report" / "table1_failure_episodes.csv").set_index("policy")
     assert set(t1.index) == {"base", "swap"}  # hard_ft continues from base: Table 2
     assert t1.loc["base", "failure_episodes"] == (~base["success"]).sum()
+
+
+def test_table2_shows_the_experts_ceiling_next_to_each_hard_object():
+    pol = {**POLICIES, "expert": {"kind": "expert", "dataset": None, "sources": [], "init": None}}
+    expert = {"b": ("id", [1, 1, 1, 1]), "c": ("ood", [0, 0, 0, 0]), "d": ("ood", [1, 1, 0, 1])}
+    df = pd.concat([_rows("base", 0, BASE), _rows("ft", 0, NEW), _rows("expert", 0, expert)], ignore_index=True)
+    t2 = table2(df, "base", ["b", "c", "d"], pol).set_index("object_id")
+    assert list(t2.columns[:6]) == ["base_mean", "base_std", "base_ci_lo", "base_ci_hi", "base_n", "expert_mean"]
+    assert (t2.loc["b", "expert_mean"], t2.loc["c", "expert_mean"], t2.loc["d", "expert_mean"]) == (1.0, 0.0, 0.75)
+    assert "recovery_expert_mean" not in t2.columns  # a ceiling, not a recovery
+    assert "expert_mean" not in table2(df[df["policy"] != "expert"], "base", ["b"], pol).columns

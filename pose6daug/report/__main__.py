@@ -173,7 +173,13 @@ def write_report(
             "## Table 2: hard objects",
             "",
             f"Objects `{base}` finds hard ({'; '.join(f'{o}: {w}' for o, w in why.items()) or 'none'}); success "
-            f"of `{base}` and of each policy continued from another; `recovery_<policy>`: its success minus "
+            f"of `{base}`"
+            + (
+                ", of the scripted expert (the ceiling: an object it cannot do is hard for physics)"
+                if any(policies[p].get("kind") == "expert" and f"{p}_mean" in t2.columns for p in policies)
+                else ""
+            )
+            + f" and of each policy continued from another; `recovery_<policy>`: its success minus "
             f"`{base}`'s, [hierarchical-bootstrap 95% interval] over the paired rollouts, `recovery_<policy>_p` "
             f"the exact McNemar test, and its `n` the paired rollouts. {CI_NOTE}",
             "",

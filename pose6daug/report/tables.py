@@ -248,12 +248,15 @@ def table2(df: pd.DataFrame, base_policy: str, hard: list[str], policies: dict[s
     another), and the per-object recovery (after - base); the last row averages over the hard objects.  Wilson
     intervals and counts as the module says (last row: the rollouts of all hard objects); each recovery also has
     ``recovery_<p>_ci_lo`` / ``_ci_hi`` / ``_p`` / ``_n``: the paired comparison of ``<p>`` against the base
-    policy on the object's (or all hard objects') paired units (:func:`pose6daug.report.stats.compare`)."""
+    policy on the object's (or all hard objects') paired units (:func:`pose6daug.report.stats.compare`).  Where the
+    scripted expert was rolled out (a policy of ``kind: expert``), its success stands next to the base's: the
+    ceiling of each hard object (one the expert cannot do is hard for physics, not for the policy)."""
     obj = per_object(df)
     obj = obj[obj["object_id"].isin(hard)]
     tuned = [p for p in policies if policies[p].get("init") and p in set(obj["policy"])]
+    ceiling = [p for p in policies if policies[p].get("kind") == "expert" and p in set(obj["policy"])][:1]
     wide = obj.pivot_table(index=["train_seed", "object_id"], columns="policy", values="success").reset_index()
-    cols = [base_policy] + tuned
+    cols = [base_policy] + ceiling + tuned
     for p in tuned:
         wide[f"recovery_{p}"] = wide[p] - wide[base_policy]
     value_cols = cols + [f"recovery_{p}" for p in tuned]

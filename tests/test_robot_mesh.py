@@ -116,3 +116,30 @@ def test_face_budget_keeps_to_the_total():
 def test_bad_robot_visual_names_the_key(values, key):
     with pytest.raises(ConfigError, match=rf"scene\.geometry\.{key}:"):
         SceneParams.from_dict(values)
+
+
+def test_an_imported_models_robot_visuals_are_decimated_and_nothing_else(tmp_path):
+    """A whole model's XML (as an import reads it): only meshes the robot's bodies use as visual geoms are
+    pointed at decimations; the others (here PickPlace's objects) keep their files."""
+    import xml.etree.ElementTree as ET
+
+    from pose6daug.core import runtime
+
+    runtime.configure_gl()
+    import robosuite as suite
+
+    from pose6daug.sim.render import ROBOT_PREFIXES
+    from pose6daug.sim.robot_mesh import use_lowpoly_visuals_xml
+
+    env = suite.make("PickPlaceCan", robots="Panda", has_renderer=False, has_offscreen_renderer=False,
+                     use_camera_obs=False)  # fmt: skip
+    root = ET.fromstring(env.sim.model.get_xml())
+    env.close()
+    before = {m.get("name"): m.get("file") for m in root.iter("mesh")}
+    budget = use_lowpoly_visuals_xml(root, 5000, ROBOT_PREFIXES, cache=tmp_path)
+    after = {m.get("name"): m.get("file") for m in root.iter("mesh")}
+    changed = {n for n in after if after[n] != before[n]}
+    assert changed and changed <= set(budget) and sum(budget.values()) <= 5000
+    assert all(n.startswith(ROBOT_PREFIXES) for n in changed)
+    assert all(after[n].startswith(str(tmp_path)) for n in changed)
+    assert not any(n.startswith(("Can", "Milk", "Bread", "Cereal")) for n in changed)

@@ -120,13 +120,7 @@ def decimated_mesh(src: str | Path, faces: int, cache: Path | None = None) -> Pa
 def use_lowpoly_visuals(model, faces: int, cache: Path | None = None) -> dict[str, int]:
     """Point the visual-only meshes of ``model`` (a robosuite robot model) at decimations sharing ``faces`` faces;
     returns the target faces per mesh."""
-    meshes = visual_meshes(model)
-    counts = {name: source_faces(m.get("file")) for name, m in meshes.items()}
-    budget = face_budget(counts, faces)
-    for name, m in meshes.items():
-        if budget[name] < counts[name]:
-            m.set("file", str(decimated_mesh(m.get("file"), budget[name], cache)))
-    return budget
+    return _point_to_decimations(visual_meshes(model), faces, cache)
 
 
 def use_lowpoly_visuals_xml(
@@ -144,6 +138,12 @@ def use_lowpoly_visuals_xml(
             visual = g.get("contype") == "0" and g.get("conaffinity") == "0"
             (robot if is_robot and visual else other).add(g.get("mesh"))
     meshes = {m.get("name"): m for m in root.iter("mesh") if m.get("name") in robot - other and m.get("file")}
+    return _point_to_decimations(meshes, faces, cache)
+
+
+def _point_to_decimations(meshes: dict, faces: int, cache: Path | None) -> dict[str, int]:
+    """Point each ``<mesh>`` element of ``meshes`` (name: element) at its decimation, the ``faces`` budget shared
+    among them (:func:`face_budget`); returns the target faces per mesh."""
     counts = {name: source_faces(m.get("file")) for name, m in meshes.items()}
     budget = face_budget(counts, faces)
     for name, m in meshes.items():

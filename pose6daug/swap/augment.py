@@ -95,11 +95,9 @@ def lost_to_plate(tgt_mask, plate_seg, source_object, nearer) -> tuple[int, int]
     return int(inner.sum()), int(lost.sum())
 
 
-QC_CHECKS = ("height", "width", "penetration", "pads", "pose", "plate", "labels", "depth")
-
-
 def rejected_by(reasons: list[str]) -> list[str]:
-    """The QC checks (``QC_CHECKS``) that the reasons name: each reason begins with its check, ``"<check>: ..."``."""
+    """The QC checks that the reasons name (height, width, penetration, pads, pose, plate, labels, depth): each
+    reason begins with its check, ``"<check>: ..."``."""
     return sorted({r.split(":", 1)[0] for r in reasons})
 
 

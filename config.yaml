@@ -36,6 +36,7 @@ render:
 plates:
   dilate_px: 3
   reprojection_frames: 4
+  model_render: true # the robot where the source hid it, the source's shadow out (episodes with a model)
 
 swap:
   targets: [can_1] # the augmentation-quality comparison (results/report/augmentation_quality.md) ...

@@ -8,6 +8,7 @@ with the current code (seed 0, the run's swap settings) into a scratch folder an
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import sys
 from pathlib import Path
@@ -24,10 +25,16 @@ def main(argv=None) -> int:
     ap.add_argument("--run", default=".", help="a run's working directory (its config.yaml and results/)")
     ap.add_argument("--pairs", nargs="+", required=True, help="episode/target")
     ap.add_argument("--out", required=True, help="a scratch folder for the swaps")
+    ap.add_argument("--renderer", choices=("mujoco", "raycast"), help="default: the run's swap.renderer")
+    ap.add_argument("--no-shadows", action="store_true", help="mujoco: without differential shadows")
     args = ap.parse_args(argv)
     run = Path(args.run)
     cfg = load_config(run / "config.yaml")
     swap, quality = SwapParams.from_dict(jobs.swap_params(cfg)), QualityParams.from_dict(jobs.quality_params(cfg))
+    if args.renderer:
+        swap = dataclasses.replace(swap, renderer=args.renderer)
+    if args.no_shadows:
+        swap = dataclasses.replace(swap, shadows=False)
     res = run / "results"
     out = {}
     for pair in args.pairs:
@@ -37,6 +44,7 @@ def main(argv=None) -> int:
                         swap, d)  # fmt: skip
         r = evaluate(d, res / "episodes" / ep, res / "objects" / tgt, "pose6daug", quality)
         out[pair] = {c: round(v["psnr_region_db"], 2) for c, v in r["fidelity"].items()}
+        out[pair]["cpu_s"] = round(json.loads((d / "augment.json").read_text())["cpu_seconds"], 2)
     print(json.dumps(out))
     return 0
 

@@ -33,6 +33,19 @@ rule augment:
         " --params {params.swap:q} --out {output.aug} > {log} 2>&1"
 
 
+use rule augment as augment_variant with:
+    # a variant of the swap for the ablation (core.methods: swap_raycast_fit, ...): the variant's renderer and
+    # rescale over section swap (get_swap_params reads {variant})
+    output:
+        aug=directory("results/ablation/{variant}/{ep}/{target}/{seed}"),
+    wildcard_constraints:
+        variant="|".join(VARIANTS),
+    log:
+        "results/logs/augment_variant/{variant}/{ep}/{target}/{seed}.log",
+    benchmark:
+        "results/benchmarks/augment_variant/{variant}/{ep}/{target}/{seed}.tsv"
+
+
 rule compat:
     """Which library targets fit an episode's grasp, before any rendering: every target planned against the
     episode and put through the swap's grasp checks (height, width, penetration, pads at grasp onset, pose), for

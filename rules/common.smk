@@ -5,7 +5,7 @@ import json
 import re
 from pathlib import Path
 
-from pose6daug.core.methods import DATASET_SOURCES, HARD_PREFIX, METHODS
+from pose6daug.core.methods import DATASET_SOURCES, HARD_PREFIX, METHODS, VARIANTS
 from pose6daug.objects.library import library_specs
 from pose6daug.plan import jobs
 
@@ -63,7 +63,7 @@ def get_episode_spec(wildcards):
 
 
 def get_swap_params(wildcards):
-    return as_json(jobs.swap_params(config))
+    return as_json(jobs.swap_params(config, getattr(wildcards, "variant", "pose6daug")))
 
 
 def get_mimicgen_params(wildcards):
@@ -87,6 +87,21 @@ def get_quality_shared(wildcards):
 def hard_pairs():
     """The failure-driven (episode, target) pairs (read once checkpoint hard_objects has run)."""
     return json.loads(Path(checkpoints.hard_objects.get().output.targets).read_text())["pairs"]
+
+
+def get_quality_outputs(wildcards):
+    """The quality files the table reads; with quality.hard_seeds, the hard pairs' too (after the checkpoint)."""
+    if config["quality"]["hard_seeds"] and jobs.uses_failure_driven(config):
+        return jobs.quality_outputs(config, hard_pairs())
+    return jobs.quality_outputs(config)
+
+
+def get_report_rollouts(wildcards):
+    """The rollouts the tables read; with evaluation.seen_controls, on the hard objects: after the checkpoint."""
+    if not config["evaluation"]["seen_controls"]:
+        return jobs.report_rollout_outputs(config)
+    hard = json.loads(Path(checkpoints.hard_objects.get().output.targets).read_text())["hard"]
+    return jobs.report_rollout_outputs(config, hard)
 
 
 _SOURCE_PARTS = {}  # source -> its parts, planned once for all its part jobs (a failure-driven one after the checkpoint)

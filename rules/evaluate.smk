@@ -45,6 +45,7 @@ checkpoint hard_objects:
     category; datasets with hard_* sources augment for these pairs."""
     input:
         rollouts=jobs.base_rollout_outputs(config),  # exactly the script reads: stale files in results/ never enter
+        expert=jobs.expert_selection_outputs(config),
         compat=jobs.pairing_compat_outputs(config),
     output:
         targets=HARD_TARGETS,
@@ -77,7 +78,7 @@ checkpoint hard_objects:
         " --pool {params.pool:q} --threshold {params.threshold:q} --include-unseen {params.unseen:q}"
         " --seen {params.seen:q} --categories {params.categories:q} --episodes {params.episodes:q}"
         " --pairing {params.pairing:q} --per-object {params.per_object:q} --compat {input.compat:q}"
-        " --out {output.targets} > {log} 2>&1"
+        " --expert-rollouts {input.expert:q} --out {output.targets} > {log} 2>&1"
 
 
 rule report:
@@ -85,7 +86,7 @@ rule report:
     all episodes, ID/OOD), mean and spread over training seeds, Wilson 95% intervals over rollouts, paired
     comparisons on shared placements (comparisons.csv), with plots."""
     input:
-        rollouts=jobs.rollout_outputs(config),  # exactly the script reads: stale files in results/ never enter
+        rollouts=get_report_rollouts,  # exactly the script reads: stale files in results/ never enter
         hard=HARD_TARGETS if jobs.uses_failure_driven(config) else [],
     output:
         md="results/report/policies.md",
@@ -110,6 +111,7 @@ rule report:
         comparisons=report(
             "results/report/comparisons.csv", caption="../workflow/report/comparisons.rst", category="Policies"
         ),
+        rollouts="results/report/rollouts.csv",
     params:
         base=config["evaluation"]["base_policy"] or "none",
         policies=lambda wc: as_json(jobs.policy_meta(config)),

@@ -8,6 +8,7 @@ rule plates:
     params:
         dilate_px=config["plates"]["dilate_px"],
         reprojection_frames=config["plates"]["reprojection_frames"],
+        model_render="--model-render" if config["plates"]["model_render"] else "--no-model-render",
     log:
         "results/logs/plates/{ep}.log",
     benchmark:
@@ -21,4 +22,4 @@ rule plates:
         "../envs/swap.yaml"
     shell:
         "python -m pose6daug.swap.plates --episode {input.ep} --out {output.plates}"
-        " --dilate-px {params.dilate_px:q} --reprojection-frames {params.reprojection_frames:q} > {log} 2>&1"
+        " --dilate-px {params.dilate_px:q} --reprojection-frames {params.reprojection_frames:q} {params.model_render:q} > {log} 2>&1"

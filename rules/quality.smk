@@ -30,9 +30,9 @@ rule quality:
 
 
 rule quality_report:
-    """Aggregate table of augmentation quality by method."""
+    """Aggregate table of augmentation quality by method (and the swap's renderer)."""
     input:
-        jobs.quality_outputs(config),
+        get_quality_outputs,
     output:
         md="results/report/augmentation_quality.md",
         csv=report(

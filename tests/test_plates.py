@@ -3,7 +3,8 @@
 import numpy as np
 import pytest
 
-from pose6daug.core.contract import LABEL_OBJECT, load_episode
+from pose6daug.core.contract import LABEL_OBJECT, LABEL_ROBOT, load_episode
+from pose6daug.core.io_utils import read_json
 from pose6daug.swap.plates import INPAINT, KEPT, REPROJECTION, TEMPORAL, nearest_clean_frame, splat
 
 pytestmark = pytest.mark.slow
@@ -61,6 +62,13 @@ def test_plates_match_the_scene_without_the_object(workflow_run):
         err_plate = np.abs(p["rgb"][idx].astype(float) - gt)[h].mean()
         err_orig = np.abs(ep.frames[c].rgb[idx].astype(float) - gt)[h].mean()
         assert err_plate < 15 and err_plate < 0.35 * err_orig, (c, err_plate, err_orig)
+        # where the object hid the robot (the fingers behind it), the plate shows the robot, rendered at its state
+        robot = h & (truth[c].seg == LABEL_ROBOT)
+        if robot.sum() >= 20:
+            assert (p["seg"][idx][robot] == LABEL_ROBOT).mean() > 0.9, c
+            assert np.abs(p["rgb"][idx].astype(float) - gt)[robot].mean() < 10, c
+    restored = read_json(wd / "results" / "plates" / "t000" / "plates.json")["model_render"]
+    assert restored["wrist"]["robot_restored_pixels"] > 0
     fixed = [c for c in ep.cameras if c != "wrist"]
     for c in fixed:  # the object moves away, so the fixed views fill almost everything from other frames
         assert (plates[c]["method"] == TEMPORAL).sum() > 0.9 * plates[c]["hole"].sum()
@@ -120,7 +128,7 @@ def test_plate_depth_of_a_hole_on_a_support_is_the_support_plane():
 
 def test_lost_to_plate_counts_target_pixels_hidden_where_the_source_was():
     from pose6daug.core.contract import LABEL_FIXTURE, LABEL_ROBOT
-    from pose6daug.swap.augment import lost_to_plate
+    from pose6daug.swap.composite import lost_to_plate
 
     tgt = np.zeros((10, 10), bool)
     tgt[2:8, 2:8] = True  # interior: 4 x 4
@@ -133,3 +141,20 @@ def test_lost_to_plate_counts_target_pixels_hidden_where_the_source_was():
     assert lost_to_plate(tgt, seg, src, nearer) == (16, 4)
     seg[:, 3] = LABEL_ROBOT  # the robot in front is no loss
     assert lost_to_plate(tgt, seg, src, nearer) == (16, 0)
+
+
+def test_relight_scales_only_the_scene_surface_the_model_shows():
+    """Differential rendering: the plate is scaled by the ratio of two renders only where it shows the model's scene
+    (scene label, the same depth); the robot, and a surface the model does not have, keep their colour."""
+    from pose6daug.core.contract import LABEL_FIXTURE
+    from pose6daug.swap.mjrender import _ratio, relight
+
+    rgb = np.full((2, 3, 3), 200, np.uint8)
+    depth = np.array([[1.0, 1.0, 1.0], [1.0, 2.0, 1.0]], np.float32)
+    seg = np.array([[LABEL_FIXTURE, LABEL_FIXTURE, LABEL_ROBOT], [0, LABEL_FIXTURE, LABEL_FIXTURE]], np.uint8)
+    lit, shadowed = np.full((2, 3, 3), 159, np.uint8), np.full((2, 3, 3), 79, np.uint8)  # half the light
+    out = relight(rgb, depth, seg, _ratio(shadowed, lit), np.ones((2, 3), np.float32))
+    assert out[0, 0].tolist() == [100] * 3 and out[1, 0].tolist() == [100] * 3 and out[1, 2].tolist() == [100] * 3
+    assert out[0, 2].tolist() == [200] * 3  # the robot
+    assert out[1, 1].tolist() == [200] * 3  # a surface 1 m behind the model's
+    assert (_ratio(np.zeros((1, 1, 3), np.uint8), np.full((1, 1, 3), 255, np.uint8)) == 1).all()  # no shadow's

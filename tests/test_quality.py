@@ -61,8 +61,11 @@ def identity_quality(identity_swap):
 def test_identity_swap_is_faithful_to_the_simulator(identity_quality):
     q = identity_quality
     assert q["valid"]
+    assert q["renderer"] == "mujoco"
     for c, v in q["fidelity"].items():
         assert v["iou"] > 0.9, (c, v["iou"])
+        # MuJoCo draws the target in the episode's own model: the swapped region is the simulator's, the wrist's too
+        assert v["psnr_region_db"] >= 25 and v["psnr_target_db"] >= 28, (c, v)
     assert q["physics_replay"]["success"]
     assert q["penetration_m"]["max"] < 0.01
 
@@ -120,3 +123,25 @@ def test_the_quality_table_counts_the_episodes_each_check_rejected(tmp_path):
     (table,) = write_report(rows, tmp_path / "q")
     assert table["rejected_by"] == "labels 1, plate 1, width 2" and table["valid"] == 1
     assert "labels 1, plate 1, width 2" in (tmp_path / "q.md").read_text()
+
+
+def test_the_simulator_variant_is_the_reference_itself(identity_swap, tmp_path):
+    """The ablation's appearance ceiling (swap.renderer: simulator) renders the whole scene as the quality stage's
+    reference does: the swapped region matches it to the last few grey levels."""
+    from dataclasses import replace
+
+    from pose6daug.core.settings import SwapParams
+    from pose6daug.plan.jobs import swap_params
+    from pose6daug.swap.augment import augment_episode
+
+    res, aug, src, wd = identity_swap
+    params = replace(SwapParams.from_dict(swap_params({"swap": {}}, "swap_simulator_paper")), rotation_deg=0.0)
+    assert params.renderer == "simulator" and params.rescale_mode == "paper"
+    out = tmp_path / "sim"
+    augment_episode(
+        src.dir, wd / "poses" / "t000", wd / "plates" / "t000", wd / "objects" / "box_0", 0, params, out
+    )
+    q = evaluate(out, src.dir, wd / "objects" / "box_0", "pose6daug", QualityParams(frame_stride=6))
+    assert q["renderer"] == "simulator"
+    for c, v in q["fidelity"].items():
+        assert v["psnr_region_db"] >= 40, (c, v["psnr_region_db"])

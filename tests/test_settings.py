@@ -14,7 +14,7 @@ from pose6daug.plan.jobs import JOB_LIST_KEYS
 from tests.conftest import TEST_CONFIG, run_snakemake, write_config
 
 # Keys of a section that plan jobs or switch a stage on, rather than set the stage's dataclass.
-SECTION_ONLY = {"swap": set(JOB_LIST_KEYS), "quality": {"enabled"}}
+SECTION_ONLY = {"swap": set(JOB_LIST_KEYS), "quality": {"enabled", "hard_seeds"}}
 
 
 def section_schema(path: str) -> dict:

@@ -30,6 +30,8 @@ class Method:
     object_3d: bool  # it places a 3D object: finger-pad penetration can be measured
     baseline: bool  # opt-in through baselines.methods (the swap always runs)
     batched: bool  # swap.per_job batch jobs write its folders
+    # a variant of the swap for the ablation (rule augment_variant): section swap with these settings over it
+    swap: tuple[tuple[str, str], ...] = ()
 
     def folder(self, ep: str, target: str, seed: int | str) -> str:
         return self.output.format(ep=ep, target=target, seed=seed)
@@ -51,8 +53,24 @@ METHODS: dict[str, Method] = {
             "results/baselines/edit2d/{ep}/{target}/{seed}", "swap.seeds", ("poses", "plates"), simulated=False,
             object_3d=False, baseline=True, batched=False,
         ),
+        # The ablation's variants of the swap (opt-in through baselines.methods, like the baselines): what the swap
+        # was before its MuJoCo renderer, the paper's rescale alone, and the appearance ceiling: the whole scene
+        # re-rendered by MuJoCo with the target at the swap's pose (not a method for recorded video: a reference).
+        *(
+            Method(
+                f"swap_{r}_{k}", label, "augment_variant", f"results/ablation/swap_{r}_{k}/{{ep}}/{{target}}/{{seed}}",
+                "swap.seeds", ("poses", "plates"), simulated=False, object_3d=True, baseline=True, batched=False,
+                swap=(("renderer", r), ("rescale_mode", k)),
+            )
+            for r, k, label in (
+                ("raycast", "fit", "3D swap: ray caster, fit-to-grasp rescale"),
+                ("raycast", "paper", "3D swap: ray caster, the paper's rescale"),
+                ("simulator", "paper", "3D swap: simulator's render (appearance ceiling), the paper's rescale"),
+            )
+        ),
     )
 }  # fmt: skip
+VARIANTS = [m.name for m in METHODS.values() if m.swap]
 
 # Dataset sources besides the methods: the source episodes themselves, and each method on the failure-driven pairs.
 ORIGINAL = "original"

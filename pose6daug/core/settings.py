@@ -160,8 +160,12 @@ class SwapParams(Settings):
     max_pose_error_mm: float = 20.0  # kinematic against recorded pose, beyond which on_pose_error applies
     on_pose_error: str = "sim"  # sim: follow the recorded pose; reject: reject the swap
     max_pad_gap_m: float = 0.006  # either finger pad's distance to the target at grasp onset
-    max_target_lost_to_plate: float = 0.01
-    min_label_iou: float = 0.5  # the source object's labels against its projection, in every view and frame  # share of the target's interior pixels a filled plate hole may hide
+    max_target_lost_to_plate: float = 0.01  # share of the target's interior pixels a filled plate hole may hide
+    min_label_iou: float = 0.5  # the source object's labels against its projection, in every view and frame
+    # mujoco: the target drawn by MuJoCo in the episode's model (its lights, shadows, the robot restored where the
+    # source hid it; pose6daug.swap.mjrender); raycast: open3d's ray caster (any episode, a folder's too)
+    renderer: str = "mujoco"
+    shadows: bool = True  # mujoco: the target's shadow in, the source's out (differential rendering)
     preview: bool = True  # write preview.mp4 (original and augmented views side by side), ~0.3 CPU s per episode
 
     def __post_init__(self):
@@ -178,6 +182,13 @@ class SwapParams(Settings):
             "rescale_mode",
             "must be 'fit' or 'paper'",
             self.rescale_mode,
+        )
+        _check(
+            self.renderer in ("mujoco", "raycast", "simulator"),
+            self.SECTION,
+            "renderer",
+            "must be 'mujoco', 'raycast' or 'simulator'",
+            self.renderer,
         )
         _check(
             self.on_pose_error in ("sim", "reject"),

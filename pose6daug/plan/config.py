@@ -256,6 +256,25 @@ def _check_references(config: dict, source: str) -> None:
             if "init" not in p:
                 break
             p = pols[p["init"]]
+    fd = config["failure_driven"]
+    if shared := sorted(set(fd["selection_seeds"]) & set(ev["seeds"])):
+        raise ConfigError(
+            f"{source}: failure_driven.selection_seeds: seeds {shared} are evaluation.seeds too; the selection "
+            "rollouts must be at placements the evaluation does not use"
+        )
+    for o in ev["seen_controls"]:
+        if o not in known:
+            raise ConfigError(f"{source}: evaluation.seen_controls: unknown object id {o!r}")
+    if ev["seen_controls"] and not fd["selection_seeds"]:
+        raise ConfigError(
+            f"{source}: evaluation.seen_controls: needs failure_driven.selection_seeds (the hard objects are chosen "
+            "on selection rollouts, then every policy is evaluated on them at evaluation.seeds)"
+        )
+    if fd["expert_policy"] and pols.get(fd["expert_policy"], {}).get("kind") != "expert":
+        raise ConfigError(
+            f"{source}: failure_driven.expert_policy: {fd['expert_policy']!r} is not a policy of kind expert in "
+            "training.policies"
+        )
     for k, c in enumerate(ev["primary_comparisons"]):
         for side in ("a", "b"):
             if c[side] not in pols:

@@ -11,6 +11,14 @@ from pathlib import Path
 from functools import cache
 
 from pose6daug.core.methods import METHODS, Method, get_method, source_method
+from pose6daug.plan.params import (  # noqa: F401  the stages' slices of config, which the rules reach through jobs
+    JOB_LIST_KEYS,
+    episode_spec,
+    mimicgen_params,
+    quality_params,
+    rollout_params,
+    swap_params,
+)
 
 HARD_TARGETS = "results/hard/targets.json"
 COMPAT = "results/compat/{ep}.json"
@@ -139,10 +147,19 @@ def baseline_outputs(config: dict) -> list[str]:
     return [METHODS[m].folder(e, t, s) for m, e, t, s in method_jobs(config) if METHODS[m].baseline]
 
 
-def quality_outputs(config: dict) -> list[str]:
-    if not config["quality"]["enabled"]:
+def quality_outputs(config: dict, pairs: list[dict] | None = None) -> list[str]:
+    """The quality files: every method's episodes for swap.targets and, with quality.hard_seeds and the
+    failure-driven ``pairs``, the first that many seeds of every hard pair."""
+    q = config["quality"]
+    if not q["enabled"]:
         return []
-    return [f"results/quality/{m}/{e}/{t}/{s}.json" for m, e, t, s in method_jobs(config)]
+    todo = list(method_jobs(config))
+    if q["hard_seeds"] and pairs:
+        for m in enabled_methods(config):
+            for p in pairs:
+                seeds = method_seeds(config, m, True)[: q["hard_seeds"]]
+                todo += [(m.name, p["episode"], p["target"], s) for s in seeds]
+    return list(dict.fromkeys(f"results/quality/{m}/{e}/{t}/{s}.json" for m, e, t, s in todo))
 
 
 def shared_stages(method: str, ep: str) -> list[str]:
@@ -326,15 +343,34 @@ def eval_objects(config: dict) -> list[str]:
     return list(dict.fromkeys(expert_objects(config) + list(config["swap"]["targets"])))
 
 
-def rollout_outputs(config: dict, policies: list[str] | None = None) -> list[str]:
-    """Every rollout file the config asks for (of ``policies``, default all): exactly what the tables read."""
+def rollout_outputs(
+    config: dict, policies: list[str] | None = None, rseeds: list[int] | None = None, objects=None
+) -> list[str]:
+    """Every rollout file the config asks for (of ``policies``, default all; at ``rseeds``, default
+    evaluation.seeds; of ``objects``, default :func:`eval_objects`).  The scripted expert, which no training seed
+    changes, is rolled out under the first training seed only."""
+    tseeds = config["training"]["seeds"]
     return [
         ROLLOUT.format(policy=p, tseed=ts, obj=o, rseed=rs)
         for p in (config["training"]["policies"] if policies is None else policies)
-        for ts in config["training"]["seeds"]
-        for o in eval_objects(config)
-        for rs in config["evaluation"]["seeds"]
+        for ts in (tseeds[:1] if is_expert(config, p) else tseeds)
+        for o in (eval_objects(config) if objects is None else objects)
+        for rs in (config["evaluation"]["seeds"] if rseeds is None else rseeds)
     ]
+
+
+def report_rollout_outputs(config: dict, hard: list[str] | None = None) -> list[str]:
+    """What the tables read: every policy at evaluation.seeds on the pool, or, with evaluation.seen_controls, on
+    the hard objects (``hard``, known after the selection) and those seen objects."""
+    controls = config["evaluation"]["seen_controls"]
+    if not controls:
+        return rollout_outputs(config)
+    return rollout_outputs(config, objects=list(dict.fromkeys([*(hard or []), *controls])))
+
+
+def selection_seeds(config: dict) -> list[int]:
+    """The rollout seeds that choose the hard objects: failure_driven.selection_seeds, else evaluation.seeds."""
+    return list(config["failure_driven"]["selection_seeds"] or config["evaluation"]["seeds"])
 
 
 def compat_seeds(config: dict) -> list[int]:
@@ -350,50 +386,13 @@ def pairing_compat_outputs(config: dict) -> list[str]:
 
 
 def base_rollout_outputs(config: dict) -> list[str]:
-    """The base policy's rollout files (what the failure-driven choice reads); none without a base policy."""
+    """The base policy's selection rollout files (what the failure-driven choice reads, :func:`selection_seeds`);
+    none without a base policy."""
     base = config["evaluation"]["base_policy"]
-    return rollout_outputs(config, [base]) if base else []
+    return rollout_outputs(config, [base], selection_seeds(config)) if base else []
 
 
-# --- the slices of config each stage is given ------------------------------------------------------------------
-def episode_spec(config: dict, ep: str) -> dict:
-    """What the recorder reads for one source episode."""
-    spec, scene = config["episodes"][ep], config["scene"]
-    return {
-        "episode": ep,
-        "object": spec["object"],
-        "seed": spec["seed"],
-        "fps": scene["fps"],
-        "horizon": scene["horizon"],
-        "max_attempts": scene["max_attempts"],
-        "expert_noise": scene["expert_noise"],
-        "scene": scene["geometry"],
-        "render": config["render"],
-    }
-
-
-JOB_LIST_KEYS = ("targets", "seeds", "per_job", "episodes")  # swap keys that plan jobs rather than set the swap
-
-
-def swap_params(config: dict) -> dict:
-    return {k: v for k, v in config["swap"].items() if k not in JOB_LIST_KEYS}
-
-
-def mimicgen_params(config: dict) -> dict:
-    """The MimicGen-style settings with the swap's perturbation ranges (both draw the same perturbation)."""
-    p = {k: v for k, v in config["baselines"]["mimicgen"].items() if k != "attempts"}
-    return p | {k: config["swap"][k] for k in ("rotation_deg", "flip_prob", "shift_m")}
-
-
-def quality_params(config: dict) -> dict:
-    return {k: v for k, v in config["quality"].items() if k != "enabled"}
-
-
-def rollout_params(config: dict) -> dict:
-    """Rollouts render as the episodes were rendered, in the episodes' scene, plus evaluation.params."""
-    render = {k: config["render"][k] for k in ("width", "height", "shadows", "reflections")}
-    return (
-        render
-        | {"fps": config["scene"]["fps"], "scene": config["scene"]["geometry"]}
-        | config["evaluation"]["params"]
-    )
+def expert_selection_outputs(config: dict) -> list[str]:
+    """The scripted expert's selection rollouts (failure_driven.expert_policy): which pool objects can be done."""
+    expert = config["failure_driven"]["expert_policy"]
+    return rollout_outputs(config, [expert], selection_seeds(config)) if expert else []

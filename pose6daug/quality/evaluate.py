@@ -71,7 +71,8 @@ def evaluate(aug_dir, source_dir, target_dir, method: str, params: QualityParams
     aug_dir, source_dir, target_dir = Path(aug_dir), Path(source_dir), Path(target_dir)
     t0 = time.process_time()
     valid, cost = method_cost(aug_dir)
-    result = {"method": m.name, "episode": str(aug_dir), "valid": valid, "method_cpu_seconds": cost,
+    renderer = read_json(aug_dir / "augment.json").get("renderer") if (aug_dir / "augment.json").exists() else None
+    result = {"method": m.name, "episode": str(aug_dir), "valid": valid, "method_cpu_seconds": cost, "renderer": renderer,
               "rejected_by": sorted({str(r).split(":", 1)[0] for r in read_json(aug_dir / JOB_FILE)["reasons"]})}  # fmt: skip
     if not valid:
         return result
@@ -140,6 +141,11 @@ def evaluate(aug_dir, source_dir, target_dir, method: str, params: QualityParams
                 "iou_per_frame": _summary(ious),
                 "psnr_frame_db": psnr(rgb, ref_rgb),
                 "psnr_region_db": psnr(rgb, ref_rgb, region),
+                # the region apart: where both show the target, and where neither does (the plate shows)
+                "psnr_target_db": psnr(rgb, ref_rgb, m_aug & m_ref) if (m_aug & m_ref).any() else None,
+                "psnr_plate_db": psnr(rgb, ref_rgb, region & ~m_aug & ~m_ref)
+                if (region & ~m_aug & ~m_ref).any()
+                else None,
                 "ssim_frame": float(np.mean(ssim)),
                 "ssim_region": float(np.mean(np.stack(ssim)[region])) if region.any() else None,
             }

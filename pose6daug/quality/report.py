@@ -39,11 +39,14 @@ def _mean(vals):
 def aggregate(rows: list[dict]) -> list[dict]:
     shared = _shared_cpu(rows)
     table = []
-    for m in METHODS:
-        rs = [r for r in rows if r["method"] == m]
-        if not rs:
-            continue
+    groups = dict.fromkeys((r["method"], r.get("renderer")) for r in rows)
+    for m, renderer in sorted(groups, key=lambda g: (list(METHODS).index(g[0]), str(g[1]))):
+        rs = [r for r in rows if r["method"] == m and r.get("renderer") == renderer]
         ok = [r for r in rs if r["valid"]]
+        by_view: dict[str, list] = {}
+        for r in ok:
+            for c, v in r["fidelity"].items():
+                by_view.setdefault(c, []).append(v.get("psnr_region_db"))
         cpu = sum(r["method_cpu_seconds"] for r in rs)
         views = [v for r in ok for v in r["fidelity"].values()]
         replays = [r["physics_replay"] for r in ok if r.get("physics_replay")]
@@ -55,6 +58,8 @@ def aggregate(rows: list[dict]) -> list[dict]:
             {
                 "method": m,
                 "description": METHODS[m].label,
+                # the swap's renderer (mujoco, raycast); a baseline's frames are its own
+                "renderer": renderer or ("simulator" if METHODS[m].simulated else "2D edit"),
                 "attempted": len(rs),
                 "valid": len(ok),
                 "yield": len(ok) / len(rs),
@@ -63,6 +68,12 @@ def aggregate(rows: list[dict]) -> list[dict]:
                 "cpu_s_per_valid_incl_shared": (cpu + shared.get(m, 0.0)) / len(ok) if ok else None,
                 "mask_iou": _mean([v["iou"] for v in views]),
                 "psnr_region_db": _mean([v["psnr_region_db"] for v in views]),
+                "psnr_region_db_by_view": ", ".join(
+                    f"{c} {_fmt(_mean(v), 1)}" for c, v in by_view.items() if _mean(v) is not None
+                )
+                or None,
+                "psnr_target_db": _mean([v.get("psnr_target_db") for v in views]),
+                "psnr_plate_db": _mean([v.get("psnr_plate_db") for v in views]),
                 "psnr_frame_db": _mean([v["psnr_frame_db"] for v in views]),
                 "ssim_region": _mean([v["ssim_region"] for v in views]),
                 "ssim_frame": _mean([v["ssim_frame"] for v in views]),
@@ -97,6 +108,7 @@ def write_report(rows: list[dict], out_prefix: Path) -> list[dict]:
     atomic_write_text(out_prefix.with_suffix(".csv"), df.to_csv(index=False))
     cols = [
         ("description", "method"),
+        ("renderer", "renderer"),
         ("valid", "valid"),
         ("attempted", "attempted"),
         ("yield", "yield"),
@@ -105,6 +117,9 @@ def write_report(rows: list[dict], out_prefix: Path) -> list[dict]:
         ("cpu_s_per_valid_incl_shared", "CPU s / valid (incl. shared)"),
         ("mask_iou", "mask IoU"),
         ("psnr_region_db", "PSNR region dB"),
+        ("psnr_region_db_by_view", "PSNR region dB by view"),
+        ("psnr_target_db", "PSNR target dB"),
+        ("psnr_plate_db", "PSNR plate dB"),
         ("psnr_frame_db", "PSNR frame dB"),
         ("ssim_region", "SSIM region"),
         ("ssim_frame", "SSIM frame"),
@@ -130,7 +145,7 @@ def write_report(rows: list[dict], out_prefix: Path) -> list[dict]:
                 and k in ("mask_iou", "ssim_region", "ssim_frame", "replay_success")
             ):
                 cells.append(f"{_fmt(v)} (by construction)")
-            elif r["by_construction"] and r["valid"] and k in ("psnr_region_db", "psnr_frame_db"):
+            elif r["by_construction"] and r["valid"] and k.startswith("psnr_"):
                 cells.append("inf (by construction)")
             else:
                 cells.append(_fmt(v))
@@ -149,7 +164,10 @@ def write_report(rows: list[dict], out_prefix: Path) -> list[dict]:
         "width (grasp compatibility), penetration, pads (a pad far from the target at grasp onset), pose (kinematic",
         "against recorded pose), plate (target pixels hidden by the plate), labels (the source's labels against its",
         "projection, per frame) and depth (invalid written depth);",
-        "physics (a MimicGen-style attempt that fails in physics).",
+        "physics (a MimicGen-style attempt that fails in physics).  The region is the source object's, the augmented",
+        "and the simulated target's pixels; PSNR target: where both show the target; PSNR plate: where neither does",
+        "(the plate shows); by view: the region's PSNR per camera.  Renderer: what drew the swap's target (mujoco:",
+        "MuJoCo in the episode's model; raycast: open3d's ray caster).",
         f"The per-view 2D editing baseline stands in for VACE (a GPU video-editing model); {len(rows)} episodes.",
     ]
     atomic_write_text(out_prefix.with_suffix(".md"), "\n".join(lines) + "\n")

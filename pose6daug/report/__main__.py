@@ -21,16 +21,14 @@ import pandas as pd
 
 from pose6daug.core.io_utils import atomic_write_text
 from pose6daug.report.plots import plot_hard, plot_success
+from pose6daug.report.rollouts import add_rollouts_argument, load_rollouts, rollout_paths
 from pose6daug.report.tables import (
     COMPARISON_COLUMNS,
-    add_rollouts_argument,
     appendix_table,
     comparisons,
-    load_rollouts,
-    per_object,
     first_primary,
+    per_object,
     progress_table,
-    rollout_paths,
     table1,
     table2,
 )
@@ -109,21 +107,31 @@ def main(argv=None) -> int:
     t1 = t2 = pd.DataFrame()
     cmp, why = pd.DataFrame(columns=COMPARISON_COLUMNS), None
     if base in policies:
-        t1 = table1(df, base, policies)
+        never = []
         if args.hard:
             info = json.loads(Path(args.hard).read_text())
             hard, why = info["hard"], {o: "; ".join(info["objects"][o]["reasons"]) for o in info["hard"]}
+            never = info.get("never_solved") or []
         else:
             rates = per_object(df[df["policy"] == base]).groupby("object_id")["success"].mean()
             hard = list(rates[rates <= args.hard_threshold].index)
             why = {o: f"success {rates[o]:.0%} <= {args.hard_threshold:.0%}" for o in hard}
+        t1 = table1(df, base, policies, never)
         t2 = table2(df, base, hard, policies) if hard else pd.DataFrame()
-        cmp = comparisons(df, base, hard, policies, json.loads(args.primary))
+        cmp = comparisons(df, base, hard, policies, json.loads(args.primary), never)
     md = write_report(
         Path(args.out_dir), len(df), base, policies, t1, t2, cmp, why, appendix_table(df), progress_table(df)
     )
+    # every rollout's row: any table or test can be recomputed from it
+    keep = [c for c in ROLLOUT_COLUMNS if c in df.columns]
+    atomic_write_text(Path(args.out_dir) / "rollouts.csv", df[keep].to_csv(index=False))
     log.info("\n%s", md)
     return 0
+
+
+ROLLOUT_COLUMNS = ["policy", "train_seed", "object_id", "object_category", "object_split", "seed", "rollout",
+                   "placement_seed", "success", "grasped", "lifted", "reached_cabinet", "max_lift_m", "steps", "stop",
+                   "object_in_cabinet"]  # fmt: skip
 
 
 def write_report(
@@ -155,7 +163,15 @@ def write_report(
             "## Table 1: failure episodes, by method",
             "",
             f"Policies trained on the listed data (the base policy's, plus a method's), from scratch or continued "
-            f"from `{base}` (`init`). `failure_success`: success on the "
+            f"from `{base}` (`init`). "
+            + (
+                "`failure_objects_success`: success on the objects the base policy never solved in the selection "
+                "rollouts (the paper's failure set), over their evaluation rollouts at fresh placements; "
+                "`fo_<diff>` compares the primary policy with each row there. "
+                if "failure_objects_success_mean" in t1.columns
+                else ""
+            )
+            + "`failure_success`: success on the "
             f"{int(t1['failure_episodes'].max()) if len(t1) else 0} rollouts of all training seeds (same placements) "
             f"on which `{base}` failed; `average`: mean of the ID and OOD success rates (its interval: of that "
             f"mean, its `n`: all rollouts); `turnover`: share of the objects `{base}` never succeeded on that now succeed at "

@@ -1,8 +1,11 @@
 """Failure-driven target choice (checkpoint ``hard_objects``): which objects to augment for, and from which episodes.
 
-The base policy is rolled out over the object pool; an object is *hard* when its success rate (over every rollout
-of every training seed) is at most ``threshold``, or, with ``include_unseen``, when no episode of the policy's
-training data shows it.  Each hard object is paired with the source episodes of its category (``pairing:
+The base policy is rolled out over the object pool (its selection rollouts: ``failure_driven.selection_seeds``, at
+placements the evaluation does not use); an object is *hard* when its success rate (over every rollout of every
+training seed) is at most ``threshold``, or, with ``include_unseen``, when no episode of the policy's training data
+shows it.  With the scripted expert's rollouts (``--expert-rollouts``), an object the expert never succeeds on is
+reported as undoable and is not hard.  ``never_solved`` (Table 1's failure objects) lists the doable objects the
+base policy never solved.  Each hard object is paired with the source episodes of its category (``pairing:
 category``; an object whose category no source episode has falls back to every source episode, and says so), or
 with every source episode (``pairing: any``); ``per_object`` > 0 keeps the first that many.  With the episodes'
 compatibility reports (``--compat``), a hard object is paired only with episodes whose grasp it fits.
@@ -25,21 +28,26 @@ import sys
 from pathlib import Path
 
 from pose6daug.core.io_utils import read_json, write_json
-from pose6daug.report.tables import add_rollouts_argument, load_rollouts, rollout_paths
+from pose6daug.report.rollouts import add_rollouts_argument, load_rollouts, rollout_paths
 
 log = logging.getLogger("pose6daug.report.hard_objects")
 
 
 def hard_objects(
-    rates: dict[str, float], seen: set[str], threshold: float, include_unseen: bool = True
+    rates: dict[str, float],
+    seen: set[str],
+    threshold: float,
+    include_unseen: bool = True,
+    undoable: set[str] = frozenset(),
 ) -> dict[str, list[str]]:
-    """Hard objects of the pool (``rates``: object id -> success rate) with the reasons each is hard."""
+    """Hard objects of the pool (``rates``: object id -> success rate) with the reasons each is hard; an object the
+    scripted expert cannot do (``undoable``) is none: its failures are the physics', not the policy's."""
     out = {}
     for obj, r in rates.items():
         reasons = [f"success {r:.0%} <= {threshold:.0%}"] if r <= threshold else []
         if include_unseen and obj not in seen:
             reasons.append("never seen in training")
-        if reasons:
+        if reasons and obj not in undoable:
             out[obj] = reasons
     return out
 
@@ -91,6 +99,7 @@ def main(argv=None) -> int:
     ap.add_argument("--pairing", default="category")
     ap.add_argument("--per-object", type=int, default=0)
     ap.add_argument("--compat", nargs="*", help="the episodes' compatibility reports (results/compat/{ep}.json)")
+    ap.add_argument("--expert-rollouts", nargs="*", default=[], help="the scripted expert's rollouts of the pool")
     ap.add_argument("--out", required=True)
     args = ap.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s %(levelname)s %(message)s")
@@ -105,7 +114,16 @@ def main(argv=None) -> int:
         raise ValueError(f"--rollouts: rollouts of objects {extra} that are not in --pool")
     rates = df.groupby("object_id")["success"].mean().reindex(pool).astype(float).to_dict()
     seen = set(json.loads(args.seen))
-    hard = hard_objects(rates, seen, args.threshold, bool(args.include_unseen))
+    expert = {}
+    if args.expert_rollouts:
+        ex = load_rollouts(args.expert_rollouts)
+        if missing := sorted(set(pool) - set(ex["object_id"])):
+            raise FileNotFoundError(f"--expert-rollouts: no rollouts of pool objects {missing}")
+        expert = ex.groupby("object_id")["success"].mean().reindex(pool).astype(float).to_dict()
+    undoable = {o for o, r in expert.items() if r <= 0}
+    hard = hard_objects(rates, seen, args.threshold, bool(args.include_unseen), undoable)
+    # Table 1's failure set: the objects the base policy never solved in these rollouts (and the expert can do)
+    never_solved = [o for o in pool if rates[o] <= 0 and o not in undoable]
     categories = json.loads(args.categories)
     fits = None
     if args.compat is not None:
@@ -121,6 +139,7 @@ def main(argv=None) -> int:
             "seen_in_training": o in seen,
             "hard": o in hard,
             "reasons": hard.get(o, []),
+            **({"expert_success": expert[o], "doable": o not in undoable} if expert else {}),
             **({"note": notes[o]} if o in notes else {}),
         }
         for o in pool
@@ -128,7 +147,9 @@ def main(argv=None) -> int:
     write_json(
         Path(args.out),
         {"policy": policy, "threshold": args.threshold, "pairing": args.pairing, "objects": objects,
-         "hard": list(hard), "pairs": pairs},
+         "hard": list(hard), "never_solved": never_solved, "undoable": sorted(undoable),
+         "rollout_seeds": sorted({int(s) for s in df["seed"]}),
+         "pairs": pairs},
     )  # fmt: skip
     log.info("hard objects: %s; %d (episode, target) pairs", list(hard), len(pairs))
     return 0

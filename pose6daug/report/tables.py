@@ -29,8 +29,6 @@ interval is over those.  Paired comparisons of two policies on the same placemen
 from __future__ import annotations
 
 import logging
-import sys
-from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -204,7 +202,9 @@ def table1_policies(policies: dict[str, dict], base_policy: str) -> list[str]:
     return [p for p in trained(policies) if base <= set(policies[p].get("sources") or [])]
 
 
-def table1(df: pd.DataFrame, base_policy: str, policies: dict[str, dict]) -> pd.DataFrame:
+def table1(
+    df: pd.DataFrame, base_policy: str, policies: dict[str, dict], failure_objects: list[str] | None = None
+) -> pd.DataFrame:
     """Table 1: the :func:`table1_policies`, by the method that augmented their data: success on the base
     policy's failure episodes, on all episodes (average of ID and OOD), and turnover (mean, std over seeds; Wilson
     intervals and counts as the module says; ``failure_episodes`` and ``failure_success_n``: the failure episodes
@@ -212,7 +212,12 @@ def table1(df: pd.DataFrame, base_policy: str, policies: dict[str, dict]) -> pd.
 
     ``diff_vs_primary`` (``diff_ci_lo``, ``diff_ci_hi``, ``p_mcnemar``): the first of :func:`primaries` in
     Table 1 minus the row's policy on the failure episodes (:func:`pose6daug.report.stats.compare`);
-    NaN on the primary's own row, or with no primary."""
+    NaN on the primary's own row, or with no primary.
+
+    ``failure_objects`` (the paper's failure set: the objects the base policy never solved in the selection
+    rollouts, ``targets.json: never_solved``): ``failure_objects_success`` is every policy's success on all their
+    evaluation rollouts (fresh placements), with ``fo_diff_vs_primary`` (``fo_diff_ci_lo``, ``fo_diff_ci_hi``,
+    ``fo_p_mcnemar``) as above; these columns come first, the per-rollout failure episodes after them."""
     obj = per_object(df)
     rows = failure_episodes(df, base_policy).merge(success_rates(obj), on=["policy", "train_seed"])
     turn = []
@@ -224,14 +229,22 @@ def table1(df: pd.DataFrame, base_policy: str, policies: dict[str, dict]) -> pd.
         )
     rows = rows.merge(pd.DataFrame(turn), on=["policy", "train_seed"])
     rows["turnover"] = rows["turnover"].astype(float)
+    fo = list(failure_objects or [])
+    fo_df = df[df["object_id"].isin(fo)]
+    if fo:
+        fo_rates = fo_df.groupby(["policy", "train_seed"])["success"].mean().rename("failure_objects_success")
+        rows = rows.merge(fo_rates.reset_index(), on=["policy", "train_seed"], how="left")
     members = table1_policies(policies, base_policy)
     rows = rows[rows["policy"].isin(members)]
-    out = _mean_std(rows, ["policy"], ["failure_success", "average", "turnover"])
+    rate_cols = (["failure_objects_success"] if fo else []) + ["failure_success", "average", "turnover"]
+    out = _mean_std(rows, ["policy"], rate_cols)
     out.insert(1, "data", [" + ".join(policies[p].get("sources") or []) for p in out["policy"]])
     out.insert(2, "failure_episodes", rows.groupby("policy", sort=False)["failure_episodes"].sum().to_numpy())
     sums = rows.groupby("policy", sort=False)[["failure_successes", "failure_episodes", "turned", "never"]].sum()
     kn = {"failure_successes": "k", "failure_episodes": "n", "turned": "k", "never": "n"}
     _add_ci(out, "policy", "failure_success", sums[["failure_successes", "failure_episodes"]].rename(columns=kn))
+    if fo:
+        _add_ci(out, "policy", "failure_objects_success", _counts(fo_df, "policy"))
     _add_average_ci(out, df)
     _add_ci(out, "policy", "turnover", sums[["turned", "never"]].rename(columns=kn))
     primary = first_primary(policies, rows["policy"])
@@ -240,6 +253,13 @@ def table1(df: pd.DataFrame, base_policy: str, policies: dict[str, dict]) -> pd.
     for col, key in (("diff_vs_primary", "diff"), ("diff_ci_lo", "ci_lo"), ("diff_ci_hi", "ci_hi"),
                      ("p_mcnemar", "p_mcnemar")):  # fmt: skip
         out[col] = [c.get(key, np.nan) for c in cmp]
+    if fo:
+        scope = pd.DataFrame({"object_id": fo})
+        cmp = [compare(df, primary, p, scope) if primary and p != primary else {} for p in out["policy"]]
+        for col, key in (("fo_diff_vs_primary", "diff"), ("fo_diff_ci_lo", "ci_lo"), ("fo_diff_ci_hi", "ci_hi"),
+                         ("fo_seed_ci_lo", "seed_ci_lo"), ("fo_seed_ci_hi", "seed_ci_hi"),
+                         ("fo_p_mcnemar", "p_mcnemar")):  # fmt: skip
+            out[col] = [c.get(key, np.nan) for c in cmp]
     return out
 
 
@@ -287,24 +307,28 @@ COMPARISON_COLUMNS = ["a", "b", "scope", "n_pairs", "rate_a", "rate_b", "diff", 
                       "seed_ci_hi", "train_seeds", "a_only", "b_only", "p_mcnemar"]  # fmt: skip
 
 
-PRIMARY_SCOPES = {"failure": "failure episodes", "hard": "all hard objects", "id": "in-distribution objects"}
+PRIMARY_SCOPES = {"failure": "failure episodes", "failure_objects": "failure objects", "hard": "all hard objects",
+                  "id": "in-distribution objects"}  # fmt: skip
 
 
 def comparisons(
-    df: pd.DataFrame, base_policy: str, hard: list[str], policies: dict[str, dict], primary=()
+    df: pd.DataFrame, base_policy: str, hard: list[str], policies: dict[str, dict], primary=(), failure_objects=()
 ) -> pd.DataFrame:
     """Paired comparisons (:func:`pose6daug.report.stats.compare`), one row per (policy ``a``, policy ``b``,
     scope): each of the :func:`primaries` against the base policy and against every other non-base policy of its
     regime (trained from scratch, or fine-tuned), each pair once.  Scopes: ``failure episodes`` (the units on which
     the base policy failed, :func:`base_failures`), ``object <id>`` for each hard object (all its units) and ``all
-    hard objects``.  Policies without rollouts are left out.
+    hard objects``, and ``failure objects`` (Table 1's failure set, where given).  Policies without rollouts are left
+    out.
 
     ``primary``: the comparisons declared before the run (``evaluation.primary_comparisons``: ``{a, b, scope}``,
-    scope ``failure``, ``hard`` or ``id``, the objects of the ``id`` split); they are added where missing, marked
+    scope ``failure``, ``failure_objects``, ``hard`` or ``id``, the objects of the ``id`` split); they are added where missing, marked
     ``primary``, and their McNemar p-values Holm-adjusted as one family (``p_holm``); every other row is
     exploratory (``p_holm`` empty).  Without primaries the table has neither column."""
     present = set(df["policy"])
     scopes = [("failure episodes", base_failures(df, base_policy))]
+    if len(failure_objects):
+        scopes += [("failure objects", pd.DataFrame({"object_id": list(failure_objects)}))]
     scopes += [(f"object {o}", pd.DataFrame({"object_id": [o]})) for o in hard]
     scopes += [("all hard objects", pd.DataFrame({"object_id": list(hard)}))] if len(hard) else []
     rows, done = [], set()
@@ -337,48 +361,4 @@ def comparisons(
     out["primary"] = [(a, b, sc) in declared for a, b, sc in zip(out["a"], out["b"], out["scope"])]
     out["p_holm"] = np.nan
     out.loc[out["primary"], "p_holm"] = holm(out.loc[out["primary"], "p_mcnemar"].to_numpy())
-    return out
-
-
-def load_rollouts(paths: list[str | Path]) -> pd.DataFrame:
-    """Exactly the rollout tables ``paths`` (each ``.../{policy}/{train_seed}/{object}/{seed}.parquet``), nothing
-    else: the workflow passes the files of the current config, so a stale table left in ``results/rollouts`` (an
-    object, seed or policy no longer configured) never enters a table.  Read in path order, so tables do not depend
-    on the order of the arguments."""
-    paths = [Path(p) for p in sorted(set(map(str, paths)))]  # in path order, whatever order they came in
-    if not paths:
-        raise ValueError("no rollout tables given")
-    missing = [str(p) for p in paths if not p.is_file()]
-    if missing:
-        raise FileNotFoundError(f"rollout tables missing: {missing[:5]}{' ...' if len(missing) > 5 else ''}")
-    frames = []
-    for p in paths:
-        if len(p.parts) < 4 or not p.parts[-3].isdigit() or p.suffix != ".parquet":
-            raise ValueError(f"{p}: not a rollout table ({{policy}}/{{train_seed}}/{{object}}/{{seed}}.parquet)")
-        d = pd.read_parquet(p, use_threads=False)  # small tables; no thread pool left running at exit
-        d["policy"], d["train_seed"] = p.parts[-4], int(p.parts[-3])
-        frames.append(d)
-    return pd.concat(frames, ignore_index=True)
-
-
-def add_rollouts_argument(ap, whose: str = "") -> None:
-    """The ``--rollouts`` option of the report's command lines (read with :func:`rollout_paths`)."""
-    ap.add_argument(
-        "--rollouts",
-        nargs="+",
-        required=True,
-        help=f"{whose}rollout tables ({{policy}}/{{train_seed}}/{{obj}}/{{seed}}.parquet); '-' reads their paths from stdin",
-    )
-
-
-def rollout_paths(args: list[str], stdin=None) -> list[str]:
-    """The rollout tables named on a command line: file paths, and ``-`` for a list read from stdin (one path per
-    line), which is how the rules pass thousands of them (a pipe from the shell's ``printf`` builtin has no
-    argument-length limit)."""
-    out = []
-    for a in args:
-        if a == "-":
-            out += [line.strip() for line in (stdin or sys.stdin).read().splitlines() if line.strip()]
-        else:
-            out.append(a)
     return out

@@ -108,12 +108,16 @@ class MultiCameraRenderer:
         d = -0.5 * (-(2.0 * f * n) / (f - n))
         return (d / (zbuf.astype(np.float64) + c)).astype(np.float32)
 
-    def render(self, data: mujoco.MjData, segmentation: bool = True, depth: bool = True) -> dict[str, tuple]:
-        """Per camera ``(rgb, depth_m or None, seg or None)``; a policy in the loop needs only RGB."""
+    def render(
+        self, data: mujoco.MjData, segmentation: bool = True, depth: bool = True, cameras=None
+    ) -> dict[str, tuple]:
+        """Per camera (``cameras``: all by default) ``(rgb, depth_m or None, seg or None)``; a policy in the loop
+        needs only RGB."""
         self._gl.make_current()
         h, w = self.height, self.width
         out = {}
-        for name, cid in self.cam_ids.items():
+        for name in self.cam_ids if cameras is None else cameras:
+            cid = self.cam_ids[name]
             self._cam.fixedcamid = cid
             mujoco.mjv_updateScene(
                 self.model, data, self._opt, None, self._cam, mujoco.mjtCatBit.mjCAT_ALL, self._scene

@@ -21,6 +21,11 @@ Rejected swaps are written too, with ``qc.json`` saying ``"pass": false`` and wh
 
 from __future__ import annotations
 
+import os
+
+if __name__ == "__main__":  # a job that steps no controller: robosuite's numba functions need no compiling first
+    os.environ.setdefault("NUMBA_DISABLE_JIT", "1")  # (pose6daug.sim.jit), which costs a scene build and a step
+
 import argparse
 import json
 import logging
@@ -31,11 +36,12 @@ from pathlib import Path
 
 import numpy as np
 
-from pose6daug.core.contract import LABEL_OBJECT, LABEL_ROBOT, CameraFrames
+from pose6daug.core.contract import LABEL_OBJECT, CameraFrames
 from pose6daug.core.geometry import pixel_box, transform_points
 from pose6daug.core.io_utils import atomic_dir, folder_fingerprint, read_json, write_job, write_json
 from pose6daug.core.settings import SwapParams
-from pose6daug.swap.composite import composite
+from pose6daug.swap.composite import composite, lost_to_plate
+from pose6daug.swap.mjrender import MODEL_FILE, ModelRenderer, render_composite_mujoco, render_simulator
 from pose6daug.swap.plan import grasp_checks, load_plates, plan_target
 from pose6daug.swap.raycast import Lighting, MeshRenderer
 from pose6daug.swap.writer import augmented_meta, write_augmented_files
@@ -82,19 +88,6 @@ def render_composite(renderer, K, T_cam_world, T_world_tgt, corners, plate: dict
     return CameraFrames(rgb, depth, seg), interior, lost
 
 
-def lost_to_plate(tgt_mask, plate_seg, source_object, nearer) -> tuple[int, int]:
-    """``(interior, lost)``: the target's interior pixels (``tgt_mask`` eroded by one pixel) and those of them that
-    the plate hides (``nearer``: whether the target is nearer than the plate) where the source object was seen
-    (``source_object``) and the plate is not the robot (which may stand in front).  There the plate is what lay
-    behind the source object, so it can hide a target in the source's place only when its depth is wrong; the
-    dilated ring around the source is left out, since a fixture in front of the target may show there."""
-    from scipy.ndimage import binary_erosion
-
-    inner = binary_erosion(tgt_mask, border_value=0)
-    lost = inner & source_object & (plate_seg != LABEL_ROBOT) & ~nearer
-    return int(inner.sum()), int(lost.sum())
-
-
 def rejected_by(reasons: list[str]) -> list[str]:
     """The QC checks that the reasons name (height, width, penetration, pads, pose, plate, labels, depth): each
     reason begins with its check, ``"<check>: ..."``."""
@@ -126,6 +119,9 @@ def depth_invalid(depth: np.ndarray) -> int:
 def augment_episode(ep_dir, poses_dir, plates_dir, target_dir, seed: int, params: SwapParams, out_dir) -> dict:
     import trimesh
 
+    from pose6daug.core.runtime import configure_gl
+
+    configure_gl()  # before anything imports mujoco, which the MuJoCo renderer draws with
     t0 = time.process_time()
     inputs = input_fingerprints(ep_dir, poses_dir, plates_dir, target_dir)
     plan = plan_target(ep_dir, poses_dir, target_dir, seed, params)
@@ -144,16 +140,33 @@ def augment_episode(ep_dir, poses_dir, plates_dir, target_dir, seed: int, params
     support0 = min((s["z"] for s in supports), key=lambda z: abs(z - lowest0), default=lowest0)
 
     tgt_tm = trimesh.Trimesh(vertices, faces, visual=plan.visual, process=False)
-    # the lights of the episode's own model where its import recorded them (meta.json: lighting), else the default
-    lighting = ep.meta.get("lighting")
-    renderer = MeshRenderer(tgt_tm, Lighting(**lighting) if lighting else None)
-    corners = np.array(np.meshgrid(*zip(vertices.min(0), vertices.max(0)))).reshape(3, -1).T
-    frames, lost = {}, {}
+    model_xml = Path(plates_dir) / MODEL_FILE  # the episode's model, written by the plates stage
+    renderer = params.renderer if model_xml.exists() else "raycast"
+    if params.renderer == "simulator" and renderer != "simulator":
+        raise ValueError(f"{plates_dir}: no {MODEL_FILE}; swap.renderer 'simulator' needs the episode's model")
+    frames, lost, counts = {}, {}, {}
+    if renderer in ("mujoco", "simulator"):
+        mr = ModelRenderer(ep, model_xml.read_text(), tgt_tm)
+        try:
+            if renderer == "mujoco":
+                frames, counts = render_composite_mujoco(mr, T_world_tgt, plates, ep)
+            else:  # nothing is composited: the plate plays no part
+                frames = render_simulator(mr, T_world_tgt, ep)
+                counts = {c: (np.ones(ep.n_frames, np.int64), np.zeros(ep.n_frames, np.int64)) for c in ep.cameras}
+        finally:
+            mr.close()
+    else:
+        # the lights of the episode's own model where its import recorded them (meta.json: lighting), else the default
+        lighting = ep.meta.get("lighting")
+        caster = MeshRenderer(tgt_tm, Lighting(**lighting) if lighting else None)
+        corners = np.array(np.meshgrid(*zip(vertices.min(0), vertices.max(0)))).reshape(3, -1).T
+        for c in ep.cameras:
+            plates[c]["source_object"] = ep.frames[c].seg == LABEL_OBJECT
+            frames[c], *counts[c] = render_composite(
+                caster, ep.K[c], ep.T_cam_world[c], T_world_tgt, corners, plates[c]
+            )
     for c in ep.cameras:
-        plates[c]["source_object"] = ep.frames[c].seg == LABEL_OBJECT
-        frames[c], interior, lost_px = render_composite(
-            renderer, ep.K[c], ep.T_cam_world[c], T_world_tgt, corners, plates[c]
-        )
+        interior, lost_px = counts[c]
         share = lost_px / np.maximum(interior, 1)
         lost[c] = {
             "max_share": float(share.max()),
@@ -204,11 +217,13 @@ def augment_episode(ep_dir, poses_dir, plates_dir, target_dir, seed: int, params
         "target_lost_to_plate": lost,
         "source_labels": labels,
         "depth_invalid_pixels": invalid,
+        "renderer": renderer,
     }
     augment = {
         "seed": seed,
         "target": target.id,
         "pose_source": record["pose"]["used"],
+        "renderer": renderer,
         "params": asdict(params),
         "perturbation": record,
         "T_world_tgt_equals_T_world_obj_with_baked_mesh": True,

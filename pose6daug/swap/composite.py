@@ -21,6 +21,19 @@ def composite(plate_rgb, plate_depth, plate_seg, tgt_rgb, tgt_depth, tgt_mask):
     return rgb, depth, seg
 
 
+def lost_to_plate(tgt_mask, plate_seg, source_object, nearer) -> tuple[int, int]:
+    """``(interior, lost)``: the target's interior pixels (``tgt_mask`` eroded by one pixel) and those of them that
+    the plate hides (``nearer``: whether the target is nearer than the plate) where the source object was seen
+    (``source_object``) and the plate is not the robot (which may stand in front).  There the plate is what lay
+    behind the source object, so it can hide a target in the source's place only when its depth is wrong; the
+    dilated ring around the source is left out, since a fixture in front of the target may show there."""
+    from scipy.ndimage import binary_erosion
+
+    inner = binary_erosion(tgt_mask, border_value=0)
+    lost = inner & source_object & (plate_seg != LABEL_ROBOT) & ~nearer
+    return int(inner.sum()), int(lost.sum())
+
+
 def contact_sheet(original: dict, augmented: dict, cameras: list[str], n_times: int = 4):
     """4 time steps x the views, original row above augmented row, per time step."""
     from PIL import Image

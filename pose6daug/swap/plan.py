@@ -145,7 +145,7 @@ def load_plates(plates_dir, ep) -> dict:
         path = Path(plates_dir) / f"{c}.npz"
         if not path.exists():
             raise FileNotFoundError(f"{path}: no plate for camera {c!r}")
-        plates[c] = load_npz(path, ("rgb", "depth", "seg"))
+        plates[c] = load_npz(path, ("rgb", "depth", "seg", "hole"))
         H, W = ep.meta["image_size"]
         if plates[c]["rgb"].shape != (ep.n_frames, H, W, 3):
             raise ValueError(

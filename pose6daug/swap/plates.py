@@ -27,6 +27,11 @@ their source; inpainted ones the fixture label), ``hole (T,H,W)`` and ``method (
 
 from __future__ import annotations
 
+import os
+
+if __name__ == "__main__":  # a job that steps no controller: robosuite's numba functions need no compiling first
+    os.environ.setdefault("NUMBA_DISABLE_JIT", "1")  # (pose6daug.sim.jit), which costs a scene build and a step
+
 import argparse
 import logging
 import sys
@@ -34,10 +39,12 @@ import time
 
 import numpy as np
 
+from pose6daug.core.runtime import configure_gl
 from pose6daug.core.contract import LABEL_FIXTURE, LABEL_MARKER, LABEL_OBJECT, LABEL_ROBOT, load_episode
 from pose6daug.core.geometry import inv_T, pixel_box, transform_points, unproject
 from pose6daug.core.io_utils import atomic_dir, save_npz, write_json
 from pose6daug.objects.library import load_mesh_file
+from pose6daug.swap.mjrender import MODEL_FILE, episode_model_xml, has_model, restore_plate
 
 log = logging.getLogger("pose6daug.swap.plates")
 KEPT, TEMPORAL, REPROJECTION, INPAINT = 0, 1, 2, 3
@@ -328,6 +335,8 @@ def write_plates(out_dir, result: dict, episode: str, params: dict, cpu_seconds:
     with atomic_dir(out_dir) as tmp:
         for c, arrays in result["plates"].items():
             save_npz(tmp / f"{c}.npz", **arrays)
+        if result.get("model_xml"):
+            (tmp / MODEL_FILE).write_text(result["model_xml"])
         write_json(
             tmp / "plates.json",
             {
@@ -335,6 +344,7 @@ def write_plates(out_dir, result: dict, episode: str, params: dict, cpu_seconds:
                 "params": params,
                 "fill_share": result["stats"],
                 "labels": result.get("labels", {}),
+                "model_render": result.get("model_render"),
                 "cpu_seconds": cpu_seconds,
             },
         )
@@ -346,12 +356,22 @@ def main(argv=None) -> int:
     ap.add_argument("--out", required=True)
     ap.add_argument("--dilate-px", type=int, default=3)
     ap.add_argument("--reprojection-frames", type=int, default=4)
+    ap.add_argument("--model-render", action=argparse.BooleanOptionalAction, default=True,
+                    help="with the episode's model: restore the robot the source hid, and take out its shadow")  # fmt: skip
     args = ap.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s %(levelname)s %(message)s")
+    configure_gl()  # before anything imports mujoco: the model's renders
     t0 = time.process_time()
     ep = load_episode(args.episode)
     params = {"dilate_px": args.dilate_px, "reprojection_frames": args.reprojection_frames}
-    result = compute_plates(ep, **params, mesh=load_mesh_file(ep.dir / "object_mesh.glb"))
+    mesh = load_mesh_file(ep.dir / "object_mesh.glb")
+    result = compute_plates(ep, **params, mesh=mesh)
+    if args.model_render and has_model(ep):  # the robot where the source hid it; the source's shadow out
+        result["model_xml"] = episode_model_xml(ep, mesh)
+        result["model_render"] = restore_plate(ep, result["plates"], result["model_xml"])
+        for c, s in result["model_render"].items():
+            log.info("%s %s: %d robot pixels restored, %d relit", args.episode, c, *s.values())
+    params["model_render"] = bool(args.model_render and has_model(ep))
     write_plates(args.out, result, ep.meta["episode"], params, time.process_time() - t0)
     for c, lab in result["labels"].items():
         if lab["min_iou"] < 0.5:

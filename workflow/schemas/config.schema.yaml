@@ -172,6 +172,13 @@ properties:
         maximum: 100
         default: 4
         description: Frames per view used as reprojection sources for a frame (besides the same frame of the other views).
+      model_render:
+        type: boolean
+        default: true
+        description: >-
+          With the episode's model (the project's scene, an import's own): the robot rendered at the recorded state
+          where the source object hid it, and the source's shadow divided out where the model's lights cast one;
+          the model is written to the plates folder (model.xml) for the MuJoCo renderer of the swap.
   swap:
     type: object
     description: >-
@@ -225,6 +232,19 @@ properties:
         default: 0.02
         description: "Shift along the horizontal approach axis, drawn in [-x, x] m."
       rescale: {type: boolean, default: true, description: Rescale the target to the grasp (vertical band, finger gap).}
+      renderer:
+        enum: [mujoco, raycast, simulator]
+        default: mujoco
+        description: >-
+          mujoco: the target drawn by MuJoCo in the episode's model (its lights and cameras, the target's shadow
+          where a light casts one; an episode without a model falls back to raycast); raycast: open3d's CPU ray
+          caster with the model's recorded light; simulator: the whole scene re-rendered by MuJoCo with the
+          target at the swap's pose (the ablation's appearance ceiling, for episodes with a model; not a method for
+          recorded video).
+      shadows:
+        type: boolean
+        default: true
+        description: "mujoco: the target's shadow drawn into the plate where the model's lights cast shadows."
       rescale_mode:
         enum: [fit, paper]
         default: fit
@@ -306,7 +326,7 @@ properties:
       methods:
         type: array
         description: Which baselines to run.
-        items: {type: string, enum: [mimicgen, edit2d]}
+        items: {type: string, enum: [mimicgen, edit2d, swap_raycast_fit, swap_raycast_paper, swap_simulator_paper]}
         uniqueItems: true
         default: [mimicgen, edit2d]
       mimicgen:
@@ -358,6 +378,13 @@ properties:
         description: Fewest mask pixels for a centroid in the cross-view measure.
       physics_replay: {type: boolean, default: true, description: Replay the source actions with the target in physics.}
       enabled: {type: boolean, default: true, description: Measure quality (off for large generation runs).}
+      hard_seeds:
+        type: integer
+        minimum: 0
+        default: 0
+        description: >-
+          Also measure the failure-driven pairs: the first this many seeds (attempts, for MimicGen-style) of every
+          hard pair and enabled method (0 = none); the table then has a row per method and renderer.
   datasets:
     type: object
     description: >-
@@ -374,7 +401,11 @@ properties:
       swap_only: [pose6daug]
     additionalProperties:
       type: array
-      items: {type: string, enum: [original, pose6daug, mimicgen, edit2d, hard_pose6daug, hard_mimicgen, hard_edit2d]}
+      items:
+        type: string
+        enum: [original, pose6daug, mimicgen, edit2d, swap_raycast_fit, swap_raycast_paper, swap_simulator_paper,
+               hard_pose6daug, hard_mimicgen, hard_edit2d, hard_swap_raycast_fit, hard_swap_raycast_paper,
+               hard_swap_simulator_paper]
       minItems: 1
       uniqueItems: true
   dataset_parts:
@@ -415,6 +446,22 @@ properties:
           category: source episodes of the hard object's category (every episode when none has it, noted in
           targets.json); any: every source episode.
       per_object: {type: integer, minimum: 0, default: 0, description: Source episodes per hard object (0 = all).}
+      selection_seeds:
+        type: array
+        items: {type: integer, minimum: 0}
+        uniqueItems: true
+        default: []
+        description: >-
+          Rollout seeds of the selection rollouts that choose the hard objects (and Table 1's failure objects, those
+          the base policy never solved there), at placements disjoint from the evaluation's (evaluation.seeds, which
+          must not share a seed with them); empty = the evaluation rollouts choose (selection and evaluation on the
+          same rollouts).
+      expert_policy:
+        type: string
+        default: ""
+        description: >-
+          A policy of kind expert rolled out on the pool at the selection seeds: an object it never succeeds on
+          cannot be done in this scene (reported as such in targets.json) and is not a target; empty = no check.
       seeds:
         type: array
         items: {type: integer, minimum: 0}
@@ -519,6 +566,15 @@ properties:
         items: {type: string, pattern: "^[A-Za-z0-9_-]+$"}
         uniqueItems: true
         default: []
+      seen_controls:
+        type: array
+        description: >-
+          With failure_driven.selection_seeds: evaluate every policy on the hard objects (chosen on the selection
+          rollouts of evaluation.objects, the pool) and on these seen objects (what fine-tuning costs), instead of
+          on the whole pool (Table 2's protocol); empty = on evaluation.objects.
+        items: {type: string, pattern: "^[A-Za-z0-9_-]+$"}
+        uniqueItems: true
+        default: []
       seeds:
         type: array
         description: Rollout job seeds per (policy, object); each job runs params.n rollouts.
@@ -541,7 +597,7 @@ properties:
           properties:
             a: {type: string, pattern: "^[A-Za-z0-9_-]+$", description: A policy of training.policies.}
             b: {type: string, pattern: "^[A-Za-z0-9_-]+$", description: A policy of training.policies.}
-            scope: {enum: [failure, hard, id], description: "failure episodes, all hard objects or the id split's objects."}
+            scope: {enum: [failure, failure_objects, hard, id], description: "failure episodes, failure objects (never solved in selection), all hard objects or the id split's objects."}
       params:
         type: object
         description: >-

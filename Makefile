@@ -32,9 +32,10 @@ $(STAMP): pyproject.toml uv.lock
 run: setup
 	snakemake --cores $(CORES) $(if $(PRESET),--config preset=$(PRESET))
 
-# The bench preset in bench_run/ (resumable), its report copied to benchmarks/results/bench/ with run.json.
+# A bench preset (PRESET=bench, the default, or bench_hard) in <preset>_run/ (resumable), its report copied to
+# benchmarks/results/<preset>/ with run.json.
 bench: setup
-	bash scripts/run_bench.sh bench_run $(CORES)
+	bash scripts/run_bench.sh $(or $(PRESET),bench) $(or $(PRESET),bench)_run $(CORES)
 
 dry-run: setup
 	snakemake -n

@@ -1,20 +1,22 @@
 #!/usr/bin/env bash
-# The bench preset, measured: run (or resume) `snakemake --config preset=bench` in its own working directory, then
-# copy its report to benchmarks/results/bench/ with run.json (command, commit, machine, wall and CPU time).
-#   scripts/run_bench.sh [workdir (default: bench_run)] [cores (default: 2)]
+# A bench preset, measured: run (or resume) `snakemake --config preset=<preset>` in its own working directory, then
+# copy its report to benchmarks/results/<preset>/ with run.json (command, commit, machine, wall and CPU time).
+#   scripts/run_bench.sh [preset (default: bench)] [workdir (default: <preset>_run)] [cores (default: 2)]
 # Interrupted? Run the same command again: finished jobs are kept, each invocation's wall time is added up.
 set -euo pipefail
 repo=$(cd "$(dirname "$0")/.." && pwd)
-workdir=$(mkdir -p "${1:-bench_run}" && cd "${1:-bench_run}" && pwd)
-cores=${2:-2}
-out="$repo/benchmarks/results/bench"
-cmd=(snakemake -s "$repo/Snakefile" --directory "$workdir" --cores "$cores" --config preset=bench --rerun-incomplete)
+preset=${1:-bench}
+workdir=$(mkdir -p "${2:-${preset}_run}" && cd "${2:-${preset}_run}" && pwd)
+cores=${3:-2}
+out="$repo/benchmarks/results/$preset"
+cmd=(snakemake -s "$repo/Snakefile" --directory "$workdir" --cores "$cores" --config "preset=$preset" --rerun-incomplete)
 start=$(date +%s.%N)
 "${cmd[@]}" 2>&1 | tee -a "$workdir/bench.log"
 end=$(date +%s.%N)
 echo "$start $end" >> "$workdir/invocations.txt"
 mkdir -p "$out"
 cp "$workdir"/results/report/*.csv "$workdir"/results/report/*.md "$workdir"/results/report/*.png "$out"/
+[ -f "$workdir/results/hard/targets.json" ] && cp "$workdir/results/hard/targets.json" "$out"/
 python - "$workdir" "$out" "$repo" "${cmd[*]}" <<'PY'
 import json, platform, subprocess, sys
 from pathlib import Path

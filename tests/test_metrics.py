@@ -385,3 +385,34 @@ def test_table2_shows_the_experts_ceiling_next_to_each_hard_object():
     assert (t2.loc["b", "expert_mean"], t2.loc["c", "expert_mean"], t2.loc["d", "expert_mean"]) == (1.0, 0.0, 0.75)
     assert "recovery_expert_mean" not in t2.columns  # a ceiling, not a recovery
     assert "expert_mean" not in table2(df[df["policy"] != "expert"], "base", ["b"], pol).columns
+
+
+def test_an_object_the_expert_cannot_do_is_no_target_and_table1_scores_the_never_solved_objects(tmp_path):
+    """Selection (hard_objects): the base's rollouts at the selection placements mark the hard objects; one the
+    scripted expert never does is undoable (no target), and the doable objects the base never solved are Table 1's
+    failure objects, scored on the evaluation rollouts."""
+    sel = tmp_path / "sel" / "results" / "rollouts"
+    base = {"a": [1, 1, 0, 0], "b": [0, 0, 0, 0], "c": [0, 0, 0, 0], "d": [1, 0, 0, 0]}
+    expert = {"a": [1, 1, 1, 1], "b": [1, 1, 0, 1], "c": [0, 0, 0, 0], "d": [1, 1, 1, 1]}
+    files = [write_rollout(sel / "base" / "0" / o / "100.parquet", r, seed=100) for o, r in base.items()]
+    ex = [write_rollout(sel / "expert" / "0" / o / "100.parquet", r, seed=100) for o, r in expert.items()]
+    out = tmp_path / "targets.json"
+    cmd = [sys.executable, "-m", "pose6daug.report.hard_objects", "--rollouts", *map(str, files),
+           "--expert-rollouts", *map(str, ex), "--pool", json.dumps(list(base)), "--threshold", "0.3",
+           "--include-unseen", "0", "--seen", json.dumps(["a"]), "--categories", json.dumps(dict.fromkeys(base, "x")),
+           "--episodes", json.dumps({"e0": "x"}), "--out", str(out)]  # fmt: skip
+    proc = subprocess.run(cmd, capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    info = json.loads(out.read_text())
+    assert info["hard"] == ["b", "d"] and info["undoable"] == ["c"] and info["never_solved"] == ["b"]
+    assert info["objects"]["c"]["doable"] is False and info["objects"]["b"]["expert_success"] == 0.75
+    assert info["rollout_seeds"] == [100]
+    # Table 1 on the evaluation rollouts (fresh placements): the never-solved objects' success, by policy
+    df = pd.concat([_rows("base", 0, BASE), _rows("aug", 0, NEW)], ignore_index=True)
+    t1 = table1(df, "base", POLICIES, info["never_solved"]).set_index("policy")
+    assert (
+        t1.loc["base", "failure_objects_success_mean"] == 0.0
+        and t1.loc["aug", "failure_objects_success_mean"] == 0.25
+    )
+    assert t1.loc["aug", "failure_objects_success_n"] == 4 and t1.loc["base", "fo_diff_vs_primary"] == 0.25
+    assert list(t1.columns).index("failure_objects_success_mean") < list(t1.columns).index("failure_success_mean")

@@ -180,3 +180,49 @@ def test_a_preset_merges_the_command_line_over_it(tmp_path):
     (tmp_path / "config.yaml").write_text("render: [unclosed\n")
     with pytest.raises(ConfigError, match="config.yaml: not valid YAML"):
         workflow_config({}, tmp_path, PRESETS)
+
+
+def test_selection_rollouts_are_the_base_and_experts_at_their_own_seeds_and_the_tables_read_the_hard_ones():
+    cfg = validate_config(
+        {
+            "episodes": {"e0": {"object": "rs_can", "seed": 0}},
+            "training": {"seeds": [0, 1], "policies": {"base": {"dataset": "original"}, "expert": {"kind": "expert"}}},
+            "evaluation": {"base_policy": "base", "objects": ["rs_can", "can_1"], "seeds": [0],
+                           "seen_controls": ["rs_can"]},
+            "failure_driven": {"selection_seeds": [100], "expert_policy": "expert"},
+        }
+    )  # fmt: skip
+    assert jobs.base_rollout_outputs(cfg) == [
+        f"results/rollouts/base/{t}/{o}/100.parquet" for t in (0, 1) for o in ("rs_can", "can_1")
+    ]
+    # the expert does not depend on the training seed: rolled out under the first only
+    assert jobs.expert_selection_outputs(cfg) == [
+        f"results/rollouts/expert/0/{o}/100.parquet" for o in ("rs_can", "can_1")
+    ]
+    report = jobs.report_rollout_outputs(cfg, ["can_1"])
+    assert (
+        "results/rollouts/base/1/can_1/0.parquet" in report
+        and "results/rollouts/expert/0/rs_can/0.parquet" in report
+    )
+    assert (
+        not any("/100.parquet" in f for f in report) and "results/rollouts/expert/1/can_1/0.parquet" not in report
+    )
+    with pytest.raises(ConfigError, match="selection_seeds: seeds \\[0\\] are evaluation.seeds too"):
+        validate_config({**cfg, "failure_driven": {**cfg["failure_driven"], "selection_seeds": [0]}})
+    with pytest.raises(ConfigError, match="expert_policy: 'base' is not a policy of kind expert"):
+        validate_config({**cfg, "failure_driven": {**cfg["failure_driven"], "expert_policy": "base"}})
+
+
+def test_an_ablation_variant_is_the_swap_with_its_renderer_and_rescale():
+    cfg = validate_config(
+        {
+            "episodes": {"e0": {"object": "rs_can", "seed": 0}},
+            "swap": {"targets": ["can_1"], "rescale_mode": "paper"},
+            "baselines": {"methods": ["swap_raycast_fit"]},
+        }
+    )
+    assert jobs.swap_params(cfg)["renderer"] == "mujoco" and jobs.swap_params(cfg)["rescale_mode"] == "paper"
+    p = jobs.swap_params(cfg, "swap_raycast_fit")
+    assert (p["renderer"], p["rescale_mode"]) == ("raycast", "fit")
+    assert {m for m, *_ in jobs.method_jobs(cfg)} == {"pose6daug", "swap_raycast_fit"}
+    assert METHODS["swap_raycast_fit"].folder("e0", "can_1", 0) == "results/ablation/swap_raycast_fit/e0/can_1/0"

@@ -1,10 +1,12 @@
-# Preset 'bench': the measured experiment on one 2-core machine (snakemake --config preset=bench, in its own working
-# directory; resumable: rerun the same command after an interruption). The paper's protocol at the scale of a CPU:
-# a base policy that succeeds on its seen objects, failure-driven hard objects over a pool of 8 (seen, unseen ID,
-# OOD), 16 augmented episodes per method and hard pair (32 MimicGen-style attempts), each method's policy continued
-# from the base on original + that method's episodes, 3 training seeds, 10 rollouts per (policy, training seed,
-# object) at placements every policy shares. Outcome: benchmarks/results/bench/.
-# The scripted expert is left out: it does not depend on the training seed (the default run and the tests check it).
+# Preset 'bench': Table 1 and the appendix on one 2-core machine (snakemake --config preset=bench, in its own working
+# directory; resumable: rerun the same command after an interruption; Table 2 and the ablation: preset bench_hard).
+# The paper's protocol at the scale of a CPU: a base policy that succeeds on its seen objects; selection rollouts of
+# the base policy and the scripted expert over a pool of 12 (seen, novel ID, OOD) at placements the evaluation does
+# not use pick the hard objects (base success <= 30%; an object the expert cannot do is no target) and Table 1's
+# failure objects (those the base never solved there); 8 augmented episodes per method and hard pair (32
+# MimicGen-style attempts); each method's policy continued from the base on original + that method's episodes at a
+# fine-tuning rate (lower than the base's, warm-up and decay); 3 training seeds; 8 rollouts per (policy, training
+# seed, object) at fresh placements every policy shares. Outcome: benchmarks/results/bench/.
 objects:
   robosuite_assets: [bottle, can, cereal, lemon, milk, bread]
   procedural: {seed: 0, categories: [bottle, can, box, jar, cup, fruit], per_category: 4, ood_per_category: 1}
@@ -22,15 +24,19 @@ swap:
   targets: [can_1] # the augmentation-quality comparison, on one episode
   episodes: [ep000]
   seeds: [0]
+  renderer: mujoco
+  rescale_mode: paper # the paper's: up only when too short for the grasp, else the target's true size
 baselines:
   methods: [mimicgen, edit2d]
   mimicgen: {attempts: 32}
 quality: {frame_stride: 8}
 failure_driven:
-  include_unseen: true
+  include_unseen: false
   pairing: category
   per_object: 1
-  seeds: [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15]
+  seeds: [0, 1, 2, 3, 4, 5, 6, 7]
+  selection_seeds: [100]
+  expert_policy: expert
 datasets:
   original: [original]
   swap: [original, hard_pose6daug]
@@ -42,24 +48,27 @@ training:
   seeds: [0, 1, 2]
   policies:
     base: {dataset: original}
-    swap: {dataset: swap, init: base, params: {steps: 2000}}
-    mimicgen: {dataset: mimicgen, init: base, params: {steps: 2000}}
-    edit2d: {dataset: edit2d, init: base, params: {steps: 2000}}
+    # fine-tuning (benchmarks/results/finetune_lr.json chose the rate)
+    swap: {dataset: swap, init: base, params: {steps: 2000, lr: 0.0003, warmup_steps: 100}}
+    mimicgen: {dataset: mimicgen, init: base, params: {steps: 2000, lr: 0.0003, warmup_steps: 100}}
+    edit2d: {dataset: edit2d, init: base, params: {steps: 2000, lr: 0.0003, warmup_steps: 100}}
     # the control: the base policy continued as long on the original episodes alone (what fine-tuning does without
     # augmented episodes)
-    base_ft: {dataset: original, init: base, params: {steps: 2000}}
+    base_ft: {dataset: original, init: base, params: {steps: 2000, lr: 0.0003, warmup_steps: 100}}
+    expert: {kind: expert} # selection: which pool objects can be done at all; evaluation: the ceiling
 evaluation:
   base_policy: base
-  # seen (rs_can, bottle_0, cup_0, jar_0), unseen ID (can_1, cup_1), OOD (can_3, jar_3)
-  objects: [rs_can, bottle_0, cup_0, jar_0, can_1, cup_1, can_3, jar_3]
-  seeds: [0] # one job of 10 rollouts per (policy, training seed, object)
-  params: {n: 10, horizon: 400, replan: 8, videos: 0}
+  # seen (rs_can, bottle_0, cup_0, jar_0), novel in shape or appearance (can_1, can_2, bottle_1, cup_1, jar_1,
+  # box_1) and OOD (can_3, jar_3)
+  objects: [rs_can, bottle_0, cup_0, jar_0, can_1, can_2, bottle_1, cup_1, jar_1, box_1, can_3, jar_3]
+  seeds: [0] # one job of 8 rollouts per (policy, training seed, object)
+  params: {n: 8, horizon: 400, replan: 8, videos: 0}
   # declared before the run: Holm-adjusted as one family (comparisons.csv: p_holm); every other row is exploratory
   primary_comparisons:
     - {a: swap, b: edit2d, scope: hard}
     - {a: swap, b: mimicgen, scope: hard}
     - {a: swap, b: base_ft, scope: hard}
-    - {a: swap, b: base_ft, scope: failure}
+    - {a: swap, b: base_ft, scope: failure_objects}
     - {a: swap, b: base, scope: id}
 episodes:
   ep000: {object: rs_can, seed: 0}

@@ -145,3 +145,23 @@ def test_the_simulator_variant_is_the_reference_itself(identity_swap, tmp_path):
     assert q["renderer"] == "simulator"
     for c, v in q["fidelity"].items():
         assert v["psnr_region_db"] >= 40, (c, v["psnr_region_db"])
+
+
+def test_the_quality_table_has_a_row_per_renderer_with_target_and_plate_apart_and_the_scales(tmp_path):
+    def row(renderer, target_db, plate_db, scale_z):
+        view = {"iou": 1.0, "psnr_region_db": min(target_db, plate_db), "psnr_target_db": target_db,
+                "psnr_plate_db": plate_db, "psnr_frame_db": 40.0, "ssim_region": 1.0, "ssim_frame": 1.0,
+                "temporal_change": {"abs_error": 0.0}}  # fmt: skip
+        return {"method": "pose6daug", "source_episode": "results/episodes/e0", "valid": True, "renderer": renderer,
+                "episode": "results/augmented/e0/can_1/0", "method_cpu_seconds": 1.0, "rejected_by": [],
+                "fidelity": {"left": view, "wrist": view}, "cross_view_px": {},
+                "scales": {"scale_z": scale_z, "scale_xy": 1.0}}  # fmt: skip
+
+    rows = [row("mujoco", 40.0, 30.0, 1.0), row("raycast", 16.0, 30.0, 1.2), row("mujoco", 38.0, 28.0, 1.1)]
+    table = {r["renderer"]: r for r in write_report(rows, tmp_path / "q")}
+    assert set(table) == {"mujoco", "raycast"} and table["mujoco"]["valid"] == 2
+    assert table["mujoco"]["psnr_target_db"] == 39.0 and table["raycast"]["psnr_plate_db"] == 30.0
+    assert table["raycast"]["psnr_region_db_by_view"] == "left 16.0, wrist 16.0"
+    md = (tmp_path / "q.md").read_text()
+    assert "| pose6daug | e0 | can_1 | 3 | 3 | 1.00-1.20 | 1.00-1.00 |" in md
+    assert "renderer" in pd.read_csv(tmp_path / "q.csv").columns

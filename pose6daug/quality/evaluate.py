@@ -71,8 +71,10 @@ def evaluate(aug_dir, source_dir, target_dir, method: str, params: QualityParams
     aug_dir, source_dir, target_dir = Path(aug_dir), Path(source_dir), Path(target_dir)
     t0 = time.process_time()
     valid, cost = method_cost(aug_dir)
-    renderer = read_json(aug_dir / "augment.json").get("renderer") if (aug_dir / "augment.json").exists() else None
+    augment = read_json(aug_dir / "augment.json") if (aug_dir / "augment.json").exists() else {}
+    renderer, perturbation = augment.get("renderer"), augment.get("perturbation") or {}
     result = {"method": m.name, "episode": str(aug_dir), "valid": valid, "method_cpu_seconds": cost, "renderer": renderer,
+              "scales": {k: perturbation[k] for k in ("scale_z", "scale_xy") if k in perturbation} or None,
               "rejected_by": sorted({str(r).split(":", 1)[0] for r in read_json(aug_dir / JOB_FILE)["reasons"]})}  # fmt: skip
     if not valid:
         return result

@@ -170,8 +170,34 @@ def write_report(rows: list[dict], out_prefix: Path) -> list[dict]:
         "MuJoCo in the episode's model; raycast: open3d's ray caster).",
         f"The per-view 2D editing baseline stands in for VACE (a GPU video-editing model); {len(rows)} episodes.",
     ]
+    lines += scales_table(rows)
     atomic_write_text(out_prefix.with_suffix(".md"), "\n".join(lines) + "\n")
     return table
+
+
+def _span(values) -> str:
+    return f"{min(values):.2f}-{max(values):.2f}" if values else "n/a"
+
+
+def scales_table(rows: list[dict]) -> list[str]:
+    """The scales each (method, source episode, target) pair's episodes were given (``augment.json``): the
+    reshaping a policy sees, and how many passed."""
+    groups: dict[tuple, list[dict]] = {}
+    for r in rows:
+        if r.get("scales"):
+            target = Path(r["episode"]).parent.name
+            groups.setdefault((r["method"], Path(str(r.get("source_episode", ""))).name, target), []).append(r)
+    if not groups:
+        return []
+    out = ["", "## Scales per pair", "", "| method | episode | target | episodes | valid | vertical scale | width scale |",
+           "|---|---|---|---|---|---|---|"]  # fmt: skip
+    for (m, ep, tgt), rs in sorted(groups.items()):
+        z = [r["scales"]["scale_z"] for r in rs if "scale_z" in r["scales"]]
+        xy = [r["scales"]["scale_xy"] for r in rs if "scale_xy" in r["scales"]]
+        out.append(
+            f"| {m} | {ep} | {tgt} | {len(rs)} | {sum(r['valid'] for r in rs)} | {_span(z)} | {_span(xy)} |"
+        )
+    return out
 
 
 def main(argv=None) -> int:

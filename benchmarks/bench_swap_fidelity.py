@@ -1,8 +1,11 @@
-"""The swap's fidelity to MuJoCo's render, per view, on a finished run's pairs: each (episode, target) swapped again
-with the current code (seed 0, the run's swap settings) into a scratch folder and measured by the quality stage
-(region PSNR against the simulator's render of the same scene).  Prints one JSON object: pair -> view -> dB.
+"""The swap's fidelity to MuJoCo's render, per renderer and view, on a finished run's pairs: each (episode, target)
+swapped again with the current code (seed 0, the run's swap settings, ``swap.renderer`` set to each of
+``--renderers``) into a scratch folder and measured by the quality stage (region PSNR against the simulator's render
+of the same scene, and the target's and the plate's pixels apart).  Prints one JSON object and, with ``--out``,
+writes it with the commit it was measured at.
 
-    python benchmarks/bench_swap_fidelity.py --run . --pairs ep000/can_1 ep001/can_1 ep004/jar_3 --out /tmp/fid
+    python benchmarks/bench_swap_fidelity.py --run . --pairs ep000/can_1 ep004/jar_3 --renderers mujoco raycast \\
+        --out benchmarks/results/swap_fidelity.json
 """
 
 from __future__ import annotations
@@ -10,8 +13,15 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
+import subprocess
 import sys
 from pathlib import Path
+
+import numpy as np
+
+
+def _git(repo: Path, *args: str) -> str:
+    return subprocess.run(["git", "-C", str(repo), *args], capture_output=True, text=True).stdout.strip()
 
 
 def main(argv=None) -> int:
@@ -23,29 +33,49 @@ def main(argv=None) -> int:
 
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--run", default=".", help="a run's working directory (its config.yaml and results/)")
-    ap.add_argument("--pairs", nargs="+", required=True, help="episode/target")
-    ap.add_argument("--out", required=True, help="a scratch folder for the swaps")
-    ap.add_argument("--renderer", choices=("mujoco", "raycast"), help="default: the run's swap.renderer")
-    ap.add_argument("--no-shadows", action="store_true", help="mujoco: without differential shadows")
+    ap.add_argument("--pairs", nargs="+", help="episode/target (default: the run's hard pairs and swap pairs)")
+    ap.add_argument("--renderers", nargs="+", default=["mujoco", "raycast"], choices=("mujoco", "raycast"))
+    ap.add_argument("--scratch", default="/tmp/swap_fidelity", help="a scratch folder for the swaps")
+    ap.add_argument("--out", help="write the JSON here")
     args = ap.parse_args(argv)
-    run = Path(args.run)
+    run = Path(args.run).resolve()
     cfg = load_config(run / "config.yaml")
-    swap, quality = SwapParams.from_dict(jobs.swap_params(cfg)), QualityParams.from_dict(jobs.quality_params(cfg))
-    if args.renderer:
-        swap = dataclasses.replace(swap, renderer=args.renderer)
-    if args.no_shadows:
-        swap = dataclasses.replace(swap, shadows=False)
+    base, quality = SwapParams.from_dict(jobs.swap_params(cfg)), QualityParams.from_dict(jobs.quality_params(cfg))
     res = run / "results"
-    out = {}
-    for pair in args.pairs:
-        ep, tgt = pair.split("/")
-        d = Path(args.out) / ep / tgt
-        augment_episode(res / "episodes" / ep, res / "poses" / ep, res / "plates" / ep, res / "objects" / tgt, 0,
-                        swap, d)  # fmt: skip
-        r = evaluate(d, res / "episodes" / ep, res / "objects" / tgt, "pose6daug", quality)
-        out[pair] = {c: round(v["psnr_region_db"], 2) for c, v in r["fidelity"].items()}
-        out[pair]["cpu_s"] = round(json.loads((d / "augment.json").read_text())["cpu_seconds"], 2)
-    print(json.dumps(out))
+    pairs = args.pairs
+    if not pairs:
+        hard = json.loads((res / "hard" / "targets.json").read_text())["pairs"]
+        fixed = [f"{e}/{t}" for e in jobs.swap_episodes(cfg) for t in cfg["swap"]["targets"]]
+        pairs = list(dict.fromkeys(fixed + [f"{p['episode']}/{p['target']}" for p in hard]))
+    out = {"pairs": pairs, "renderers": {}}
+    for r in args.renderers:
+        swap, rows = dataclasses.replace(base, renderer=r), {}
+        for pair in pairs:
+            ep, tgt = pair.split("/")
+            d = Path(args.scratch) / r / ep / tgt
+            made = augment_episode(res / "episodes" / ep, res / "poses" / ep, res / "plates" / ep,
+                                   res / "objects" / tgt, 0, swap, d)  # fmt: skip
+            q = evaluate(d, res / "episodes" / ep, res / "objects" / tgt, "pose6daug", quality)
+            rows[pair] = {
+                "valid": q["valid"],
+                "rejected_by": q.get("rejected_by"),
+                "cpu_s": round(made["augment"]["cpu_seconds"], 2),
+                **{k: {c: (None if v.get(k) is None else round(v[k], 2)) for c, v in q.get("fidelity", {}).items()}
+                   for k in ("psnr_region_db", "psnr_target_db", "psnr_plate_db")},
+            }  # fmt: skip
+        region = [v for row in rows.values() for v in row["psnr_region_db"].values() if v is not None]
+        out["renderers"][r] = {"pairs": rows, "mean_region_db": round(float(np.mean(region)), 2) if region else None,
+                               "min_region_db": round(float(np.min(region)), 2) if region else None,
+                               "mean_cpu_s": round(float(np.mean([row["cpu_s"] for row in rows.values()])), 2)}  # fmt: skip
+    out["run"] = {
+        "dir": str(run),
+        "commit": _git(run, "rev-parse", "HEAD"),
+        "dirty": bool(_git(run, "status", "--porcelain")),
+    }
+    text = json.dumps(out, indent=1)
+    if args.out:
+        Path(args.out).write_text(text + "\n")
+    print(text)
     return 0
 
 

@@ -158,3 +158,35 @@ def test_relight_scales_only_the_scene_surface_the_model_shows():
     assert out[0, 2].tolist() == [200] * 3  # the robot
     assert out[1, 1].tolist() == [200] * 3  # a surface 1 m behind the model's
     assert (_ratio(np.zeros((1, 1, 3), np.uint8), np.full((1, 1, 3), 255, np.uint8)) == 1).all()  # no shadow's
+
+
+def test_a_light_that_casts_shadows_puts_the_targets_shadow_on_the_scene(workflow_run):
+    """Differential rendering in the episode's own model: with its light made to cast shadows, the scene under the
+    target darkens by the ratio of the scene with the target over the scene alone, and nowhere on the target; with
+    shadows off (or robosuite's lights, which cast none) nothing is relit."""
+    from pose6daug.objects.library import load_mesh_file
+    from pose6daug.swap.mjrender import MODEL_FILE, ModelRenderer, render_target
+
+    wd = workflow_run["dir"] / "results"
+    ep = load_episode(wd / "episodes" / "t000")
+    aug = wd / "augmented" / "t000" / "rs_can" / "0"
+    xml = (wd / "plates" / "t000" / MODEL_FILE).read_text()
+    assert 'castshadow="false"' in xml
+    mesh, T = load_mesh_file(aug / "object_mesh.glb"), load_episode(aug, frames=False).matrices("T_world_obj")
+    lit = ModelRenderer(ep, xml.replace('castshadow="false"', 'castshadow="true"'), mesh)
+    try:
+        rgb, depth, mask, ratio, scene_depth = render_target(lit, 0, T[0], ["left"])["left"]
+    finally:
+        lit.close()
+    shade = ratio.mean(-1)
+    assert mask.any() and (shade[mask] == 1).all()
+    dark = (shade < 0.9) & ~mask
+    assert dark.sum() >= 5 and np.isfinite(scene_depth[dark]).all()
+    ys, xs = np.nonzero(mask)
+    dy, dx = np.nonzero(dark)
+    assert abs(np.median(dx) - np.median(xs)) < 20 and abs(np.median(dy) - np.median(ys)) < 20  # beside the target
+    plain = ModelRenderer(ep, xml, mesh)
+    try:
+        assert render_target(plain, 0, T[0], ["left"])["left"][3] is None
+    finally:
+        plain.close()

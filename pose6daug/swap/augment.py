@@ -146,7 +146,7 @@ def augment_episode(ep_dir, poses_dir, plates_dir, target_dir, seed: int, params
         raise ValueError(f"{plates_dir}: no {MODEL_FILE}; swap.renderer 'simulator' needs the episode's model")
     frames, lost, counts = {}, {}, {}
     if renderer in ("mujoco", "simulator"):
-        mr = ModelRenderer(ep, model_xml.read_text(), tgt_tm)
+        mr = ModelRenderer(ep, model_xml.read_text(), tgt_tm, shadows=params.shadows)
         try:
             if renderer == "mujoco":
                 frames, counts = render_composite_mujoco(mr, T_world_tgt, plates, ep)

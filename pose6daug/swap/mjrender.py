@@ -107,7 +107,7 @@ class ModelRenderer:
     """Renders subsets of an episode's model (:func:`episode_model_xml`, optionally with the target added) at its
     recorded states."""
 
-    def __init__(self, ep, xml: str, target_mesh=None):
+    def __init__(self, ep, xml: str, target_mesh=None, shadows: bool = True):
         import mujoco
 
         from pose6daug.sim.render import MultiCameraRenderer
@@ -129,7 +129,7 @@ class ModelRenderer:
         labels[list(gid.values())] = LABEL_OBJECT
         scene = ~special & np.isin(labels, (0, LABEL_FIXTURE))
         self.group = m.geom_group.copy()
-        self.shadows = bool(m.light_castshadow.any())  # robosuite's arenas' lights cast none
+        self.shadows = shadows and bool(m.light_castshadow.any())  # robosuite's arenas' lights cast none
         self.sets = {"scene": scene, "robot": labels == LABEL_ROBOT}
         for key, n in (("target", TARGET), ("source", SOURCE)):
             if n in gid:

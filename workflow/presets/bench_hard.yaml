@@ -1,10 +1,10 @@
 # Preset 'bench_hard': Table 2 and the ablation, by the paper's protocol, on one 2-core machine (snakemake --config
 # preset=bench_hard, in its own working directory; resumable: rerun the same command after an interruption).
 # - A base policy (3 training seeds) on the expert's episodes of 5 seen objects.
-# - Selection: the base policy and the scripted expert rolled out on a pool of 12 objects at selection placements
+# - Selection: the base policy and the scripted expert rolled out on a pool of 10 objects at selection placements
 #   (failure_driven.selection_seeds, disjoint from the evaluation's). Hard: base success <= 30% there; an object the
 #   expert never does is reported as undoable and is not a target.
-# - Each method augments the hard objects' pairs (8 seeds; 32 MimicGen-style attempts) and the base policy is
+# - Each method augments the hard objects' pairs (4 seeds; 16 MimicGen-style attempts) and the base policy is
 #   fine-tuned on those episodes alone, briefly (400 steps, 5% of the base's 8000) at a lower learning rate with
 #   warm-up and cosine decay; the control base_ft is fine-tuned as long on the original episodes.
 # - Evaluation at fresh placements: the hard objects and two seen objects (what fine-tuning costs).
@@ -32,13 +32,13 @@ swap:
   rescale_mode: paper
 baselines:
   methods: [mimicgen, edit2d, swap_raycast_fit, swap_raycast_paper, swap_simulator_paper]
-  mimicgen: {attempts: 32}
+  mimicgen: {attempts: 16}
 quality: {frame_stride: 8, hard_seeds: 2} # the hard pairs measured for both renderers: 2 seeds (attempts) each
 failure_driven:
   include_unseen: false
   pairing: category
   per_object: 1
-  seeds: [0, 1, 2, 3, 4, 5, 6, 7]
+  seeds: [0, 1, 2, 3]
   selection_seeds: [100]
   expert_policy: expert
 datasets:
@@ -66,9 +66,9 @@ training:
     expert: {kind: expert}
 evaluation:
   base_policy: base
-  # the pool: seen (rs_can, bottle_0, cup_0, jar_0), novel in shape or appearance (can_1, can_2, bottle_1, cup_1,
-  # jar_1, box_1) and OOD (can_3, jar_3)
-  objects: [rs_can, bottle_0, cup_0, jar_0, can_1, can_2, bottle_1, cup_1, jar_1, box_1, can_3, jar_3]
+  # the pool: seen (rs_can, bottle_0, cup_0, jar_0), novel in shape or appearance (can_1, can_2, bottle_1, cup_1)
+  # and OOD (can_3, jar_3)
+  objects: [rs_can, bottle_0, cup_0, jar_0, can_1, can_2, bottle_1, cup_1, can_3, jar_3]
   seen_controls: [rs_can, bottle_0]
   seeds: [0]
   params: {n: 8, horizon: 400, replan: 8, videos: 0}

@@ -112,12 +112,16 @@ rule report:
             "results/report/comparisons.csv", caption="../workflow/report/comparisons.rst", category="Policies"
         ),
         rollouts="results/report/rollouts.csv",
+        ablation_md="results/report/ablation.md",
+        ablation_csv="results/report/ablation.csv",
     params:
         base=config["evaluation"]["base_policy"] or "none",
         policies=lambda wc: as_json(jobs.policy_meta(config)),
         hard=lambda wc, input: ["--hard", input.hard] if input.hard else [],
         threshold=config["evaluation"]["hard_threshold"],
         primary=as_json(config["evaluation"]["primary_comparisons"]),
+        ablation=as_json(config["evaluation"]["ablation"]),
+        seen=as_json(config["evaluation"]["seen_controls"]),
     log:
         "results/logs/report.log",
     benchmark:
@@ -132,5 +136,6 @@ rule report:
         # the rollout files through a pipe, as in hard_objects
         "printf '%s\\n' {input.rollouts:q} | python -m pose6daug.report --rollouts - --base {params.base:q}"
         " --policies {params.policies:q} {params.hard:q} --hard-threshold {params.threshold:q}"
-        " --primary {params.primary:q} --out-dir results/report"
+        " --primary {params.primary:q} --ablation {params.ablation:q} --seen-controls {params.seen:q}"
+        " --out-dir results/report"
         " > {log} 2>&1"

@@ -416,3 +416,22 @@ def test_an_object_the_expert_cannot_do_is_no_target_and_table1_scores_the_never
     )
     assert t1.loc["aug", "failure_objects_success_n"] == 4 and t1.loc["base", "fo_diff_vs_primary"] == 0.25
     assert list(t1.columns).index("failure_objects_success_mean") < list(t1.columns).index("failure_success_mean")
+
+
+def test_the_ablation_table_puts_each_arm_against_the_control_on_the_hard_and_seen_objects(tmp_path):
+    from pose6daug.report.ablation import ablation_markdown, ablation_table
+
+    rows = {  # arm -> {object: outcomes}; hard: b; seen control: a
+        "ctl": {"a": [1, 1, 0, 0], "b": [0, 0, 0, 0]},
+        "arm": {"a": [1, 0, 0, 0], "b": [1, 1, 1, 0]},
+    }
+    df = pd.concat([_rows(p, s, {o: ("id", r) for o, r in objs.items()}) for p, objs in rows.items() for s in (0, 1)],
+                   ignore_index=True)  # fmt: skip
+    t = ablation_table(df, ["ctl", "arm"], "ctl", ["b"], ["a"], {"arm": {"sources": ["hard_pose6daug"]}})
+    r = t.set_index(["arm", "scope"])
+    assert r.loc[("arm", "hard objects"), "success"] == 0.75 and r.loc[("arm", "hard objects"), "n"] == 8
+    assert r.loc[("arm", "hard objects"), "diff_vs_control"] == 0.75
+    assert r.loc[("arm", "seen controls"), "diff_vs_control"] == -0.25
+    assert np.isnan(r.loc[("ctl", "hard objects"), "diff_vs_control"])
+    md = ablation_markdown(t, "ctl", {"arm": "the swap"})
+    assert "| arm | the swap | 0.75 [" in md and "+0.75 [" in md

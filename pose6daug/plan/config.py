@@ -262,6 +262,14 @@ def _check_references(config: dict, source: str) -> None:
             f"{source}: failure_driven.selection_seeds: seeds {shared} are evaluation.seeds too; the selection "
             "rollouts must be at placements the evaluation does not use"
         )
+    ab = ev["ablation"]
+    for arm in [*ab["arms"], *([ab["control"]] if ab["control"] else [])]:
+        if arm not in pols:
+            raise ConfigError(
+                f"{source}: evaluation.ablation: unknown policy {arm!r}; known: {', '.join(sorted(pols))}"
+            )
+    if ab["arms"] and not ab["control"]:
+        raise ConfigError(f"{source}: evaluation.ablation.control: the arms need a control policy")
     for o in ev["seen_controls"]:
         if o not in known:
             raise ConfigError(f"{source}: evaluation.seen_controls: unknown object id {o!r}")

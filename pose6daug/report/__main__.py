@@ -20,6 +20,7 @@ import numpy as np
 import pandas as pd
 
 from pose6daug.core.io_utils import atomic_write_text
+from pose6daug.report.ablation import ABLATION_COLUMNS, ablation_markdown, ablation_table
 from pose6daug.report.plots import plot_hard, plot_success
 from pose6daug.report.rollouts import add_rollouts_argument, load_rollouts, rollout_paths
 from pose6daug.report.tables import (
@@ -95,6 +96,8 @@ def main(argv=None) -> int:
         default="[]",
         help="JSON: the primary comparisons [{a, b, scope}] (evaluation.primary_comparisons)",
     )
+    ap.add_argument("--ablation", default="{}", help="JSON {control, arms: {policy: what}} (evaluation.ablation)")
+    ap.add_argument("--seen-controls", default="[]", help="JSON list: the seen objects the ablation reports")
     ap.add_argument("--out-dir", required=True)
     args = ap.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s %(levelname)s %(message)s")
@@ -105,6 +108,7 @@ def main(argv=None) -> int:
         raise ValueError(f"--rollouts: tables of policies {unknown} that --policies does not list")
     log.info("%d rollout tables, %d rollouts", len(paths), len(df))
     t1 = t2 = pd.DataFrame()
+    hard: list[str] = []
     cmp, why = pd.DataFrame(columns=COMPARISON_COLUMNS), None
     if base in policies:
         never = []
@@ -122,11 +126,27 @@ def main(argv=None) -> int:
     md = write_report(
         Path(args.out_dir), len(df), base, policies, t1, t2, cmp, why, appendix_table(df), progress_table(df)
     )
+    write_ablation(
+        Path(args.out_dir), df, json.loads(args.ablation), json.loads(args.seen_controls), hard, policies
+    )
     # every rollout's row: any table or test can be recomputed from it
     keep = [c for c in ROLLOUT_COLUMNS if c in df.columns]
     atomic_write_text(Path(args.out_dir) / "rollouts.csv", df[keep].to_csv(index=False))
     log.info("\n%s", md)
     return 0
+
+
+def write_ablation(out: Path, df, ablation: dict, seen: list[str], hard: list[str], policies: dict) -> None:
+    """ablation.csv and ablation.md (a note when no ablation is configured)."""
+    arms, control = dict(ablation.get("arms") or {}), ablation.get("control") or ""
+    table = (
+        ablation_table(df, list(arms), control, hard, seen, policies)
+        if arms
+        else pd.DataFrame(columns=ABLATION_COLUMNS)
+    )
+    atomic_write_text(out / "ablation.csv", table.to_csv(index=False))
+    md = ablation_markdown(table, control, arms) if arms else "# Ablation\n\n(no evaluation.ablation configured)\n"
+    atomic_write_text(out / "ablation.md", md)
 
 
 ROLLOUT_COLUMNS = ["policy", "train_seed", "object_id", "object_category", "object_split", "seed", "rollout",

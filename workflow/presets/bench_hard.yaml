@@ -70,6 +70,17 @@ evaluation:
   # and OOD (can_3, jar_3)
   objects: [rs_can, bottle_0, cup_0, jar_0, can_1, can_2, bottle_1, cup_1, can_3, jar_3]
   seen_controls: [rs_can, bottle_0]
+  ablation:
+    control: base_ft
+    arms:
+      base: the base policy, not fine-tuned
+      base_ft: "the control: fine-tuned on its own original episodes"
+      swap_raycast_fit: "the swap before this issue: ray caster, fit-to-grasp rescale"
+      swap_raycast_paper: "ray caster, the paper's rescale"
+      swap: "MuJoCo renderer, the paper's rescale (pose6daug)"
+      swap_simulator: "appearance ceiling: the simulator's render of the swapped scene, the paper's rescale"
+      edit2d: per-view 2D editing
+      mimicgen: "MimicGen-style: new trajectories executed in physics"
   seeds: [0]
   params: {n: 8, horizon: 400, replan: 8, videos: 0}
   # declared before the run: Holm-adjusted as one family (comparisons.csv: p_holm); every other row is exploratory

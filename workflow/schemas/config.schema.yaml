@@ -566,6 +566,20 @@ properties:
         items: {type: string, pattern: "^[A-Za-z0-9_-]+$"}
         uniqueItems: true
         default: []
+      ablation:
+        type: object
+        description: >-
+          The ablation table (results/report/ablation.{csv,md}): each arm (a policy, with what it is) on the hard
+          objects and the seen controls, against the control policy; empty arms = no table.
+        additionalProperties: false
+        default: {}
+        properties:
+          control: {type: string, default: "", description: The control arm (e.g. base_ft).}
+          arms:
+            type: object
+            default: {}
+            additionalProperties: {type: string}
+            description: policy -> what the arm is, in table order.
       seen_controls:
         type: array
         description: >-

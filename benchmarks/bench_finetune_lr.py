@@ -63,10 +63,13 @@ def main(argv=None) -> int:
     part = run_dir / "results" / "dataset_parts" / "hard_pose6daug" / "0"
     params = jobs.rollout_params(cfg) | {"n": args.n, "videos": 0}
     base = run_dir / "results" / "policies" / "base" / "0"
-    result = {"run": str(run_dir), "commit": None, "hard": hard, "seen": args.seen, "steps": args.steps,
+    result = {"run": str(run_dir), "hard": hard, "seen": args.seen, "steps": args.steps,
               "warmup_steps": args.warmup, "rollout_seed": args.seed, "n_per_object": args.n, "rates": {}}  # fmt: skip
-    head = subprocess.run(["git", "rev-parse", "HEAD"], cwd=run_dir, capture_output=True, text=True)
-    result["commit"] = head.stdout.strip() or None
+    git = ["git", "-C", str(Path(__file__).resolve().parent.parent)]
+    result["commit"] = subprocess.run([*git, "rev-parse", "HEAD"], capture_output=True, text=True).stdout.strip()
+    result["dirty"] = bool(subprocess.run([*git, "status", "--porcelain"], capture_output=True, text=True).stdout)
+    result["run_commit"] = subprocess.run(["git", "-C", str(run_dir), "rev-parse", "HEAD"], capture_output=True,
+                                          text=True).stdout.strip()  # fmt: skip
     with tempfile.TemporaryDirectory() as t:
         tmp = Path(t)
         result["rates"]["0 (base)"] = {

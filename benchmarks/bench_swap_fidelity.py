@@ -24,6 +24,19 @@ def _git(repo: Path, *args: str) -> str:
     return subprocess.run(["git", "-C", str(repo), *args], capture_output=True, text=True).stdout.strip()
 
 
+def summary(rows: dict) -> dict:
+    """Over every (pair, view): the mean of the finite region PSNRs, the views whose region is identical to the
+    simulator's (inf), the lowest, and the mean CPU seconds of a swap."""
+    region = [v for row in rows.values() for v in row["psnr_region_db"].values() if v is not None]
+    finite = [v for v in region if np.isfinite(v)]
+    return {
+        "mean_region_db_finite": round(float(np.mean(finite)), 2) if finite else None,
+        "identical_views": len(region) - len(finite),
+        "min_region_db": round(float(np.min(region)), 2) if region else None,
+        "mean_cpu_s": round(float(np.mean([row["cpu_s"] for row in rows.values()])), 2),
+    }
+
+
 def main(argv=None) -> int:
     from pose6daug.core.settings import QualityParams, SwapParams
     from pose6daug.plan import jobs
@@ -63,10 +76,7 @@ def main(argv=None) -> int:
                 **{k: {c: (None if v.get(k) is None else round(v[k], 2)) for c, v in q.get("fidelity", {}).items()}
                    for k in ("psnr_region_db", "psnr_target_db", "psnr_plate_db")},
             }  # fmt: skip
-        region = [v for row in rows.values() for v in row["psnr_region_db"].values() if v is not None]
-        out["renderers"][r] = {"pairs": rows, "mean_region_db": round(float(np.mean(region)), 2) if region else None,
-                               "min_region_db": round(float(np.min(region)), 2) if region else None,
-                               "mean_cpu_s": round(float(np.mean([row["cpu_s"] for row in rows.values()])), 2)}  # fmt: skip
+        out["renderers"][r] = {"pairs": rows, **summary(rows)}
     out["run"] = {
         "dir": str(run),
         "commit": _git(run, "rev-parse", "HEAD"),

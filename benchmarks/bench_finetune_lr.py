@@ -53,6 +53,9 @@ def main(argv=None) -> int:
     ap.add_argument("--seen", nargs="+", default=["rs_can", "bottle_0"])
     ap.add_argument("--n", type=int, default=8, help="rollouts per object")
     ap.add_argument("--seed", type=int, default=500, help="rollout seed (not one of the run's evaluation.seeds)")
+    ap.add_argument("--dataset", help="what to fine-tune on (default: the swap's hard-pair part); e.g. "
+                    "results/datasets/original for the control")  # fmt: skip
+    ap.add_argument("--no-base", action="store_true", help="skip the base policy's own rollouts")
     ap.add_argument("--out", required=True)
     args = ap.parse_args(argv)
     run_dir = Path(args.run).resolve()
@@ -60,10 +63,10 @@ def main(argv=None) -> int:
     if args.seed in cfg["evaluation"]["seeds"]:
         ap.error(f"--seed {args.seed} is one of the run's evaluation.seeds")
     hard = json.loads((run_dir / "results" / "hard" / "targets.json").read_text())["hard"]
-    part = run_dir / "results" / "dataset_parts" / "hard_pose6daug" / "0"
+    part = run_dir / (args.dataset or "results/dataset_parts/hard_pose6daug/0")
     params = jobs.rollout_params(cfg) | {"n": args.n, "videos": 0}
     base = run_dir / "results" / "policies" / "base" / "0"
-    result = {"run": str(run_dir), "hard": hard, "seen": args.seen, "steps": args.steps,
+    result = {"run": str(run_dir), "dataset": str(part), "hard": hard, "seen": args.seen, "steps": args.steps,
               "warmup_steps": args.warmup, "rollout_seed": args.seed, "n_per_object": args.n, "rates": {}}  # fmt: skip
     git = ["git", "-C", str(Path(__file__).resolve().parent.parent)]
     result["commit"] = subprocess.run([*git, "rev-parse", "HEAD"], capture_output=True, text=True).stdout.strip()
@@ -72,15 +75,16 @@ def main(argv=None) -> int:
                                           text=True).stdout.strip()  # fmt: skip
     with tempfile.TemporaryDirectory() as t:
         tmp = Path(t)
-        result["rates"]["0 (base)"] = {
-            "hard": rollouts(base, hard, run_dir, params, args.seed, tmp),
-            "seen": rollouts(base, args.seen, run_dir, params, args.seed, tmp),
-        }
+        if not args.no_base:
+            result["rates"]["0 (base)"] = {
+                "hard": rollouts(base, hard, run_dir, params, args.seed, tmp),
+                "seen": rollouts(base, args.seen, run_dir, params, args.seed, tmp),
+            }
         for lr in args.lrs:
             pol = tmp / f"lr_{lr:g}"
             train = jobs.train_params(cfg, "base") | {"steps": args.steps, "lr": lr, "warmup_steps": args.warmup}
             run([sys.executable, "-m", "pose6daug.learn.train", "--dataset", str(part), "--repo-id",
-                 "pose6daug/part", "--seed", "0", "--params", json.dumps(train), "--out", str(pol), "--init",
+                 "pose6daug/part" if "dataset_parts" in str(part) else jobs.repo_id(str(part)), "--seed", "0", "--params", json.dumps(train), "--out", str(pol), "--init",
                  str(base)], run_dir)  # fmt: skip
             rec = json.loads((pol / "train.json").read_text())
             result["rates"][f"{lr:g}"] = {

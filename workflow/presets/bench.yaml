@@ -48,13 +48,14 @@ training:
   seeds: [0, 1, 2]
   policies:
     base: {dataset: original}
-    # fine-tuning (benchmarks/results/finetune_lr.json chose the rate)
-    swap: {dataset: swap, init: base, params: {steps: 2000, lr: 0.0003, warmup_steps: 100}}
-    mimicgen: {dataset: mimicgen, init: base, params: {steps: 2000, lr: 0.0003, warmup_steps: 100}}
-    edit2d: {dataset: edit2d, init: base, params: {steps: 2000, lr: 0.0003, warmup_steps: 100}}
+    # fine-tuning at 1e-4 (benchmarks/results/finetune_lr.json: 400 steps at 1e-4 on the original episodes kept the
+    # base policy's every success; the base's own 1e-3 cost the seen objects in the earlier bench)
+    swap: {dataset: swap, init: base, params: {steps: 2000, lr: 0.0001, warmup_steps: 100}}
+    mimicgen: {dataset: mimicgen, init: base, params: {steps: 2000, lr: 0.0001, warmup_steps: 100}}
+    edit2d: {dataset: edit2d, init: base, params: {steps: 2000, lr: 0.0001, warmup_steps: 100}}
     # the control: the base policy continued as long on the original episodes alone (what fine-tuning does without
     # augmented episodes)
-    base_ft: {dataset: original, init: base, params: {steps: 2000, lr: 0.0003, warmup_steps: 100}}
+    base_ft: {dataset: original, init: base, params: {steps: 2000, lr: 0.0001, warmup_steps: 100}}
     expert: {kind: expert} # selection: which pool objects can be done at all; evaluation: the ceiling
 evaluation:
   base_policy: base

@@ -55,14 +55,15 @@ training:
   seeds: [0, 1, 2]
   policies:
     base: {dataset: original}
-    # fine-tuning (benchmarks/results/finetune_lr.json chose the rate): 5% of the base's steps
-    base_ft: {dataset: original, init: base, params: {steps: 400, lr: 0.0003, warmup_steps: 40}}
-    swap: {dataset: hard_swap, init: base, params: {steps: 400, lr: 0.0003, warmup_steps: 40}}
-    swap_raycast_fit: {dataset: hard_raycast_fit, init: base, params: {steps: 400, lr: 0.0003, warmup_steps: 40}}
-    swap_raycast_paper: {dataset: hard_raycast_paper, init: base, params: {steps: 400, lr: 0.0003, warmup_steps: 40}}
-    swap_simulator: {dataset: hard_simulator, init: base, params: {steps: 400, lr: 0.0003, warmup_steps: 40}}
-    edit2d: {dataset: hard_edit2d, init: base, params: {steps: 400, lr: 0.0003, warmup_steps: 40}}
-    mimicgen: {dataset: hard_mimicgen, init: base, params: {steps: 400, lr: 0.0003, warmup_steps: 40}}
+    # fine-tuning: 5% of the base's steps at 1e-5 (benchmarks/results/finetune_lr.json: on hard-pair episodes alone
+    # every rate from 1e-3 to 1e-5 cost the base policy success on hard and seen objects; 1e-5 cost the least)
+    base_ft: {dataset: original, init: base, params: {steps: 400, lr: 0.00001, warmup_steps: 40}}
+    swap: {dataset: hard_swap, init: base, params: {steps: 400, lr: 0.00001, warmup_steps: 40}}
+    swap_raycast_fit: {dataset: hard_raycast_fit, init: base, params: {steps: 400, lr: 0.00001, warmup_steps: 40}}
+    swap_raycast_paper: {dataset: hard_raycast_paper, init: base, params: {steps: 400, lr: 0.00001, warmup_steps: 40}}
+    swap_simulator: {dataset: hard_simulator, init: base, params: {steps: 400, lr: 0.00001, warmup_steps: 40}}
+    edit2d: {dataset: hard_edit2d, init: base, params: {steps: 400, lr: 0.00001, warmup_steps: 40}}
+    mimicgen: {dataset: hard_mimicgen, init: base, params: {steps: 400, lr: 0.00001, warmup_steps: 40}}
     expert: {kind: expert}
 evaluation:
   base_policy: base

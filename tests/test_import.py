@@ -346,6 +346,14 @@ def test_a_folder_written_to_the_contract_imports_and_swaps_through_the_workflow
     assert ep.meta["object_category"] == meta["object_category"]
     aug = load_episode(run_dir / "results" / "augmented" / "lab0" / "rs_can" / "0", frames=False)
     assert "sim_state" not in aug.trajectory.columns and len(aug.trajectory) == len(traj)
+    # without recorded states there is no model to render in: the ray caster draws the target, no robot is restored
+    assert (
+        json.loads((run_dir / "results" / "augmented" / "lab0" / "rs_can" / "0" / "augment.json").read_text())[
+            "renderer"
+        ]
+        == "raycast"
+    )
+    assert not (run_dir / "results" / "plates" / "lab0" / "model.xml").exists()
 
 
 @pytest.mark.parametrize(

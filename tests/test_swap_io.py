@@ -83,7 +83,9 @@ def test_written_frames_are_what_was_composited_and_reruns_give_the_same_arrays(
                 assert got.dtype == made.dtype and got.tobytes() == made.tobytes(), (c, key)
             assert getattr(b.frames[c], key).tobytes() == made.tobytes(), (c, key)  # same config and seed
 
-    # Rays cast only around the target give what a whole-image render and composite give.
+    # Rays cast only around the target give what a whole-image render and composite give (the ray caster's swap).
+    augment.augment_episode(*inputs, 0, SwapParams(renderer="raycast"), tmp_path / "r")
+    a = load_episode(tmp_path / "r")
     plan = augment.plan_target(*inputs[:2], inputs[3], 0, SwapParams())
     plates = load_plates(inputs[2], plan.ep)
     import trimesh

@@ -215,7 +215,10 @@ def test_preset_replaces_config_yaml_and_a_missing_config_is_named(workflow_run,
     out = run_snakemake(empty, "-n", check=False)
     assert out.returncode != 0 and "no config.yaml in the working directory" in out.stdout + out.stderr
     out = run_snakemake(empty, "-n", "--config", "preset=nope", check=False)
-    assert out.returncode != 0 and "unknown preset 'nope'; known: bench, paper, test" in out.stdout + out.stderr
+    assert (
+        out.returncode != 0
+        and "unknown preset 'nope'; known: bench, bench_hard, paper, test" in out.stdout + out.stderr
+    )
 
 
 def test_snakemake_report_shows_tables_plots_contact_sheets_and_videos(workflow_run, tmp_path):

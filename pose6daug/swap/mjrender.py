@@ -42,8 +42,10 @@ POSE_TOL = 1e-4  # a static camera's render is reused while the subset's pose mo
 
 
 def has_model(ep) -> bool:
-    """Whether the episode has a model to render in: an import's own, or the project's scene."""
-    return (ep.dir / "source_model.xml").exists() or bool(ep.meta.get("scene"))
+    """Whether the episode has a model to render in (an import's own, or the project's scene) and the recorded
+    simulator states to pose it by (a real rig's folder has neither)."""
+    model = (ep.dir / "source_model.xml").exists() or bool(ep.meta.get("scene"))
+    return model and "sim_state" in ep.trajectory.columns
 
 
 def episode_model_xml(ep, source_mesh) -> str:

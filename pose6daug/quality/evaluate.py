@@ -144,10 +144,8 @@ def evaluate(aug_dir, source_dir, target_dir, method: str, params: QualityParams
                 "psnr_frame_db": psnr(rgb, ref_rgb),
                 "psnr_region_db": psnr(rgb, ref_rgb, region),
                 # the region apart: where both show the target, and where neither does (the plate shows)
-                "psnr_target_db": psnr(rgb, ref_rgb, m_aug & m_ref) if (m_aug & m_ref).any() else None,
-                "psnr_plate_db": psnr(rgb, ref_rgb, region & ~m_aug & ~m_ref)
-                if (region & ~m_aug & ~m_ref).any()
-                else None,
+                "psnr_target_db": psnr(rgb, ref_rgb, m_aug & m_ref),
+                "psnr_plate_db": psnr(rgb, ref_rgb, region & ~m_aug & ~m_ref),
                 "ssim_frame": float(np.mean(ssim)),
                 "ssim_region": float(np.mean(np.stack(ssim)[region])) if region.any() else None,
             }

@@ -32,9 +32,8 @@ from pose6daug.core.geometry import quat_wxyz_from_matrix
 from pose6daug.swap.composite import composite, lost_to_plate
 
 TARGET, SOURCE = "pose6daug_target", "pose6daug_source"
-MODEL_FILE = (
-    "model.xml"  # in the plates folder: the episode's model, its object hidden, the source as a mocap body
-)
+# in the plates folder: the episode's model, its object hidden, the source as a mocap body
+MODEL_FILE = "model.xml"
 HIDDEN_GROUP = 5  # a geom group no render enables
 SHADOW_RATIO_RANGE = (0.2, 5.0)  # a ratio outside it is not a shadow (a surface the two renders disagree on)
 SAME_SURFACE = 0.01  # the plate shows the model's scene surface where their depths agree within this share
@@ -122,8 +121,8 @@ class ModelRenderer:
                 _add_mesh(root, TARGET, target_mesh, Path(tmp))
             self.model = m = mujoco.MjModel.from_xml_string(ET.tostring(root, encoding="unicode"))
         self.data = mujoco.MjData(m)
-        labels = tree_labels(m, body_id(m, body, f"{ep.dir}: model"))
-        special = subtree(m, body_id(m, body, f"{ep.dir}: model"))[m.geom_bodyid]
+        obj = body_id(m, body, f"{ep.dir}: model")
+        labels, special = tree_labels(m, obj), subtree(m, obj)[m.geom_bodyid]
         names = [n for n in (TARGET, SOURCE) if mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, n) >= 0]
         gid = {n: mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, n) for n in names}
         self.mocap = {n: m.body_mocapid[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, n)] for n in names}
@@ -152,7 +151,6 @@ class ModelRenderer:
             c: bool(np.allclose(ep.T_cam_world[c], ep.T_cam_world[c][0], atol=1e-9)) for c in ep.cameras
         }
         self._cache: dict = {}
-        self.passes = 0
 
     def set_frame(self, t: int, T_world_tgt: np.ndarray | None = None) -> None:
         import mujoco
@@ -184,7 +182,6 @@ class ModelRenderer:
         if todo:
             self.model.geom_group[:] = np.where(self.sets[subset], self.group, HIDDEN_GROUP)
             out = self.r.render(self.data, segmentation=segmentation, cameras=todo)
-            self.passes += len(todo)
             for c in todo:
                 self._cache[(subset, c)] = (pose, out[c] if segmentation else out[c][:2])
         return {c: self._cache[(subset, c)][1] for c in cameras}

@@ -26,16 +26,16 @@ def test_success_rule_follows_robocasa(env):
     lo, hi = p.interior_lo_hi
     open_gripper = np.array([0, 0, 0, 0, 0, 0, -1.0])
     env.reset()
-    assert not env._check_success()  # on the counter
+    assert not env.is_success()  # on the counter
     inside = np.array([(lo[0] + hi[0]) / 2, (lo[1] + hi[1]) / 2, lo[2] + 0.001])
     _put_object(env, inside)
     for _ in range(10):
         env.step(open_gripper)
-    assert env.object_in_cabinet() and env.gripper_far() and env._check_success()
+    assert env.object_in_cabinet() and env.gripper_far() and env.is_success()
     # Half out of the opening: the bounding box leaves the interior.
     _put_object(env, np.array([lo[0] - 0.03, inside[1], lo[2] + 0.001]))
     env.step(open_gripper)
-    assert not env.object_in_cabinet() and not env._check_success()
+    assert not env.object_in_cabinet() and not env.is_success()
 
 
 def test_same_seed_same_trajectory(object_dir):
@@ -83,10 +83,10 @@ def test_task_progress_sees_every_stage_of_the_expert_and_none_of_a_still_robot(
         env.step(expert.act(env))
         progress.update(env)
         grasp_steps += env.is_grasped()
-        if env._check_success():
+        if env.is_success():
             break
     rec = progress.record()
-    assert env._check_success() and rec["grasped"] and rec["lifted"] and rec["reached_cabinet"], rec
+    assert env.is_success() and rec["grasped"] and rec["lifted"] and rec["reached_cabinet"], rec
     assert rec["max_lift_m"] > 0.05 and grasp_steps > 50  # held through the carry, not a touch
     env.reset()
     still = TaskProgress(env)
@@ -111,6 +111,6 @@ def test_the_experts_grasp_of_a_bottle_counts_as_a_grasp(tmp_path):
     for _ in range(400):
         env.step(expert.act(env))
         progress.update(env)
-        if env._check_success():
+        if env.is_success():
             break
-    assert env._check_success() and progress.record()["grasped"] and progress.record()["lifted"]
+    assert env.is_success() and progress.record()["grasped"] and progress.record()["lifted"]

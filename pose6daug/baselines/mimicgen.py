@@ -162,7 +162,7 @@ def execute(env, segments, params: MimicGenParams, rng, horizon: int):
         step(env.T_world_eef(), -1.0, "settle")
 
     jit.mark_jit_warm()
-    return pd.DataFrame(rows), bool(env._check_success())
+    return pd.DataFrame(rows), env.is_success()
 
 
 def run_attempt(ep_dir, poses_dir, target_dir, attempt: int, params: MimicGenParams, out_dir) -> dict:

@@ -207,7 +207,7 @@ def run_rollouts(policy_dir, object_dir, seed: int, params: RolloutParams, out_p
                 env.step(runner.env_action(chunk.pop(0), env))
                 t += 1
                 progress.update(env)
-                if env._check_success():
+                if env.is_success():
                     success, stop = True, "success"
                     break
                 if params.early_stop and (lost := env.lost_object()):

@@ -59,7 +59,7 @@ def physics_replay(env, ep) -> dict:
         env.step(a)
     final = env.T_world_obj()
     return {
-        "success": bool(env._check_success()),
+        "success": env.is_success(),
         "object_in_cabinet": bool(env.object_in_cabinet()),
         "final_position_error_m": float(np.linalg.norm(final[:3, 3] - T_world_obj[-1][:3, 3])),
     }

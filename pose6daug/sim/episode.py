@@ -120,7 +120,7 @@ def simulate(
         rows.append(row)
         env.step(action)
     jit.mark_jit_warm()  # the controllers' jitted functions have run: renderers may be made now
-    return pd.DataFrame(rows), bool(env._check_success())
+    return pd.DataFrame(rows), env.is_success()
 
 
 def render_states(

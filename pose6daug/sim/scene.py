@@ -233,13 +233,17 @@ class CounterToCabinet(ManipulationEnv):
             return "knocked_over"
         return None
 
-    def _check_success(self):
-        return (
+    def is_success(self) -> bool:
+        """The task is done: the object in the cabinet, the gripper open and withdrawn."""
+        return bool(
             self.object_in_cabinet() and self.gripper_opening() > self.scene.gripper_open_m and self.gripper_far()
         )
 
+    def _check_success(self):  # robosuite's hook
+        return self.is_success()
+
     def reward(self, action=None):
-        return float(self._check_success())
+        return float(self.is_success())
 
 
 def make_env(

@@ -211,7 +211,7 @@ def import_demo(spec: dict, out_dir) -> dict:
                 "sim_state": s,
             }
         )
-    success = bool(env._check_success())  # at the last state
+    success = bool(env._check_success())  # at the last state (a stock robosuite environment)
     jitter = np.ptp([r["T_world_obj"][:3, 3] for r in rows], 0).max()
     if jitter < 0.005:
         raise ValueError(f"{where}: object body {model.body(obj).name!r} never moves (by {jitter * 1000:.1f} mm)")

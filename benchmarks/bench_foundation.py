@@ -121,7 +121,7 @@ def robosuite_render_speed(obj_dir: Path, size: int, frames: int = 30) -> float:
 
 
 def episode_cost(cfg: dict, dirs: dict[str, Path], n: int) -> list[dict]:
-    from pose6daug.sim.episode import record_episode
+    from pose6daug.sources.expert import record_episode
 
     out = []
     for ep_id, ep in list(cfg["episodes"].items())[:n]:

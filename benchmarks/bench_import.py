@@ -1,5 +1,5 @@
 """The import's cost per episode: scripted demos of robosuite's stock Lift and PickPlaceCan recorded through
-robosuite's own collection path (``pose6daug.sources.stock``), then each demo imported as an episode (replayed in
+robosuite's own collection path (``tests.stock_demos``), then each demo imported as an episode (replayed in
 its own model, rendered in three cameras with depth and labels, its mesh, pads and supports taken from the model).
 Prints, per demo, its frames and the import's CPU seconds (replay, render, whole job in this process), and the
 milliseconds per frame and camera.
@@ -20,7 +20,7 @@ CAMERAS = ["agentview", "robot0_eye_in_hand", {"name": "side", "pos": [0.6, -0.9
 def main(argv=None) -> int:
     from pose6daug.sources.demos import list_demos
     from pose6daug.sources.hdf5 import import_demo
-    from pose6daug.sources.stock import record
+    from tests.stock_demos import record
 
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--out", required=True)

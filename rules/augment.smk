@@ -2,13 +2,13 @@ rule augment:
     """One augmented episode: the target follows the source object's pose, perturbed by the seed, rendered in every
     camera and composited over the plates; qc.json says whether it passed the grasp and penetration checks."""
     input:
-        ep=rules.episode.output.ep,
-        poses=rules.poses.output.poses,
-        plates=rules.plates.output.plates,
-        target="results/objects/{target}",
+        ep=paths.EPISODE,
+        poses=paths.POSES,
+        plates=paths.PLATES,
+        target=paths.OBJECT.format(obj="{target}"),
     output:
         aug=report(
-            directory("results/augmented/{ep}/{target}/{seed}"),
+            directory(jobs.method_folder("pose6daug", "{ep}", "{target}", "{seed}")),
             patterns=["{kind}.png", "{kind}.mp4"],
             caption="../workflow/report/augmented.rst",
             category="Augmented episodes",
@@ -17,9 +17,9 @@ rule augment:
     params:
         swap=get_swap_params,
     log:
-        "results/logs/augment/{ep}/{target}/{seed}.log",
+        paths.log("augment", "{ep}/{target}/{seed}"),
     benchmark:
-        "results/benchmarks/augment/{ep}/{target}/{seed}.tsv"
+        paths.benchmark("augment", "{ep}/{target}/{seed}")
     threads: 1
     priority: 5  # the failure-driven pairs wait for them, after the base policy
     resources:
@@ -37,13 +37,13 @@ use rule augment as augment_variant with:
     # a variant of the swap for the ablation (core.methods: swap_raycast_fit, ...): the variant's renderer and
     # rescale over section swap (get_swap_params reads {variant})
     output:
-        aug=directory("results/ablation/{variant}/{ep}/{target}/{seed}"),
+        aug=directory(paths.ABLATION),
     wildcard_constraints:
         variant="|".join(VARIANTS),
     log:
-        "results/logs/augment_variant/{variant}/{ep}/{target}/{seed}.log",
+        paths.log("augment_variant", "{variant}/{ep}/{target}/{seed}"),
     benchmark:
-        "results/benchmarks/augment_variant/{variant}/{ep}/{target}/{seed}.tsv"
+        paths.benchmark("augment_variant", "{variant}/{ep}/{target}/{seed}")
 
 
 rule compat:
@@ -51,19 +51,20 @@ rule compat:
     episode and put through the swap's grasp checks (height, width, penetration, pads at grasp onset, pose), for
     each perturbation seed, with the scales it would need; the failure-driven pairing pairs only fitting targets."""
     input:
-        ep=rules.episode.output.ep,
-        poses=rules.poses.output.poses,
-        targets=expand("results/objects/{obj}", obj=OBJECTS),
+        ep=paths.EPISODE,
+        poses=paths.POSES,
+        targets=expand(paths.OBJECT, obj=OBJECTS),
     output:
-        compat=jobs.COMPAT,
+        compat=paths.COMPAT,
     params:
+        objects=paths.OBJECTS,
         targets=as_json(list(OBJECTS)),
         seeds=as_json(jobs.compat_seeds(config)),
         swap=get_swap_params,
     log:
-        "results/logs/compat/{ep}.log",
+        paths.log("compat", "{ep}"),
     benchmark:
-        "results/benchmarks/compat/{ep}.tsv"
+        paths.benchmark("compat", "{ep}")
     threads: 1
     priority: 5  # the failure-driven pairing waits for them
     resources:
@@ -72,7 +73,7 @@ rule compat:
     conda:
         "../envs/swap.yaml"
     shell:
-        "python -m pose6daug.swap.compat --episode {input.ep} --poses {input.poses} --objects results/objects"
+        "python -m pose6daug.swap.compat --episode {input.ep} --poses {input.poses} --objects {params.objects}"
         " --targets {params.targets:q} --seeds {params.seeds:q} --params {params.swap:q} --out {output.compat}"
         " > {log} 2>&1"
 
@@ -80,14 +81,16 @@ rule compat:
 rule compat_report:
     """The compatibility of every library target with every episode, as one table."""
     input:
-        expand(jobs.COMPAT, ep=EPISODES),
+        expand(paths.COMPAT, ep=EPISODES),
     output:
-        md="results/report/compatibility.md",
-        csv="results/report/compatibility.csv",
+        md=paths.report("compatibility.md"),
+        csv=paths.report("compatibility.csv"),
+    params:
+        prefix=paths.report("compatibility"),
     log:
-        "results/logs/compat_report.log",
+        paths.log("compat_report"),
     benchmark:
-        "results/benchmarks/compat_report.tsv"
+        paths.benchmark("compat_report")
     threads: 1
     resources:
         mem_mb=1000,
@@ -95,7 +98,7 @@ rule compat_report:
     conda:
         "../envs/report.yaml"
     shell:
-        "python -m pose6daug.report.compat --inputs {input:q} --out-prefix results/report/compatibility > {log} 2>&1"
+        "python -m pose6daug.report.compat --inputs {input:q} --out-prefix {params.prefix} > {log} 2>&1"
 
 
 rule augment_batch:
@@ -103,19 +106,21 @@ rule augment_batch:
     augment writes, one at a time and atomically, then the manifest listing them; a rerun after a crash keeps the
     folders already written."""
     input:
-        ep=rules.episode.output.ep,
-        poses=rules.poses.output.poses,
-        plates=rules.plates.output.plates,
-        targets=lambda wc: sorted({f"results/objects/{t}" for t, _ in BATCHES[int(wc.batch)]}),
+        ep=paths.EPISODE,
+        poses=paths.POSES,
+        plates=paths.PLATES,
+        targets=lambda wc: sorted({paths.OBJECT.format(obj=t) for t, _ in BATCHES[int(wc.batch)]}),
     output:
-        manifest="results/augmented/{ep}/batch_{batch}.json",
+        manifest=paths.BATCH,
     params:
         jobs=lambda wc: json.dumps(BATCHES[int(wc.batch)]),
+        objects=paths.OBJECTS,
+        out_root=paths.AUGMENTED_ROOT,
         swap=get_swap_params,
     log:
-        "results/logs/augment_batch/{ep}/{batch}.log",
+        paths.log("augment_batch", "{ep}/{batch}"),
     benchmark:
-        "results/benchmarks/augment_batch/{ep}/{batch}.tsv"
+        paths.benchmark("augment_batch", "{ep}/{batch}")
     threads: 1
     priority: 5  # the failure-driven pairs wait for them, after the base policy
     resources:
@@ -125,5 +130,5 @@ rule augment_batch:
         "../envs/swap.yaml"
     shell:
         "python -m pose6daug.swap.augment --episode {input.ep} --poses {input.poses} --plates {input.plates}"
-        " --jobs {params.jobs:q} --objects results/objects --out-root results/augmented/{wildcards.ep}"
+        " --jobs {params.jobs:q} --objects {params.objects} --out-root {params.out_root}"
         " --manifest {output.manifest} --params {params.swap:q} > {log} 2>&1"

@@ -3,17 +3,17 @@ rule mimicgen:
     executed in physics; a valid (successful) attempt holds a full simulator-rendered episode, every attempt an
     attempt.json (yield and CPU seconds)."""
     input:
-        ep=rules.episode.output.ep,
-        poses=rules.poses.output.poses,
-        target="results/objects/{target}",
+        ep=paths.EPISODE,
+        poses=paths.POSES,
+        target=paths.OBJECT.format(obj="{target}"),
     output:
-        out=directory("results/baselines/mimicgen/{ep}/{target}/{attempt}"),
+        out=directory(jobs.method_folder("mimicgen", "{ep}", "{target}", "{attempt}")),
     params:
         mimicgen=get_mimicgen_params,
     log:
-        "results/logs/mimicgen/{ep}/{target}/{attempt}.log",
+        paths.log("mimicgen", "{ep}/{target}/{attempt}"),
     benchmark:
-        "results/benchmarks/mimicgen/{ep}/{target}/{attempt}.tsv"
+        paths.benchmark("mimicgen", "{ep}/{target}/{attempt}")
     threads: 1
     priority: 5  # the failure-driven pairs wait for them, after the base policy
     resources:
@@ -30,18 +30,18 @@ rule edit2d:
     """Per-view 2D editing baseline (stands in for VACE): every camera and frame edited on its own, a 2D
     reference image of the target pasted into the source mask's box over the plate, under the robot."""
     input:
-        ep=rules.episode.output.ep,
-        poses=rules.poses.output.poses,
-        plates=rules.plates.output.plates,
-        target="results/objects/{target}",
+        ep=paths.EPISODE,
+        poses=paths.POSES,
+        plates=paths.PLATES,
+        target=paths.OBJECT.format(obj="{target}"),
     output:
-        out=directory("results/baselines/edit2d/{ep}/{target}/{seed}"),
+        out=directory(jobs.method_folder("edit2d", "{ep}", "{target}", "{seed}")),
     params:
         swap=get_swap_params,
     log:
-        "results/logs/edit2d/{ep}/{target}/{seed}.log",
+        paths.log("edit2d", "{ep}/{target}/{seed}"),
     benchmark:
-        "results/benchmarks/edit2d/{ep}/{target}/{seed}.tsv"
+        paths.benchmark("edit2d", "{ep}/{target}/{seed}")
     threads: 1
     priority: 5  # the failure-driven pairs wait for them, after the base policy
     resources:

@@ -7,7 +7,7 @@ from pathlib import Path
 
 from pose6daug.core.methods import DATASET_SOURCES, HARD_PREFIX, METHODS, VARIANTS
 from pose6daug.objects.library import library_specs
-from pose6daug.plan import jobs
+from pose6daug.plan import jobs, paths
 
 
 # Ids become path components and shell words: only letters, digits, '_' and '-'.
@@ -29,7 +29,6 @@ OBJECTS = library_specs(config["objects"])
 EPISODES = config["episodes"]
 EPISODE_OBJECTS = set(jobs.expert_objects(config))
 BATCHES = jobs.batches(config)
-HARD_TARGETS = jobs.HARD_TARGETS
 
 
 def as_json(obj):
@@ -55,7 +54,7 @@ def get_object_spec(wildcards):
 
 def get_episode_object_dir(wildcards):
     """Library entry of the object an episode manipulates."""
-    return f"results/objects/{EPISODES[wildcards.ep]['object']}"
+    return paths.OBJECT.format(obj=EPISODES[wildcards.ep]["object"])
 
 
 def get_episode_spec(wildcards):
@@ -72,7 +71,7 @@ def get_mimicgen_params(wildcards):
 
 def get_method_output(wildcards):
     """The folder a method wrote for (episode, target, seed or attempt)."""
-    return METHODS[wildcards.method].folder(wildcards.ep, wildcards.target, wildcards.seed)
+    return jobs.method_folder(wildcards.method, wildcards.ep, wildcards.target, wildcards.seed)
 
 
 def get_method_input(wildcards):

@@ -6,16 +6,16 @@ rule dataset_part:
     input:
         entries=lambda wc: get_part_source(wc)[0],  # folders, or the manifests of the batches writing them
     output:
-        part=directory("results/dataset_parts/{source}/{part}"),
+        part=directory(paths.PART),
     wildcard_constraints:
         source="|".join(DATASET_SOURCES),
         part=r"\d+",
     params:
         entries=lambda wc: get_part_source(wc)[1],
     log:
-        "results/logs/dataset_part/{source}/{part}.log",
+        paths.log("dataset_part", "{source}/{part}"),
     benchmark:
-        "results/benchmarks/dataset_part/{source}/{part}.tsv"
+        paths.benchmark("dataset_part", "{source}/{part}")
     threads: 1
     priority: 10  # on the path to the base policy's rollouts and the failure-driven pairs
     resources:
@@ -35,11 +35,11 @@ rule dataset:
     input:
         parts=get_dataset_parts,
     output:
-        dataset=directory("results/datasets/{name}"),
+        dataset=directory(paths.DATASET),
     log:
-        "results/logs/dataset/{name}.log",
+        paths.log("dataset", "{name}"),
     benchmark:
-        "results/benchmarks/dataset/{name}.tsv"
+        paths.benchmark("dataset", "{name}")
     threads: 1
     priority: 10  # on the path to the base policy's rollouts and the failure-driven pairs
     resources:
@@ -56,13 +56,13 @@ rule export_robomimic:
     """A dataset's episodes as one robomimic HDF5 file (data/demo_i: obs/<cam>_image, the robot's state, actions,
     states; env_args), for robomimic's and MimicGen's own training tools."""
     input:
-        dataset=rules.dataset.output.dataset,
+        dataset=paths.DATASET,
     output:
-        hdf5="results/exports/{name}/robomimic.hdf5",
+        hdf5=paths.EXPORT,
     log:
-        "results/logs/export_robomimic/{name}.log",
+        paths.log("export_robomimic", "{name}"),
     benchmark:
-        "results/benchmarks/export_robomimic/{name}.tsv"
+        paths.benchmark("export_robomimic", "{name}")
     threads: 1
     resources:
         mem_mb=4000,

@@ -6,13 +6,13 @@ rule episode:
     input:
         obj=get_episode_object_dir,
     output:
-        ep=directory("results/episodes/{ep}"),
+        ep=directory(paths.EPISODE),
     params:
         spec=get_episode_spec,
     log:
-        "results/logs/episode/{ep}.log",
+        paths.log("episode", "{ep}"),
     benchmark:
-        "results/benchmarks/episode/{ep}.tsv"
+        paths.benchmark("episode", "{ep}")
     threads: 1
     priority: 10  # on the path to the base policy's rollouts and the failure-driven pairs
     resources:
@@ -21,7 +21,7 @@ rule episode:
     conda:
         "../envs/sim.yaml"
     shell:
-        "python -m pose6daug.sim.episode --spec {params.spec:q} --object-dir {input.obj} --out {output.ep} > {log} 2>&1"
+        "python -m pose6daug.sources.expert --spec {params.spec:q} --object-dir {input.obj} --out {output.ep} > {log} 2>&1"
 
 
 rule import_hdf5:
@@ -32,13 +32,13 @@ rule import_hdf5:
     input:
         hdf5=lambda wc: EPISODES[wc.ep]["hdf5"],
     output:
-        ep=directory("results/episodes/{ep}"),
+        ep=directory(paths.EPISODE),
     params:
         spec=lambda wc: as_json(jobs.import_spec(config, wc.ep)),
     log:
-        "results/logs/import_hdf5/{ep}.log",
+        paths.log("import_hdf5", "{ep}"),
     benchmark:
-        "results/benchmarks/import_hdf5/{ep}.tsv"
+        paths.benchmark("import_hdf5", "{ep}")
     threads: 1
     priority: 10
     resources:
@@ -58,13 +58,13 @@ rule import_folder:
     input:
         path=lambda wc: EPISODES[wc.ep]["path"],
     output:
-        ep=directory("results/episodes/{ep}"),
+        ep=directory(paths.EPISODE),
     params:
         category=lambda wc: EPISODES[wc.ep].get("object_category", ""),
     log:
-        "results/logs/import_folder/{ep}.log",
+        paths.log("import_folder", "{ep}"),
     benchmark:
-        "results/benchmarks/import_folder/{ep}.tsv"
+        paths.benchmark("import_folder", "{ep}")
     threads: 1
     priority: 10
     resources:

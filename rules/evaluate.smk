@@ -4,16 +4,16 @@ rule rollout:
     wildcard_constraints:
         policy=policy_ids(expert=False),
     input:
-        policy="results/policies/{policy}/{tseed}",
-        obj="results/objects/{obj}",
+        policy=paths.POLICY,
+        obj=paths.OBJECT,
     output:
-        table="results/rollouts/{policy}/{tseed}/{obj}/{rseed}.parquet",
+        table=paths.ROLLOUT,
     params:
         rollout=lambda wc: as_json(jobs.rollout_params(config)),
     log:
-        "results/logs/rollout/{policy}/{tseed}/{obj}/{rseed}.log",
+        paths.log("rollout", "{policy}/{tseed}/{obj}/{rseed}"),
     benchmark:
-        "results/benchmarks/rollout/{policy}/{tseed}/{obj}/{rseed}.tsv"
+        paths.benchmark("rollout", "{policy}/{tseed}/{obj}/{rseed}")
     threads: 1
     # the base policy's rollouts are on the path to the failure-driven pairs; the other policies' wait for the
     # pairs' episodes and trainings
@@ -33,10 +33,13 @@ use rule rollout as rollout_expert with:
     wildcard_constraints:
         policy=policy_ids(expert=True),
     log:
-        "results/logs/rollout_expert/{policy}/{tseed}/{obj}/{rseed}.log",
+        paths.log("rollout_expert", "{policy}/{tseed}/{obj}/{rseed}"),
     benchmark:
-        "results/benchmarks/rollout_expert/{policy}/{tseed}/{obj}/{rseed}.tsv"
+        paths.benchmark("rollout_expert", "{policy}/{tseed}/{obj}/{rseed}")
     priority: 0
+
+
+HARD_OBJECTS = jobs.hard_objects_params(config, OBJECTS)
 
 
 checkpoint hard_objects:
@@ -44,26 +47,24 @@ checkpoint hard_objects:
     (success <= evaluation.hard_threshold, or never seen in training), each paired with source episodes of its
     category; datasets with hard_* sources augment for these pairs."""
     input:
-        rollouts=jobs.base_rollout_outputs(config),  # exactly the script reads: stale files in results/ never enter
+        rollouts=jobs.base_rollout_outputs(config),  # exactly the script reads: stale files never enter
         expert=jobs.expert_selection_outputs(config),
         compat=jobs.pairing_compat_outputs(config),
     output:
-        targets=HARD_TARGETS,
+        targets=paths.HARD_TARGETS,
     params:
-        pool=lambda wc: json.dumps(jobs.eval_objects(config)),
+        pool=HARD_OBJECTS["pool"],
         threshold=config["evaluation"]["hard_threshold"],
         unseen=int(config["failure_driven"]["include_unseen"]),
-        seen=lambda wc: json.dumps(jobs.policy_seen_objects(config, config["evaluation"]["base_policy"])),
-        categories=lambda wc: json.dumps({o: OBJECTS[o]["category"] for o in jobs.eval_objects(config)}, sort_keys=True),
-        # the expert's episodes: the failure-driven pairs are made, and their MimicGen-style episodes executed, in
-        # the project's scene
-        episodes=lambda wc: json.dumps({e: OBJECTS[EPISODES[e]["object"]]["category"] for e in jobs.episodes_of_kind(config, "expert")}),
+        seen=HARD_OBJECTS["seen"],
+        categories=HARD_OBJECTS["categories"],
+        episodes=HARD_OBJECTS["episodes"],
         pairing=config["failure_driven"]["pairing"],
         per_object=config["failure_driven"]["per_object"],
     log:
-        "results/logs/hard_objects.log",
+        paths.log("hard_objects"),
     benchmark:
-        "results/benchmarks/hard_objects.tsv"
+        paths.benchmark("hard_objects")
     threads: 1
     priority: 10  # on the path to the base policy's rollouts and the failure-driven pairs
     resources:
@@ -86,34 +87,34 @@ rule report:
     all episodes, ID/OOD), mean and spread over training seeds, Wilson 95% intervals over rollouts, paired
     comparisons on shared placements (comparisons.csv), with plots."""
     input:
-        rollouts=get_report_rollouts,  # exactly the script reads: stale files in results/ never enter
-        hard=HARD_TARGETS if jobs.uses_failure_driven(config) else [],
+        rollouts=get_report_rollouts,  # exactly the script reads: stale files never enter
+        hard=paths.HARD_TARGETS if jobs.uses_failure_driven(config) else [],
     output:
-        md="results/report/policies.md",
+        md=paths.report("policies.md"),
         table1=report(
-            "results/report/table1_failure_episodes.csv", caption="../workflow/report/table1.rst", category="Policies"
+            paths.report("table1_failure_episodes.csv"), caption="../workflow/report/table1.rst", category="Policies"
         ),
         table2=report(
-            "results/report/table2_hard_objects.csv", caption="../workflow/report/table2.rst", category="Policies"
+            paths.report("table2_hard_objects.csv"), caption="../workflow/report/table2.rst", category="Policies"
         ),
         appendix=report(
-            "results/report/appendix_all_episodes.csv", caption="../workflow/report/policies.rst", category="Policies"
+            paths.report("appendix_all_episodes.csv"), caption="../workflow/report/policies.rst", category="Policies"
         ),
         progress=report(
-            "results/report/progress_all_episodes.csv", caption="../workflow/report/progress.rst", category="Policies"
+            paths.report("progress_all_episodes.csv"), caption="../workflow/report/progress.rst", category="Policies"
         ),
         plot=report(
-            "results/report/policies_success.png", caption="../workflow/report/policies.rst", category="Policies"
+            paths.report("policies_success.png"), caption="../workflow/report/policies.rst", category="Policies"
         ),
         hard_plot=report(
-            "results/report/hard_objects.png", caption="../workflow/report/table2.rst", category="Policies"
+            paths.report("hard_objects.png"), caption="../workflow/report/table2.rst", category="Policies"
         ),
         comparisons=report(
-            "results/report/comparisons.csv", caption="../workflow/report/comparisons.rst", category="Policies"
+            paths.report("comparisons.csv"), caption="../workflow/report/comparisons.rst", category="Policies"
         ),
-        rollouts="results/report/rollouts.csv",
-        ablation_md="results/report/ablation.md",
-        ablation_csv="results/report/ablation.csv",
+        rollouts=paths.report("rollouts.csv"),
+        ablation_md=paths.report("ablation.md"),
+        ablation_csv=paths.report("ablation.csv"),
     params:
         base=config["evaluation"]["base_policy"] or "none",
         policies=lambda wc: as_json(jobs.policy_meta(config)),
@@ -122,10 +123,11 @@ rule report:
         primary=as_json(config["evaluation"]["primary_comparisons"]),
         ablation=as_json(config["evaluation"]["ablation"]),
         seen=as_json(config["evaluation"]["seen_controls"]),
+        out_dir=paths.REPORT,
     log:
-        "results/logs/report.log",
+        paths.log("report"),
     benchmark:
-        "results/benchmarks/report.tsv"
+        paths.benchmark("report")
     threads: 1
     resources:
         mem_mb=1000,
@@ -137,5 +139,5 @@ rule report:
         "printf '%s\\n' {input.rollouts:q} | python -m pose6daug.report --rollouts - --base {params.base:q}"
         " --policies {params.policies:q} {params.hard:q} --hard-threshold {params.threshold:q}"
         " --primary {params.primary:q} --ablation {params.ablation:q} --seen-controls {params.seen:q}"
-        " --out-dir results/report"
+        " --out-dir {params.out_dir}"
         " > {log} 2>&1"

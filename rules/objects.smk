@@ -3,13 +3,13 @@ rule objects:
     input:
         mesh=lambda wc: [OBJECTS[wc.obj]["file"]] if OBJECTS[wc.obj]["source"] == "file" else [],
     output:
-        obj=directory("results/objects/{obj}"),
+        obj=directory(paths.OBJECT),
     params:
         spec=get_object_spec,
     log:
-        "results/logs/objects/{obj}.log",
+        paths.log("objects", "{obj}"),
     benchmark:
-        "results/benchmarks/objects/{obj}.tsv"
+        paths.benchmark("objects", "{obj}")
     threads: 1
     # the source episodes' objects are on the path to the base policy; the rest of the library waits
     priority: lambda wc: 10 if wc.obj in EPISODE_OBJECTS else 0
@@ -25,15 +25,15 @@ rule objects:
 rule object_library:
     """Index and contact sheet of the whole library."""
     input:
-        objs=expand("results/objects/{obj}", obj=OBJECTS),
+        objs=expand(paths.OBJECT, obj=OBJECTS),
     output:
-        index="results/objects/library.json",
-        sheet=report("results/report/object_library.png", caption="../workflow/report/object_library.rst",
+        index=paths.LIBRARY,
+        sheet=report(paths.report("object_library.png"), caption="../workflow/report/object_library.rst",
                      category="Object library"),
     log:
-        "results/logs/object_library.log",
+        paths.log("object_library"),
     benchmark:
-        "results/benchmarks/object_library.tsv"
+        paths.benchmark("object_library")
     threads: 1
     resources:
         mem_mb=1000,

@@ -2,17 +2,17 @@ rule plates:
     """Background plates of a source episode: the object erased in every camera and frame, the hole filled from
     other frames, then by depth reprojection from other frames and views, then by inpainting (computed once)."""
     input:
-        ep=rules.episode.output.ep,
+        ep=paths.EPISODE,
     output:
-        plates=directory("results/plates/{ep}"),
+        plates=directory(paths.PLATES),
     params:
         dilate_px=config["plates"]["dilate_px"],
         reprojection_frames=config["plates"]["reprojection_frames"],
         model_render="--model-render" if config["plates"]["model_render"] else "--no-model-render",
     log:
-        "results/logs/plates/{ep}.log",
+        paths.log("plates", "{ep}"),
     benchmark:
-        "results/benchmarks/plates/{ep}.tsv"
+        paths.benchmark("plates", "{ep}")
     threads: 1
     priority: 5  # the failure-driven pairs wait for them, after the base policy
     resources:

@@ -4,13 +4,13 @@ rule poses:
     records them; computed once, shared by every target and seed, so the swap itself needs no simulator).  It reads
     the episode alone."""
     input:
-        ep=rules.episode.output.ep,
+        ep=paths.EPISODE,
     output:
-        poses=directory("results/poses/{ep}"),
+        poses=directory(paths.POSES),
     log:
-        "results/logs/poses/{ep}.log",
+        paths.log("poses", "{ep}"),
     benchmark:
-        "results/benchmarks/poses/{ep}.tsv"
+        paths.benchmark("poses", "{ep}")
     threads: 1
     priority: 5  # the failure-driven pairs wait for them, after the base policy
     resources:

@@ -3,20 +3,20 @@ rule quality:
     temporal consistency, penetration, physics replay, cost.  {seed} is the attempt number for mimicgen."""
     input:
         aug=get_method_input,
-        ep=rules.episode.output.ep,
-        poses=rules.poses.output.poses,
+        ep=paths.EPISODE,
+        poses=paths.POSES,
         shared=get_quality_shared,
-        target="results/objects/{target}",
+        target=paths.OBJECT.format(obj="{target}"),
     output:
-        json="results/quality/{method}/{ep}/{target}/{seed}.json",
+        json=paths.QUALITY,
     params:
         quality=lambda wc: as_json(jobs.quality_params(config)),
         shared=lambda wc, input: [f"{d}/{n}.json" for d, n in zip(input.shared, ("poses", "plates"))],
         folder=get_method_output,
     log:
-        "results/logs/quality/{method}/{ep}/{target}/{seed}.log",
+        paths.log("quality", "{method}/{ep}/{target}/{seed}"),
     benchmark:
-        "results/benchmarks/quality/{method}/{ep}/{target}/{seed}.tsv"
+        paths.benchmark("quality", "{method}/{ep}/{target}/{seed}")
     threads: 1
     resources:
         mem_mb=4000,
@@ -34,16 +34,18 @@ rule quality_report:
     input:
         get_quality_outputs,
     output:
-        md="results/report/augmentation_quality.md",
+        md=paths.report("augmentation_quality.md"),
         csv=report(
-            "results/report/augmentation_quality.csv",
+            paths.report("augmentation_quality.csv"),
             caption="../workflow/report/augmentation_quality.rst",
             category="Augmentation quality",
         ),
+    params:
+        prefix=paths.report("augmentation_quality"),
     log:
-        "results/logs/quality_report.log",
+        paths.log("quality_report"),
     benchmark:
-        "results/benchmarks/quality_report.tsv"
+        paths.benchmark("quality_report")
     threads: 1
     resources:
         mem_mb=1000,
@@ -51,5 +53,5 @@ rule quality_report:
     conda:
         "../envs/report.yaml"
     shell:
-        "python -m pose6daug.quality.report --inputs {input:q} --out-prefix results/report/augmentation_quality"
+        "python -m pose6daug.quality.report --inputs {input:q} --out-prefix {params.prefix}"
         " > {log} 2>&1"

@@ -5,16 +5,15 @@ rule train:
         dataset=get_train_dataset,
         init=get_init,
     output:
-        policy=directory("results/policies/{policy}/{tseed}"),
+        policy=directory(paths.POLICY),
     params:
-        dataset=lambda wc, input: ["--dataset", input.dataset[0], "--repo-id", jobs.repo_id(input.dataset[0])] if input.dataset else [],
-        kind=lambda wc: "expert" if jobs.is_expert(config, wc.policy) else config["training"]["policy"],
+        inputs=lambda wc, input: jobs.train_input_args(input.dataset, input.init),  # words, each quoted
+        kind=lambda wc: jobs.train_kind(config, wc.policy),
         params=lambda wc: as_json(jobs.train_params(config, wc.policy)),
-        init=lambda wc, input: ["--init", input.init[0]] if input.init else [],  # words, each quoted
     log:
-        "results/logs/train/{policy}/{tseed}.log",
+        paths.log("train", "{policy}/{tseed}"),
     benchmark:
-        "results/benchmarks/train/{policy}/{tseed}.tsv"
+        paths.benchmark("train", "{policy}/{tseed}")
     threads: 1  # the small model gains little from a second thread, and parallel trainings then spin on each other
     priority: 10  # on the path to the base policy's rollouts and the failure-driven pairs
     resources:
@@ -24,6 +23,6 @@ rule train:
     conda:
         "../envs/learn.yaml"
     shell:
-        "python -m pose6daug.learn.train {params.dataset:q} --policy {params.kind:q}"
-        " --params {params.params:q} --seed {wildcards.tseed} {params.init:q} --threads {threads}"
+        "python -m pose6daug.learn.train {params.inputs:q} --policy {params.kind:q}"
+        " --params {params.params:q} --seed {wildcards.tseed} --threads {threads}"
         " --out {output.policy} > {log} 2>&1"

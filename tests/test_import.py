@@ -25,7 +25,7 @@ def _spec(name, path, demo="demo_1", **kw):
 @pytest.fixture(scope="session")
 def stock_demos(tmp_path_factory):
     """One scripted demo of each stock task, as robosuite's collection script writes them."""
-    from pose6daug.sources.stock import record
+    from tests.stock_demos import record
 
     root = tmp_path_factory.mktemp("stock")
     return {k: record(env, [0], root / k) for k, (env, _) in STOCK.items()}
@@ -102,7 +102,7 @@ def test_at_grasp_onset_the_pads_lie_on_the_gripped_objects_surface(imported, ta
 @pytest.mark.slow
 @pytest.mark.parametrize("task", list(STOCK))
 def test_the_swap_matches_mujocos_own_render_in_the_stock_model(imported, task):
-    from pose6daug.sources.reference import render_swap_reference
+    from pose6daug.quality.reference import render_swap_reference
 
     assert imported[task]["result"]["qc"]["pass"], imported[task]["result"]["qc"]["reasons"]
     aug = load_episode(imported[task]["augmented"])
@@ -393,7 +393,7 @@ def test_the_gripper_opening_is_the_gap_between_the_pads_in_metres(robot, grippe
 def stack_demo(tmp_path_factory):
     """robosuite's Stack (cubeA onto cubeB), one scripted demo through its collection path, imported."""
     from pose6daug.sources.hdf5 import import_demo
-    from pose6daug.sources.stock import record
+    from tests.stock_demos import record
 
     root = tmp_path_factory.mktemp("stack")
     path = record("Stack", [0], root / "demos")
@@ -441,7 +441,7 @@ def milk_demo(tmp_path_factory):
     """robosuite's PickPlaceMilk (the milk into its bin, where the visual-only VisualMilk marker stands), one
     scripted demo through its collection path, imported with a fixed and the eye-in-hand camera, and its plates."""
     from pose6daug.sources.hdf5 import import_demo
-    from pose6daug.sources.stock import record
+    from tests.stock_demos import record
     from pose6daug.swap.plates import main as plates_main
 
     root = tmp_path_factory.mktemp("milk")
@@ -517,7 +517,7 @@ def test_a_ur5e_with_a_robotiq_gripper_imports_with_its_opening_in_metres(tmp_pa
 
     runtime.configure_gl()  # before robosuite imports mujoco
     from pose6daug.sources.hdf5 import import_demo
-    from pose6daug.sources.stock import record
+    from tests.stock_demos import record
 
     path = record("Lift", [0, 1], tmp_path / "demos", robot="UR5e", gripper="Robotiq140Gripper")
     import_demo(_spec("ur5e0", path, cameras=CAMERAS[:1]), tmp_path / "ur5e0")

@@ -18,7 +18,7 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from pose6daug.plan import jobs
+from pose6daug.plan import jobs, paths
 from pose6daug.plan.config import workflow_config
 from tests.conftest import REPO, TEST_CONFIG, run_snakemake, write_config
 from tests.test_metrics import write_rollout
@@ -114,7 +114,7 @@ def test_the_rules_declare_exactly_the_configured_rollouts(runs, stale):
     assert sorted(planned["hard_objects"]["input"]) == sorted(
         jobs.rollout_outputs(cfg, ["base"]) + jobs.pairing_compat_outputs(cfg)
     )
-    assert sorted(planned["report"]["input"]) == sorted(jobs.rollout_outputs(cfg) + [jobs.HARD_TARGETS])
+    assert sorted(planned["report"]["input"]) == sorted(jobs.rollout_outputs(cfg) + [paths.HARD_TARGETS])
 
 
 @pytest.mark.parametrize("output", OUTPUTS)

@@ -21,7 +21,7 @@ class Method:
     name: str  # wildcard value, dataset source name and quality-file folder
     label: str  # how tables name it
     rule: str  # the rule that writes one episode
-    output: str  # the folder of one episode: a pattern over {ep}, {target}, {seed}
+    output: str  # the folder of one episode under results/ (plan.paths.method_folder): over {ep}, {target}, {seed}
     seeds: str  # what {seed} ranges over: "swap.seeds" (seeds) or "baselines.mimicgen.attempts" (a count)
     shared: tuple[str, ...]  # per-source-episode stages it reads; their CPU time counts toward its cost
     simulated: (
@@ -33,24 +33,21 @@ class Method:
     # a variant of the swap for the ablation (rule augment_variant): section swap with these settings over it
     swap: tuple[tuple[str, str], ...] = ()
 
-    def folder(self, ep: str, target: str, seed: int | str) -> str:
-        return self.output.format(ep=ep, target=target, seed=seed)
-
 
 METHODS: dict[str, Method] = {
     m.name: m
     for m in (
         Method(
-            "pose6daug", "Pose6DAug (3D swap)", "augment", "results/augmented/{ep}/{target}/{seed}", "swap.seeds",
+            "pose6daug", "Pose6DAug (3D swap)", "augment", "augmented/{ep}/{target}/{seed}", "swap.seeds",
             ("poses", "plates"), simulated=False, object_3d=True, baseline=False, batched=True,
         ),
         Method(
-            "mimicgen", "MimicGen-style (simulated)", "mimicgen", "results/baselines/mimicgen/{ep}/{target}/{seed}",
+            "mimicgen", "MimicGen-style (simulated)", "mimicgen", "baselines/mimicgen/{ep}/{target}/{seed}",
             "baselines.mimicgen.attempts", ("poses",), simulated=True, object_3d=True, baseline=True, batched=False,
         ),
         Method(
             "edit2d", "per-view 2D editing (stands in for VACE)", "edit2d",
-            "results/baselines/edit2d/{ep}/{target}/{seed}", "swap.seeds", ("poses", "plates"), simulated=False,
+            "baselines/edit2d/{ep}/{target}/{seed}", "swap.seeds", ("poses", "plates"), simulated=False,
             object_3d=False, baseline=True, batched=False,
         ),
         # The ablation's variants of the swap (opt-in through baselines.methods, like the baselines): what the swap
@@ -58,7 +55,7 @@ METHODS: dict[str, Method] = {
         # re-rendered by MuJoCo with the target at the swap's pose (not a method for recorded video: a reference).
         *(
             Method(
-                f"swap_{r}_{k}", label, "augment_variant", f"results/ablation/swap_{r}_{k}/{{ep}}/{{target}}/{{seed}}",
+                f"swap_{r}_{k}", label, "augment_variant", f"ablation/swap_{r}_{k}/{{ep}}/{{target}}/{{seed}}",
                 "swap.seeds", ("poses", "plates"), simulated=False, object_3d=True, baseline=True, batched=False,
                 swap=(("renderer", r), ("rescale_mode", k)),
             )

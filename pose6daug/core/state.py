@@ -1,5 +1,5 @@
 """The robot's ``observation.state`` and the dataset's feature keys: one definition for the recorder
-(:mod:`pose6daug.sim.episode`), the datasets (:mod:`pose6daug.learn.dataset`) and the rollouts
+(:mod:`pose6daug.sources.expert`, through :mod:`pose6daug.sim.episode`), the datasets (:mod:`pose6daug.learn.dataset`) and the rollouts
 (:mod:`pose6daug.learn.rollout`), so what a policy is trained on and what it sees in the loop cannot drift apart.
 
 The keys are lerobot's (``lerobot.utils.constants``: ``OBS_STATE``, ``ACTION``, ``OBS_IMAGES``); they are spelled

@@ -25,6 +25,7 @@ from pose6daug.core.settings import (
 from pose6daug.learn.lerobot_policy import check_lerobot_args
 from pose6daug.objects.library import library_specs
 from pose6daug.plan import jobs
+from pose6daug.sources.registry import SOURCES
 
 SCHEMA_PATH = Path(__file__).resolve().parents[2] / "workflow" / "schemas" / "config.schema.yaml"
 
@@ -102,8 +103,10 @@ def _branch_errors(e) -> list:
     for sub in e.context:
         by_branch.setdefault(sub.relative_schema_path[0], []).append(sub)
     if isinstance(e.instance, dict) and len(e.absolute_path) == 2 and e.absolute_path[0] == "episodes":
-        branch = {"expert": 0, "folder": 1, "hdf5": 2}[jobs.episode_kind(e.instance)]
-        if branch in by_branch:
+        # the schema's branches carry their source kind as their title (pose6daug.sources.registry)
+        titles = [branch.get("title") for branch in e.schema["oneOf"]]
+        kind = jobs.episode_kind(e.instance)
+        if kind in titles and (branch := titles.index(kind)) in by_branch:
             return [x for sub in by_branch[branch] for x in _branch_errors(sub)]
     # the branches of the instance's own type (an object given where a camera name or a camera object may go)
     fitting = [b for b, subs in by_branch.items()
@@ -294,7 +297,7 @@ def _check_references(config: dict, source: str) -> None:
         if o not in known:
             raise ConfigError(f"{source}: evaluation.objects: unknown object id {o!r}")
     for ep, spec in config["episodes"].items():
-        if jobs.episode_kind(spec) == "expert" and spec["object"] not in known:
+        if SOURCES[jobs.episode_kind(spec)].in_scene and spec["object"] not in known:
             raise ConfigError(
                 f"{source}: episodes.{ep}.object: unknown object id {spec['object']!r}; "
                 f"known ids: {', '.join(sorted(known))}"

@@ -7,22 +7,27 @@ is tested without Snakemake (``tests/test_plan.py``).  Paths are relative to the
 from __future__ import annotations
 
 import json
-from pathlib import Path
 from functools import cache
 
 from pose6daug.core.methods import METHODS, Method, get_method, source_method
+from pose6daug.plan import paths
+from pose6daug.sources.registry import SOURCES, source_kind
 from pose6daug.plan.params import (  # noqa: F401  the stages' slices of config, which the rules reach through jobs
     JOB_LIST_KEYS,
     episode_spec,
+    init_policy,
+    is_expert,
+    policy_meta,
+    repo_id,
+    train_dataset,
+    train_input_args,
+    train_kind,
+    train_params,
     mimicgen_params,
     quality_params,
     rollout_params,
     swap_params,
 )
-
-HARD_TARGETS = "results/hard/targets.json"
-COMPAT = "results/compat/{ep}.json"
-ROLLOUT = "results/rollouts/{policy}/{tseed}/{obj}/{rseed}.parquet"
 
 
 def _key(config: dict) -> str:
@@ -57,13 +62,12 @@ def batch_manifest(config: dict, ep: str, target: str, seed: int | str) -> str |
     """The manifest of the batch job that writes (ep, target, seed), or None when no batch writes it."""
     swap = config["swap"]
     k = _batch_index(swap["per_job"], tuple(swap["targets"]), tuple(swap["seeds"])).get((target, int(seed)))
-    return None if k is None else f"results/augmented/{ep}/batch_{k}.json"
+    return None if k is None else paths.BATCH.format(ep=ep, batch=k)
 
 
 def episode_kind(spec: dict) -> str:
-    """``expert`` (the scripted expert in the project's scene: ``{object, seed}``), ``folder`` (an episode folder
-    made elsewhere: ``{path}``) or ``hdf5`` (a demo of an HDF5 file: ``{hdf5, demo}``)."""
-    return "hdf5" if "hdf5" in spec else "folder" if "path" in spec else "expert"
+    """The source kind of one ``episodes.<id>`` entry (:data:`pose6daug.sources.registry.SOURCES`)."""
+    return source_kind(spec)
 
 
 def episodes_of_kind(config: dict, kind: str) -> list[str]:
@@ -71,9 +75,16 @@ def episodes_of_kind(config: dict, kind: str) -> list[str]:
     return [e for e, spec in config["episodes"].items() if episode_kind(spec) == kind]
 
 
+def scene_episodes(config: dict) -> list[str]:
+    """The episodes recorded in the project's scene (``Source.in_scene``: the expert's), in config order: their
+    objects are library entries, and the simulated baselines and the failure-driven pairs use them."""
+    return [e for e, spec in config["episodes"].items() if SOURCES[episode_kind(spec)].in_scene]
+
+
 def expert_objects(config: dict) -> list[str]:
-    """The library objects of the expert's episodes (imported episodes' objects are not in the library)."""
-    return [config["episodes"][e]["object"] for e in episodes_of_kind(config, "expert")]
+    """The library objects of the episodes recorded in the project's scene (imported episodes' objects are not in
+    the library)."""
+    return [config["episodes"][e]["object"] for e in scene_episodes(config)]
 
 
 def import_spec(config: dict, ep: str) -> dict:
@@ -101,12 +112,16 @@ def swap_episodes(config: dict) -> list[str]:
 def augmented_outputs(config: dict) -> list[str]:
     """Every swap the config asks for: the episode folders, or the manifests of the batches that write them."""
     if bs := batches(config):
-        return [f"results/augmented/{e}/batch_{k}.json" for e in swap_episodes(config) for k in range(len(bs))]
-    m = METHODS["pose6daug"]
-    return [m.folder(e, t, s) for e in swap_episodes(config) for t in config["swap"]["targets"] for s in config["swap"]["seeds"]]  # fmt: skip
+        return [paths.BATCH.format(ep=e, batch=k) for e in swap_episodes(config) for k in range(len(bs))]
+    return [method_folder("pose6daug", e, t, s) for e in swap_episodes(config) for t in config["swap"]["targets"] for s in config["swap"]["seeds"]]  # fmt: skip
 
 
 # --- every method's jobs ---------------------------------------------------------------------------------------
+def method_folder(method: str, ep: str, target: str, seed: int | str) -> str:
+    """The episode folder a method writes for (episode, target, seed or attempt)."""
+    return paths.method_folder(get_method(method).output, ep=ep, target=target, seed=seed)
+
+
 def method_seeds(config: dict, method: Method, failure_driven: bool = False) -> list[int]:
     """What ``{seed}`` ranges over for a method: augmentation seeds, or MimicGen-style attempt numbers."""
     if method.seeds == "baselines.mimicgen.attempts":
@@ -126,7 +141,7 @@ def _method_jobs(key: str) -> tuple[tuple[str, str, str, int], ...]:
         for m in enabled_methods(config)
         for e in swap_episodes(config)
         # a simulated baseline executes in the project's scene: for the expert's episodes only
-        if not m.simulated or episode_kind(config["episodes"][e]) == "expert"
+        if not m.simulated or SOURCES[episode_kind(config["episodes"][e])].in_scene
         for t in config["swap"]["targets"]
         for s in method_seeds(config, m)
     )
@@ -140,11 +155,11 @@ def method_jobs(config: dict) -> list[tuple[str, str, str, int]]:
 def method_input(config: dict, method: str, ep: str, target: str, seed: int | str) -> str:
     """What a consumer of a method's episode folder depends on: the folder, or the batch manifest that writes it."""
     m = get_method(method)
-    return (m.batched and batch_manifest(config, ep, target, seed)) or m.folder(ep, target, seed)
+    return (m.batched and batch_manifest(config, ep, target, seed)) or method_folder(method, ep, target, seed)
 
 
 def baseline_outputs(config: dict) -> list[str]:
-    return [METHODS[m].folder(e, t, s) for m, e, t, s in method_jobs(config) if METHODS[m].baseline]
+    return [method_folder(m, e, t, s) for m, e, t, s in method_jobs(config) if METHODS[m].baseline]
 
 
 def quality_outputs(config: dict, pairs: list[dict] | None = None) -> list[str]:
@@ -159,12 +174,13 @@ def quality_outputs(config: dict, pairs: list[dict] | None = None) -> list[str]:
             for p in pairs:
                 seeds = method_seeds(config, m, True)[: q["hard_seeds"]]
                 todo += [(m.name, p["episode"], p["target"], s) for s in seeds]
-    return list(dict.fromkeys(f"results/quality/{m}/{e}/{t}/{s}.json" for m, e, t, s in todo))
+    return list(dict.fromkeys(paths.QUALITY.format(method=m, ep=e, target=t, seed=s) for m, e, t, s in todo))
 
 
 def shared_stages(method: str, ep: str) -> list[str]:
     """The per-episode stage outputs a method depends on (their CPU time counts toward its cost)."""
-    return [f"results/{stage}/{ep}" for stage in get_method(method).shared]
+    stages = {"poses": paths.POSES, "plates": paths.PLATES}
+    return [stages[stage].format(ep=ep) for stage in get_method(method).shared]
 
 
 def hard_method_jobs(config: dict, pairs: list[dict], method: str) -> list[tuple[str, str, str, int]]:
@@ -186,14 +202,12 @@ def uses_failure_driven(config: dict) -> bool:
 # Datasets are assembled (rule dataset) from parts: small LeRobot datasets of a dataset source's episodes (rule
 # dataset_part, a few episodes each), encoded once for every dataset that lists the source (e.g. ``original`` in
 # every dataset of config.yaml).
-PARTS = "results/dataset_parts"
-
 
 def _source_items(config: dict, source: str, pairs: list[dict] | None) -> list[tuple[str, str, str | None]]:
     """(entry, the file it depends on, its method) of each entry of one dataset source, in order."""
     method, hard = source_method(source)
     if method is None:
-        return [(f, f, None) for f in (f"results/episodes/{e}" for e in config["episodes"])]
+        return [(f, f, None) for f in (paths.EPISODE.format(ep=e) for e in config["episodes"])]
     if hard and pairs is None:
         raise ValueError(f"dataset source {source!r} needs the failure-driven pairs")
     jobs = (
@@ -203,7 +217,7 @@ def _source_items(config: dict, source: str, pairs: list[dict] | None) -> list[t
     )
     items: dict[str, tuple[str, str]] = {}
     for m, e, t, s in jobs:
-        folder = method.folder(e, t, s)
+        folder = method_folder(m, e, t, s)
         manifest = batch_manifest(config, e, t, s) if method.batched else None
         entry = manifest if manifest and not hard else folder  # a static source takes whole batches
         items.setdefault(entry, (manifest or folder, m))
@@ -232,7 +246,7 @@ def source_parts(config: dict, source: str, pairs: list[dict] | None = None) -> 
 
 def part_folder(source: str, k: int) -> str:
     """The folder of a source's ``k``-th part."""
-    return f"{PARTS}/{source}/{k}"
+    return paths.PART.format(source=source, part=k)
 
 
 def dataset_sources(config: dict, name: str, pairs: list[dict] | None = None) -> tuple[list[str], list[str], dict]:
@@ -278,25 +292,7 @@ def seen_objects(config: dict, dataset: str) -> list[str]:
     return sorted(set(seen))
 
 
-# --- training and evaluation -----------------------------------------------------------------------------------
-def is_expert(config: dict, policy: str) -> bool:
-    """Whether a policy is the scripted expert (``kind: expert``: no dataset, no training)."""
-    return config["training"]["policies"][policy].get("kind") == "expert"
-
-
-def policy_meta(config: dict) -> dict:
-    """policy -> {kind, dataset, sources, init}, for the report (the expert: no dataset, no sources)."""
-    return {
-        p: {
-            "kind": s.get("kind", "trained"),
-            "dataset": s.get("dataset"),
-            "sources": config["datasets"][s["dataset"]] if s.get("dataset") else [],
-            "init": s.get("init"),
-        }
-        for p, s in config["training"]["policies"].items()
-    }
-
-
+# --- training and evaluation (what rule train passes: plan.params) ------------------------------------------
 def policy_seen_objects(config: dict, policy: str) -> list[str]:
     """Objects a policy's training data shows (of the dataset it, or the policy it continues from, trains on):
     none for the scripted expert, which is trained on nothing."""
@@ -306,34 +302,6 @@ def policy_seen_objects(config: dict, policy: str) -> list[str]:
             seen |= set(seen_objects(config, pols[policy]["dataset"]))
         policy = pols[policy].get("init")
     return sorted(seen)
-
-
-def train_dataset(config: dict, policy: str) -> list[str]:
-    """The dataset folder a policy trains on: none for the scripted expert."""
-    name = config["training"]["policies"][policy].get("dataset")
-    return [f"results/datasets/{name}"] if name else []
-
-
-def repo_id(dataset_dir: str) -> str:
-    """The LeRobot repo id of a dataset folder ``results/datasets/<name>``: ``pose6daug/<name>``."""
-    return f"pose6daug/{Path(dataset_dir).name}"
-
-
-def train_params(config: dict, policy: str) -> dict:
-    """What rule train passes as ``--params``: the expert's parameters, training.params with the policy's own
-    ``params`` over them (groot_style) or training.lerobot_args (lerobot:<type>)."""
-    if is_expert(config, policy):
-        return {}
-    t = config["training"]
-    if t["policy"] != "groot_style":
-        return t["lerobot_args"]
-    return {**t["params"], **t["policies"][policy].get("params", {})}
-
-
-def init_policy(config: dict, policy: str, tseed: int | str) -> list[str]:
-    """The policy a fine-tuning job continues from (same training seed), if any."""
-    init = config["training"]["policies"][policy].get("init")
-    return [f"results/policies/{init}/{tseed}"] if init else []
 
 
 def eval_objects(config: dict) -> list[str]:
@@ -351,7 +319,7 @@ def rollout_outputs(
     changes, is rolled out under the first training seed only."""
     tseeds = config["training"]["seeds"]
     return [
-        ROLLOUT.format(policy=p, tseed=ts, obj=o, rseed=rs)
+        paths.ROLLOUT.format(policy=p, tseed=ts, obj=o, rseed=rs)
         for p in (config["training"]["policies"] if policies is None else policies)
         for ts in (tseeds[:1] if is_expert(config, p) else tseeds)
         for o in (eval_objects(config) if objects is None else objects)
@@ -382,7 +350,7 @@ def compat_seeds(config: dict) -> list[int]:
 def pairing_compat_outputs(config: dict) -> list[str]:
     """The compatibility reports the failure-driven pairing reads: those of the episodes it pairs from (the
     expert's)."""
-    return [COMPAT.format(ep=e) for e in episodes_of_kind(config, "expert")]
+    return [paths.COMPAT.format(ep=e) for e in scene_episodes(config)]
 
 
 def base_rollout_outputs(config: dict) -> list[str]:
@@ -396,3 +364,17 @@ def expert_selection_outputs(config: dict) -> list[str]:
     """The scripted expert's selection rollouts (failure_driven.expert_policy): which pool objects can be done."""
     expert = config["failure_driven"]["expert_policy"]
     return rollout_outputs(config, [expert], selection_seeds(config)) if expert else []
+
+
+def hard_objects_params(config: dict, objects: dict) -> dict[str, str]:
+    """What checkpoint hard_objects passes as JSON (``objects``: the library's specs): the pool, the base policy's
+    seen objects, each pool object's category, and the category of each episode recorded in the project's scene
+    (the failure-driven pairs are made, and their MimicGen-style episodes executed, there)."""
+    pool = eval_objects(config)
+    episodes = {e: objects[config["episodes"][e]["object"]]["category"] for e in scene_episodes(config)}
+    return {
+        "pool": json.dumps(pool),
+        "seen": json.dumps(policy_seen_objects(config, config["evaluation"]["base_policy"])),
+        "categories": json.dumps({o: objects[o]["category"] for o in pool}, sort_keys=True),
+        "episodes": json.dumps(episodes),
+    }

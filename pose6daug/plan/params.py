@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 from pose6daug.core.methods import get_method
+from pose6daug.plan import paths
 
 
 def episode_spec(config: dict, ep: str) -> dict:
@@ -48,3 +51,62 @@ def rollout_params(config: dict) -> dict:
         | {"fps": config["scene"]["fps"], "scene": config["scene"]["geometry"]}
         | config["evaluation"]["params"]
     )
+
+
+# --- training: what rule train passes ------------------------------------------------------------------------
+def is_expert(config: dict, policy: str) -> bool:
+    """Whether a policy is the scripted expert (``kind: expert``: no dataset, no training)."""
+    return config["training"]["policies"][policy].get("kind") == "expert"
+
+
+def policy_meta(config: dict) -> dict:
+    """policy -> {kind, dataset, sources, init}, for the report (the expert: no dataset, no sources)."""
+    return {
+        p: {
+            "kind": s.get("kind", "trained"),
+            "dataset": s.get("dataset"),
+            "sources": config["datasets"][s["dataset"]] if s.get("dataset") else [],
+            "init": s.get("init"),
+        }
+        for p, s in config["training"]["policies"].items()
+    }
+
+
+def train_dataset(config: dict, policy: str) -> list[str]:
+    """The dataset folder a policy trains on: none for the scripted expert."""
+    name = config["training"]["policies"][policy].get("dataset")
+    return [paths.DATASET.format(name=name)] if name else []
+
+
+def repo_id(dataset_dir: str) -> str:
+    """The LeRobot repo id of a dataset folder (:data:`paths.DATASET`): ``pose6daug/<name>``."""
+    return f"pose6daug/{Path(dataset_dir).name}"
+
+
+def train_params(config: dict, policy: str) -> dict:
+    """What rule train passes as ``--params``: the expert's parameters, training.params with the policy's own
+    ``params`` over them (groot_style) or training.lerobot_args (lerobot:<type>)."""
+    if is_expert(config, policy):
+        return {}
+    t = config["training"]
+    if t["policy"] != "groot_style":
+        return t["lerobot_args"]
+    return {**t["params"], **t["policies"][policy].get("params", {})}
+
+
+def init_policy(config: dict, policy: str, tseed: int | str) -> list[str]:
+    """The policy a fine-tuning job continues from (same training seed), if any."""
+    init = config["training"]["policies"][policy].get("init")
+    return [paths.POLICY.format(policy=init, tseed=tseed)] if init else []
+
+
+def train_kind(config: dict, policy: str) -> str:
+    """What rule train passes as ``--policy``: ``expert`` for the scripted expert, else training.policy."""
+    return "expert" if is_expert(config, policy) else config["training"]["policy"]
+
+
+def train_input_args(dataset: list[str], init: list[str]) -> list[str]:
+    """Rule train's command-line words for its inputs: ``--dataset D --repo-id R`` and ``--init P``, each if
+    there is one."""
+    words = ["--dataset", dataset[0], "--repo-id", repo_id(dataset[0])] if dataset else []
+    return words + (["--init", init[0]] if init else [])

@@ -4,7 +4,7 @@ Per augmented episode (rule ``quality``: ``python -m pose6daug.quality ...``), w
 
 * **fidelity** against the simulator: the scene re-rendered by MuJoCo with the target at the episode's target pose
   (``T_world_obj`` of its trajectory, the mesh of its ``object_mesh.glb``) and the robot at the recorded state (an
-  imported episode: in its own model, :mod:`pose6daug.sources.reference`);
+  imported episode: in its own model, :mod:`pose6daug.quality.reference`);
   target-mask IoU per view, PSNR and SSIM over the edited region (source object, augmented object and simulated
   object) and over the whole frame.  MimicGen-style episodes are simulator renders: identical by construction.
 * **cross-view consistency**: the object's centre triangulated from the mask centroids of the two static
@@ -48,7 +48,7 @@ from pose6daug.quality.measures import (
 )
 from pose6daug.objects.library import load_mesh_file
 from pose6daug.quality.simulator import physics_replay, simulator_reference, target_env
-from pose6daug.sources.reference import render_swap_reference
+from pose6daug.quality.reference import render_swap_reference
 from pose6daug.swap.grasp import penetration_depths
 from pose6daug.swap.poses import gripper_geometry
 

@@ -82,7 +82,7 @@ def pair_sources(
                     f"{fit_words}"
                 )
         if not eps:
-            notes[obj] = "fits no source episode's grasp (results/compat): not augmented"
+            notes[obj] = "fits no source episode's grasp (the compatibility reports): not augmented"
         pairs += [{"episode": e, "target": obj} for e in (eps[:per_object] if per_object > 0 else eps)]
     return pairs, notes
 
@@ -98,7 +98,7 @@ def main(argv=None) -> int:
     ap.add_argument("--episodes", required=True, help="JSON source episode id -> its object's category")
     ap.add_argument("--pairing", default="category")
     ap.add_argument("--per-object", type=int, default=0)
-    ap.add_argument("--compat", nargs="*", help="the episodes' compatibility reports (results/compat/{ep}.json)")
+    ap.add_argument("--compat", nargs="*", help="the episodes' compatibility reports (rule compat's)")
     ap.add_argument("--expert-rollouts", nargs="*", default=[], help="the scripted expert's rollouts of the pool")
     ap.add_argument("--out", required=True)
     args = ap.parse_args(argv)

@@ -279,7 +279,7 @@ def main(argv=None) -> int:
     ap.add_argument("--out")
     ap.add_argument("--jobs", help="a batch: JSON [[target, seed], ...] (with --objects, --out-root, --manifest)")
     ap.add_argument("--objects", help="the object library folder (batch)")
-    ap.add_argument("--out-root", help="results/augmented/{episode} (batch)")
+    ap.add_argument("--out-root", help="the folder of the episode's augmented episodes (batch)")
     ap.add_argument("--manifest", help="the batch's manifest (batch)")
     ap.add_argument("--params", default="{}", help="swap parameters as JSON (config section swap)")
     args = ap.parse_args(argv)

@@ -640,20 +640,23 @@ properties:
     default: {}
     propertyNames: {pattern: "^[A-Za-z0-9_-]+$"}
     additionalProperties:
-      oneOf:
-        - type: object
+      oneOf:  # one branch per source kind, its title the kind's name in pose6daug.sources.registry
+        - title: expert
+          type: object
           additionalProperties: false
           required: [object, seed]
           properties:
             object: {type: string, pattern: "^[A-Za-z0-9_-]+$", description: Object id from the library.}
             seed: {type: integer, minimum: 0, description: Scene seed (object placement).}
-        - type: object
+        - title: folder
+          type: object
           additionalProperties: false
           required: [path]
           properties:
             path: {type: string, minLength: 1, description: An episode folder in the contract (relative to the working directory).}
             object_category: {type: string, pattern: "^[A-Za-z0-9_-]+$", description: "The object's category (default: meta.json's)."}
-        - type: object
+        - title: hdf5
+          type: object
           additionalProperties: false
           required: [hdf5]
           oneOf: [{required: [demo]}, {required: [demos]}]

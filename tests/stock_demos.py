@@ -4,7 +4,7 @@ path: its ``DataCollectionWrapper`` writes the states, actions and model XML of 
 the successful ones, exactly as a person with a SpaceMouse would have made it.  The tests import these files; the
 import benchmark times them.  The project's own scene and expert play no part.
 
-    python -m pose6daug.sources.stock --env Lift --seeds 0 1 --out demos/lift
+    python -m tests.stock_demos --env Lift --seeds 0 1 --out demos/lift
 """
 
 from __future__ import annotations

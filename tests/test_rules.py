@@ -1,87 +1,63 @@
-"""Every rule of ``rules/*.smk`` declares what DESIGN.md asks of a rule (log, benchmark, threads, resources with
-``mem_mb`` and ``runtime``, conda), and quotes every parameter it puts on a command line (``{params.x:q}``)."""
+"""Every rule of the workflow, as Snakemake parses it, declares what DESIGN.md asks of a rule (log, benchmark,
+threads, resources with ``mem_mb`` and ``runtime``, conda), and quotes every parameter it puts on a command line
+(``{params.x:q}``)."""
 
 from __future__ import annotations
 
-import ast
 import re
 from pathlib import Path
 
 import pytest
 
 from tests.conftest import REPO, TEST_CONFIG, run_snakemake, write_config
+from tests.workflow_rules import NO_JOB, job_rules, workflow_rules
 
-RULES = REPO / "rules"
-HEAD = re.compile(r"^(?:local)?(?:rule|checkpoint)\s+(\w+)\s*:|^use rule (\w+) as (\w+) with\s*:", re.M)
 REQUIRED = ("log", "benchmark", "threads", "resources", "conda")
 
 
-def parse_rules(text: str) -> dict[str, dict[str, str]]:
-    """rule -> {directive: its text (the lines below it, or the rest of its line)} of a .smk file (a ``use rule X as
-    Y with:`` rule: X's directives, with those it lists replaced)."""
-    rules = {}
-    heads = list(HEAD.finditer(text))
-    for k, m in enumerate(heads):
-        body = text[m.end() : heads[k + 1].start() if k + 1 < len(heads) else len(text)]
-        # the rule ends at the first line back at column 0 (a def, another directive block, a comment)
-        body = re.split(r"\n(?=\S)", body, maxsplit=1)[0]
-        body = re.sub(r'^\s*""".*?"""', "", body, count=1, flags=re.S)  # the docstring
-        directives, name = {}, None
-        for line in body.splitlines():
-            if d := re.match(r"^    (\w+):(.*)$", line):
-                name = d.group(1)
-                directives[name] = d.group(2).strip()
-            elif name and line.startswith("        "):
-                directives[name] += "\n" + line.strip()
-        if m.group(1):
-            rules[m.group(1)] = directives
-        else:  # use rule X as Y with: Y is X with these directives replaced
-            rules[m.group(3)] = {**rules[m.group(2)], **directives}
-    return rules
+def _where(rule: str) -> str:
+    return f"{Path(workflow_rules()[rule]['snakefile']).relative_to(REPO)}: rule {rule}"
 
 
-def all_rules() -> dict[str, tuple[Path, dict[str, str]]]:
-    return {r: (p, d) for p in sorted(RULES.glob("*.smk")) for r, d in parse_rules(p.read_text()).items()}
-
-
-def shell_text(directive: str) -> str:
-    """The command string of a ``shell:`` directive (adjacent string literals, comments dropped)."""
-    lines = [line for line in directive.splitlines() if line and not line.startswith("#")]
-    return ast.literal_eval("(" + "\n".join(lines) + ")")
-
-
-def test_the_parser_finds_every_rule_snakemake_knows(tmp_path):
+def test_the_api_sees_the_rules_the_command_line_lists(tmp_path):
+    """The rules read through Snakemake's API are those ``snakemake --list-rules`` lists."""
     write_config(tmp_path, TEST_CONFIG)
     out = run_snakemake(tmp_path, "--list-rules").stdout
     listed = {line.split()[0] for line in out.splitlines() if line and not line[0].isspace()}
-    assert set(all_rules()) == listed - {"all"}
+    assert set(workflow_rules()) == listed
 
 
-def test_the_parser_reads_directives():
-    text = 'rule a:\n    """Doc\n    rule: not a directive"""\n    input:\n        x="1",\n    log:\n        "l"\n    threads: 2\n\n\ndef f():\n    log: 3\n'
-    assert parse_rules(text) == {"a": {"input": '\nx="1",', "log": '\n"l"', "threads": "2"}}
-    assert shell_text('\n"a {params.x:q}"\n# a comment\n" b"') == "a {params.x:q} b"
+def test_the_rules_without_a_job_run_nothing():
+    """The rules left out of the checks below (``NO_JOB``) exist and run no command, so they have nothing to log,
+    benchmark or install."""
+    for rule, why in NO_JOB.items():
+        r = workflow_rules()[rule]
+        assert not r["runs"] and r["shell"] is None and r["conda"] is None, f"rule {rule} ({why}) runs a job"
 
 
-@pytest.mark.parametrize("rule", sorted(all_rules()))
+@pytest.mark.parametrize("rule", sorted(job_rules()))
 def test_every_rule_declares_log_benchmark_threads_resources_and_conda(rule):
-    path, d = all_rules()[rule]
-    missing = [k for k in REQUIRED if k not in d]
-    assert not missing, f"{path.name}: rule {rule} declares no {', '.join(missing)}"
-    assert re.fullmatch(rf'"results/benchmarks/{rule}(/[^"]*)?\.tsv"', d["benchmark"].strip()), d["benchmark"]
+    """Each directive is declared, the benchmark goes to ``results/benchmarks/{rule}/...``, the resources hold
+    ``mem_mb`` and ``runtime``, and the conda env is a file of ``envs/``."""
+    r = workflow_rules()[rule]
+    missing = [k for k in REQUIRED if r[k] in (None, [])]
+    assert not missing, f"{_where(rule)} declares no {', '.join(missing)}"
+    assert re.fullmatch(rf"results/benchmarks/{rule}(/.*)?\.tsv", r["benchmark"]), f"{_where(rule)}: {r['benchmark']}"
     for key in ("mem_mb", "runtime"):
-        assert re.search(rf"^{key}=", d["resources"], re.M), f"{path.name}: rule {rule} has no resource {key}"
-    assert re.fullmatch(r'"\.\./envs/[\w.-]+\.ya?ml"', d["conda"].strip()), d["conda"]
-    assert (REPO / "envs" / d["conda"].strip().strip('"').removeprefix("../envs/")).is_file()
+        assert key in r["resources"], f"{_where(rule)} has no resource {key}"
+    assert re.fullmatch(r"\.\./envs/[\w.-]+\.ya?ml", r["conda"]), f"{_where(rule)}: conda {r['conda']}"
+    assert Path(r["conda_file"]).parent == REPO / "envs" and Path(r["conda_file"]).is_file(), r["conda_file"]
 
 
 def test_training_declares_a_gpu_resource():
-    assert re.search(r"^gpu=", all_rules()["train"][1]["resources"], re.M)
+    """The training rule asks for a GPU resource (0 by default), so a cluster profile can set it."""
+    assert "gpu" in workflow_rules()["train"]["resources"]
 
 
-@pytest.mark.parametrize("rule", sorted(r for r, (_, d) in all_rules().items() if "shell" in d))
+@pytest.mark.parametrize("rule", sorted(r for r, d in job_rules().items() if d["shell"]))
 def test_every_parameter_on_a_command_line_is_quoted(rule):
-    path, d = all_rules()[rule]
-    fields = re.findall(r"\{(params\.\w+)(:[^}]*)?\}", shell_text(d["shell"]))
+    """Every ``{params.x}`` of a shell command is formatted with ``:q``, so a value with spaces or quotes stays
+    one word."""
+    fields = re.findall(r"\{(params\.\w+)(:[^}]*)?\}", workflow_rules()[rule]["shell"])
     unquoted = [f for f, spec in fields if not spec.endswith("q")]
-    assert not unquoted, f"{path.name}: rule {rule} puts {unquoted} on its command line unquoted (use {{x:q}})"
+    assert not unquoted, f"{_where(rule)} puts {unquoted} on its command line unquoted (use {{x:q}})"

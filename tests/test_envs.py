@@ -18,6 +18,7 @@ from packaging.requirements import Requirement
 from packaging.utils import canonicalize_name
 
 from tests.conftest import REPO
+from tests.workflow_rules import NO_JOB, job_rules, workflow_rules
 
 # Distributions a stage needs without importing them: pandas reads and writes parquet with pyarrow; robosuite's
 # camera utilities import h5py without declaring it.
@@ -26,17 +27,13 @@ OVERRIDDEN = {"mink", "opencv-python"}  # dropped from robosuite's requirements 
 
 
 def rules() -> dict[str, tuple[Path, str]]:
-    """Rule name -> (its conda env file, the module its ``python -m`` runs)."""
+    """Rule name -> (its conda env file, the module its ``python -m`` runs), as Snakemake parses the rules; a rule
+    without a ``conda:`` env or a ``python -m`` command has no entry."""
     out = {}
-    for smk in sorted((REPO / "rules").glob("*.smk")):
-        text = smk.read_text()
-        heads = list(re.finditer(r"^(?:rule|checkpoint)\s+(\w+):", text, re.M))
-        for head, nxt in zip(heads, heads[1:] + [None]):
-            body = text[head.end() : nxt.start() if nxt else len(text)]
-            conda = re.search(r"^\s+conda:\s*\n\s+\"([^\"]+)\"", body, re.M)
-            module = re.search(r"python -m ([\w.]+)", body)
-            assert conda and module, f"{smk.name}: rule {head.group(1)} lacks a conda: env or a python -m command"
-            out[head.group(1)] = ((smk.parent / conda.group(1)).resolve(), module.group(1))
+    for name, r in job_rules().items():
+        module = re.search(r"python -m ([\w.]+)", r["shell"] or "")
+        if r["conda_file"] and module:
+            out[name] = (Path(r["conda_file"]), module.group(1))
     return out
 
 
@@ -53,12 +50,9 @@ def _optional_imports(tree: ast.AST) -> set[int]:
     out = set()
     for node in ast.walk(tree):
         if isinstance(node, ast.Try) and any(
-            isinstance(h.type, ast.Name) and h.type.id in ("ImportError", "ModuleNotFoundError")
-            for h in node.handlers
+            isinstance(h.type, ast.Name) and h.type.id in ("ImportError", "ModuleNotFoundError") for h in node.handlers
         ):
-            out |= {
-                id(n) for stmt in node.body for n in ast.walk(stmt) if isinstance(n, (ast.Import, ast.ImportFrom))
-            }
+            out |= {id(n) for stmt in node.body for n in ast.walk(stmt) if isinstance(n, (ast.Import, ast.ImportFrom))}
     return out
 
 
@@ -143,7 +137,18 @@ RULES = rules()
 
 
 def test_every_rule_is_covered():
-    assert len(RULES) >= 16 and all(env.exists() for env, _ in RULES.values()), RULES
+    """Every rule Snakemake reads from the workflow runs a ``python -m`` module in a conda env that exists, and so
+    is checked below; left out are only the ``NO_JOB`` rules, which run nothing."""
+    uncovered = {
+        name: f"{Path(r['snakefile']).relative_to(REPO)}: conda {r['conda']!r}, shell {r['shell']!r}"
+        for name, r in workflow_rules().items()
+        if name not in RULES and name not in NO_JOB
+    }
+    assert not uncovered, f"rules without a conda env or a python -m command: {uncovered}"
+    assert set(RULES) == set(workflow_rules()) - set(NO_JOB)
+    assert not any(workflow_rules()[name]["runs"] for name in NO_JOB), "a rule left out as running nothing runs a job"
+    missing = {name: str(env) for name, (env, _) in RULES.items() if not env.is_file()}
+    assert not missing, f"conda env files that do not exist: {missing}"
 
 
 @pytest.mark.parametrize("rule", sorted(RULES))

@@ -32,7 +32,7 @@ import numpy as np
 
 from pose6daug.core.contract import LABEL_OBJECT, LABEL_ROBOT, CameraFrames
 from pose6daug.core.geometry import T_world_cam_look_at, intrinsics_from_fovy, inv_T
-from pose6daug.core.io_utils import atomic_dir, write_job, write_json
+from pose6daug.core.io_utils import atomic, write_job, write_json
 from pose6daug.core.settings import SwapParams
 from pose6daug.swap.plan import load_plates, plan_target
 from pose6daug.swap.raycast import MeshRenderer
@@ -151,7 +151,7 @@ def edit_episode(
         "intended_target": plan.record,
         "cpu_seconds": time.process_time() - t0,  # before writing; job.json's figure includes it
     }
-    with atomic_dir(out_dir) as tmp:
+    with atomic(out_dir, folder=True) as tmp:
         write_augmented_files(tmp, ep, meta, frames, traj, tgt_tm, preview=params.preview)
         Image.fromarray(reference).save(tmp / "reference.png")
         write_json(tmp / "augment.json", record)

@@ -36,7 +36,7 @@ from scipy.spatial.transform import Rotation, Slerp
 import pose6daug
 from pose6daug.core.contract import Episode, load_episode, write_episode_files
 from pose6daug.core.geometry import inv_T
-from pose6daug.core.io_utils import atomic_dir, write_job, write_json
+from pose6daug.core.io_utils import atomic, write_job, write_json
 from pose6daug.core.settings import MimicGenParams, SceneParams
 from pose6daug.objects import load_object
 from pose6daug.sim import jit
@@ -207,7 +207,7 @@ def run_attempt(ep_dir, poses_dir, target_dir, attempt: int, params: MimicGenPar
         "params": asdict(params),
         "cpu_seconds": {"simulate": sim_cpu},
     }
-    with atomic_dir(out_dir) as tmp:
+    with atomic(out_dir, folder=True) as tmp:
         if success:
             t1 = time.process_time()
             H, W = ep.meta["image_size"]

@@ -15,7 +15,7 @@ import numpy as np
 import pandas as pd
 
 from pose6daug.core.geometry import check_rigid
-from pose6daug.core.io_utils import atomic_dir, load_npz, read_json, save_npz, write_json
+from pose6daug.core.io_utils import atomic, load_npz, read_json, save_npz, write_json
 from pose6daug.core.settings import SceneParams
 from pose6daug.core.video import write_preview
 
@@ -108,7 +108,7 @@ def write_episode_files(
 
 def write_episode(out_dir: str | os.PathLike, ep: Episode, object_mesh: str | os.PathLike) -> None:
     """Write an episode folder atomically."""
-    with atomic_dir(out_dir) as tmp:
+    with atomic(out_dir, folder=True) as tmp:
         write_episode_files(tmp, ep, object_mesh)
 
 

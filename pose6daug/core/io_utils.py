@@ -8,8 +8,8 @@ import hashlib
 import json
 import os
 import shutil
-import tempfile
 import time
+import uuid
 import zipfile
 import zlib
 from pathlib import Path
@@ -23,29 +23,36 @@ except ImportError:  # pragma: no cover - an environment without isal writes the
 
 
 @contextlib.contextmanager
-def atomic_dir(final: str | os.PathLike):
-    """Yield a temporary sibling folder; on success it replaces ``final`` in one rename, on error it is removed."""
+def atomic(final: str | os.PathLike, folder: bool = False):
+    """Yield a temporary sibling path of ``final`` to write it at; on success the temporary file or folder replaces
+    ``final`` in one rename (an existing folder is removed first), on error it is removed and the error re-raised.
+
+    The temporary name, ``.{name}.tmp-<unique>{suffix}``, is hidden and keeps ``final``'s suffix, so writers that
+    infer the format from it (``to_parquet``, ``h5py``, video encoders) work unchanged.  With ``folder`` the
+    temporary folder is created; otherwise nothing exists at the path until the caller makes it (a file, or a
+    folder that its writer insists on creating itself)."""
     final = Path(final)
     final.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{final.name}.tmp-", dir=final.parent))
-    tmp.chmod(0o755)
+    tmp = final.parent / f".{final.name}.tmp-{os.getpid()}-{uuid.uuid4().hex[:8]}{final.suffix}"
+    if folder:
+        tmp.mkdir(mode=0o755)
     try:
         yield tmp
-        if final.exists():
+        if final.is_dir() and not final.is_symlink() and tmp.is_dir():
             shutil.rmtree(final)
         os.replace(tmp, final)
     except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
+        if tmp.is_dir() and not tmp.is_symlink():
+            shutil.rmtree(tmp, ignore_errors=True)
+        else:
+            tmp.unlink(missing_ok=True)
         raise
 
 
 def atomic_write_text(path: str | os.PathLike, text: str) -> None:
     """Write a text file through a temporary file and a rename."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
-    tmp.write_text(text)
-    os.replace(tmp, path)
+    with atomic(path) as tmp:
+        tmp.write_text(text)
 
 
 def write_json(path: str | os.PathLike, obj) -> None:

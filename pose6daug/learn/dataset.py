@@ -31,8 +31,6 @@ from __future__ import annotations
 
 import argparse
 import logging
-import os
-import shutil
 import sys
 import time
 from pathlib import Path
@@ -40,7 +38,7 @@ from pathlib import Path
 import numpy as np
 
 from pose6daug.core.contract import load_episode
-from pose6daug.core.io_utils import read_json, write_json
+from pose6daug.core.io_utils import atomic, read_json, write_json
 from pose6daug.core.methods import DATASET_SOURCES, JOB_FILE, ORIGINAL, source_method
 from pose6daug.core.state import (
     ACTION,
@@ -130,15 +128,12 @@ def check_video_spans(root: Path, shown: Path) -> None:
                 )
 
 
-def _atomic_target(out_dir) -> tuple[Path, Path]:
-    """``out_dir`` (which must not exist yet) and a fresh temporary sibling to write it in."""
+def _new_dataset_dir(out_dir) -> Path:
+    """``out_dir``, which must not exist yet (a dataset is never overwritten in place)."""
     out_dir = Path(out_dir)
     if out_dir.exists():
         raise FileExistsError(f"{out_dir}: already exists; remove it to rebuild the dataset")
-    tmp = out_dir.parent / f".{out_dir.name}.tmp-{os.getpid()}"
-    shutil.rmtree(tmp, ignore_errors=True)
-    out_dir.parent.mkdir(parents=True, exist_ok=True)
-    return out_dir, tmp
+    return out_dir
 
 
 def _sources(name: str, repo_id: str, records: list[dict], cpu_seconds: float) -> dict:
@@ -157,10 +152,10 @@ def build_dataset(
 ) -> dict:
     """Encode the valid ``episodes`` into one LeRobot dataset at ``out_dir`` (atomically); returns its
     ``sources.json``.  With ``allow_empty`` (a part), no valid episode writes ``sources.json`` alone."""
-    out_dir, tmp = _atomic_target(out_dir)
+    out_dir = _new_dataset_dir(out_dir)
     t0 = time.process_time()
     records, ds, shape = [], None, None
-    try:
+    with atomic(out_dir) as tmp:  # lerobot creates the dataset folder itself
         for folder in map(Path, episodes):
             ok, why = validity(folder)
             rec = {"folder": str(folder), "method": (method_of or {}).get(str(folder), "original")}
@@ -217,10 +212,6 @@ def build_dataset(
             check_video_spans(tmp, out_dir)
         sources = _sources(name, repo_id, records, time.process_time() - t0)
         write_json(tmp / "sources.json", sources)
-        os.replace(tmp, out_dir)
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
     return sources
 
 
@@ -239,7 +230,7 @@ def assemble_dataset(parts: list[str], repo_id: str, out_dir, name: str) -> dict
     parts' encoded video streams are copied (remuxed), never re-encoded; returns its ``sources.json``."""
     from lerobot.datasets.aggregate import aggregate_datasets
 
-    out_dir, tmp = _atomic_target(out_dir)
+    out_dir = _new_dataset_dir(out_dir)
     t0 = time.process_time()
     records, roots, index = [], [], 0
     for part in map(Path, parts):
@@ -252,17 +243,13 @@ def assemble_dataset(parts: list[str], repo_id: str, out_dir, name: str) -> dict
             roots.append(part)
     if not roots:
         raise ValueError(f"dataset {name!r}: none of the {len(records)} episodes is valid: {records}")
-    try:
+    with atomic(out_dir) as tmp:  # lerobot creates the dataset folder itself
         aggregate_datasets([PART_REPO_ID] * len(roots), repo_id, roots=roots, aggr_root=tmp)
         check_video_spans(tmp, out_dir)
         included = [(r["index"], r["folder"]) for r in records if r["included"]]
         write_exports(tmp, included, read_json(Path(included[0][1]) / "meta.json")["cameras"])
         sources = _sources(name, repo_id, records, time.process_time() - t0)
         write_json(tmp / "sources.json", sources)
-        os.replace(tmp, out_dir)
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
     return sources
 
 

@@ -26,7 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from pose6daug.core.contract import load_episode
-from pose6daug.core.io_utils import load_npz, write_json
+from pose6daug.core.io_utils import atomic, load_npz, write_json
 from pose6daug.core.state import ACTION_NAMES, JOINT_NAMES, OBS_STATE, STATE_NAMES, image_key
 
 log = logging.getLogger("pose6daug.learn.export")
@@ -117,11 +117,8 @@ def export_robomimic(folders: list[str], out_path) -> dict:
     import h5py
     from scipy.spatial.transform import Rotation
 
-    out_path = Path(out_path)
-    out_path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = out_path.with_name(f".{out_path.name}.tmp")
     env_args, total = None, 0
-    try:
+    with atomic(out_path) as tmp:
         with h5py.File(tmp, "w") as f:
             data = f.create_group("data")
             for i, folder in enumerate(folders, start=1):
@@ -155,10 +152,6 @@ def export_robomimic(folders: list[str], out_path) -> dict:
             data.attrs["total"] = total
             data.attrs["env_args"] = json.dumps(env_args or {})
             f.create_dataset("mask/train", data=np.array([f"demo_{i}" for i in range(1, len(folders) + 1)], "S"))
-        tmp.replace(out_path)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
     return {"demos": len(folders), "frames": total, "env_args": env_args}
 
 

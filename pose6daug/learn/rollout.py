@@ -29,6 +29,7 @@ from pathlib import Path
 
 import numpy as np
 
+from pose6daug.core.io_utils import atomic
 from pose6daug.core.settings import RolloutParams, SceneParams
 from pose6daug.core.state import to_env_action
 from pose6daug.core.video import write_preview
@@ -241,9 +242,8 @@ def run_rollouts(policy_dir, object_dir, seed: int, params: RolloutParams, out_p
     out_path.parent.mkdir(parents=True, exist_ok=True)
     for k, views in enumerate(videos):
         write_preview(out_path.with_name(f"{out_path.stem}_rollout{k}.mp4"), views, max(1, 20 // params.replan))
-    tmp = out_path.with_name(f".{out_path.name}.tmp")
-    df.to_parquet(tmp, index=False)
-    tmp.replace(out_path)
+    with atomic(out_path) as tmp:
+        df.to_parquet(tmp, index=False)
     return df
 
 

@@ -23,7 +23,7 @@ import time
 from dataclasses import asdict, replace
 from pathlib import Path
 
-from pose6daug.core.io_utils import atomic_dir, read_json, write_json
+from pose6daug.core.io_utils import atomic, read_json, write_json
 from pose6daug.core.settings import PolicyConfig
 from pose6daug.core.state import ACTION, ENV_ACTION
 from pose6daug.learn.lerobot_policy import check_lerobot_args, pretrained_dir
@@ -82,7 +82,7 @@ def train_groot_style(root: Path, repo_id: str, params: dict, seed: int, init_di
         "n_params": sum(p.numel() for p in model.parameters()),
     }
     dataset = dataset_record(root, repo_id)
-    with atomic_dir(out) as tmp:
+    with atomic(out, folder=True) as tmp:
         save_checkpoint(tmp / "checkpoint.pt", model, stats, losses, dataset, {"regime": record["regime"]})
         write_json(tmp / "train.json", {**record, "dataset": dataset})
     return record
@@ -107,7 +107,7 @@ def train_lerobot(root: Path, repo_id: str, policy_type: str, params: dict, seed
         shutil.rmtree(tmp_out, ignore_errors=True)
         raise RuntimeError(f"lerobot-train failed ({proc.returncode}); see the log above: {' '.join(cmd)}")
     record = {"policy": f"lerobot:{policy_type}", "seed": seed, "command": cmd, "wall_seconds": time.time() - t0}
-    with atomic_dir(out) as tmp:
+    with atomic(out, folder=True) as tmp:
         shutil.move(str(tmp_out), tmp / "lerobot")
         write_json(tmp / "train.json", {**record, "dataset": dataset_record(root, repo_id)})
     return record
@@ -118,7 +118,7 @@ def write_expert(params: dict, seed: int, out: Path) -> dict:
     :class:`pose6daug.sim.expert.ScriptedExpert` behind the same interface as the trained policies."""
     expert = ExpertParams(**params)
     record = {"policy": "expert", "seed": seed, "regime": "none", "params": asdict(expert), "dataset": None}
-    with atomic_dir(out) as tmp:
+    with atomic(out, folder=True) as tmp:
         write_json(tmp / "expert.json", record)
     return record
 

@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from pose6daug.core.io_utils import atomic_dir, read_json, write_json
+from pose6daug.core.io_utils import atomic, read_json, write_json
 from pose6daug.objects import procedural
 from pose6daug.objects.meshes import TexturedMesh
 
@@ -217,7 +217,7 @@ def build_object(spec: dict, out_dir: str | os.PathLike) -> dict:
     mesh, T_canon_mesh = canonicalise(mesh)
     dims = mesh.bounds[1] - mesh.bounds[0]
     physics = _physics(mesh, spec)
-    with atomic_dir(out_dir) as tmp:
+    with atomic(out_dir, folder=True) as tmp:
         write_obj(tmp / "mesh.obj", mesh)
         Image.fromarray(texture).save(tmp / "texture.png")
         write_glb(tmp / "mesh.glb", mesh, texture)
@@ -263,7 +263,7 @@ def entry_from_mesh(mesh, base: "ObjectInfo", obj_id: str, out_dir: str | os.Pat
     physics["hull_volume_m3"] = float(hull.volume)
     lo, hi = tm.bounds
     dims = hi - lo
-    with atomic_dir(out_dir) as tmp:
+    with atomic(out_dir, folder=True) as tmp:
         write_obj(tmp / "mesh.obj", tm)
         image.convert("RGB").save(tmp / "texture.png")
         write_glb(tmp / "mesh.glb", tm, np.asarray(image.convert("RGB")))

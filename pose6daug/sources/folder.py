@@ -16,7 +16,7 @@ import sys
 from pathlib import Path
 
 from pose6daug.core.contract import GRIPPER_FILE, load_episode
-from pose6daug.core.io_utils import atomic_dir, read_json, write_json
+from pose6daug.core.io_utils import atomic, read_json, write_json
 
 KNOWN_FILES = {"meta.json", "cameras.npz", "trajectory.parquet", "object_mesh.glb", GRIPPER_FILE, "preview.mp4",
                "source_model.xml", "frames"}  # fmt: skip
@@ -66,7 +66,7 @@ def import_folder(episode: str, path, out_dir, category: str | None = None) -> d
     path = Path(path)
     meta = imported_meta(path, episode, category)
     check_folder(path, meta)
-    with atomic_dir(out_dir) as tmp:
+    with atomic(out_dir, folder=True) as tmp:
         for p in path.iterdir():
             if p.name not in KNOWN_FILES:
                 continue

@@ -42,7 +42,7 @@ import pandas as pd
 import pose6daug
 from pose6daug.core import runtime
 from pose6daug.core.contract import Episode, write_episode_files
-from pose6daug.core.io_utils import atomic_dir
+from pose6daug.core.io_utils import atomic
 from pose6daug.sim.episode import render_states, robot_joints
 from pose6daug.sim.gripper import eef_pose, finger_pad_geoms, grasp_interval, pad_gaps, record_gripper
 from pose6daug.sim.render import ROBOT_PREFIXES
@@ -265,7 +265,7 @@ def import_demo(spec: dict, out_dir) -> dict:
     }
     env.close()
     ep = Episode(None, meta, K, T_cam_world, frames, pd.DataFrame(rows), gripper)
-    with atomic_dir(out_dir) as tmp, tempfile.TemporaryDirectory() as scratch:
+    with atomic(out_dir, folder=True) as tmp, tempfile.TemporaryDirectory() as scratch:
         glb = Path(scratch) / "object_mesh.glb"
         mesh.export(glb)
         write_episode_files(tmp, ep, glb)

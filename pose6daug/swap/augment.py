@@ -38,7 +38,7 @@ import numpy as np
 
 from pose6daug.core.contract import LABEL_OBJECT, CameraFrames
 from pose6daug.core.geometry import pixel_box, transform_points
-from pose6daug.core.io_utils import atomic_dir, folder_fingerprint, read_json, write_job, write_json
+from pose6daug.core.io_utils import atomic, folder_fingerprint, read_json, write_job, write_json
 from pose6daug.core.settings import SwapParams
 from pose6daug.swap.composite import composite, lost_to_plate
 from pose6daug.swap.mjrender import MODEL_FILE, ModelRenderer, render_composite_mujoco, render_simulator
@@ -230,7 +230,7 @@ def augment_episode(ep_dir, poses_dir, plates_dir, target_dir, seed: int, params
         "inputs": inputs,
         "cpu_seconds": time.process_time() - t0,  # before writing; job.json's figure includes it
     }
-    with atomic_dir(out_dir) as tmp:
+    with atomic(out_dir, folder=True) as tmp:
         write_augmented_files(tmp, ep, meta, frames, traj, tgt_tm, preview=params.preview)
         write_json(tmp / "augment.json", augment)
         write_json(tmp / "qc.json", qc)

@@ -42,7 +42,7 @@ import numpy as np
 from pose6daug.core.runtime import configure_gl
 from pose6daug.core.contract import LABEL_FIXTURE, LABEL_MARKER, LABEL_OBJECT, LABEL_ROBOT, load_episode
 from pose6daug.core.geometry import inv_T, pixel_box, transform_points, unproject
-from pose6daug.core.io_utils import atomic_dir, save_npz, write_json
+from pose6daug.core.io_utils import atomic, save_npz, write_json
 from pose6daug.objects.library import load_mesh_file
 from pose6daug.swap.mjrender import MODEL_FILE, episode_model_xml, has_model, restore_plate
 
@@ -332,7 +332,7 @@ def compute_plates(
 
 
 def write_plates(out_dir, result: dict, episode: str, params: dict, cpu_seconds: float | None = None) -> None:
-    with atomic_dir(out_dir) as tmp:
+    with atomic(out_dir, folder=True) as tmp:
         for c, arrays in result["plates"].items():
             save_npz(tmp / f"{c}.npz", **arrays)
         if result.get("model_xml"):

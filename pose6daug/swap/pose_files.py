@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 
 from pose6daug.core.geometry import check_rigid
-from pose6daug.core.io_utils import atomic_dir, load_npz, write_json
+from pose6daug.core.io_utils import atomic, load_npz, write_json
 
 
 def load_gripper(poses_dir, n_frames: int) -> tuple[np.ndarray, np.ndarray]:
@@ -46,7 +46,7 @@ def write_poses(out_dir, poses: dict, episode: str, cpu_seconds: float | None = 
         "supports": poses.get("supports") or [],
         "cpu_seconds": cpu_seconds,
     }
-    with atomic_dir(out_dir) as tmp:
+    with atomic(out_dir, folder=True) as tmp:
         np.savez(tmp / "poses.npz", **{k: v for k, v in poses.items() if k != "supports"})
         write_json(tmp / "poses.json", summary)
     return summary

@@ -72,7 +72,7 @@ dataset_parts:
   per_job: 5 # the source episodes encoded in 4 jobs, each as soon as its 5 episodes exist, beside the rendering
 
 training:
-  policy: groot_style
+  policy: gr00t_flow
   # absolute end-effector targets (action_space: absolute, the default) and the patchify image encoder: about
   # 50 ms per step on one core; success grows with steps far more than with episodes (README, "Measured")
   params: {image_size: 64, d_model: 64, n_layers: 2, chunk: 16, steps: 8000, batch_size: 32, lr: 0.001, shift_px: 4}

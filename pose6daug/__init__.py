@@ -9,7 +9,7 @@ The package reads as the workflow's DAG; each subpackage is one stage and import
     swap       poses, plates, perturbation, grasp checks, ray casting, compositing (rules poses, plates, augment)
     baselines  MimicGen-style generation and per-view 2D editing (rules mimicgen, edit2d)
     quality    augmentation quality (rules quality, quality_report)
-    learn      LeRobot datasets, the GR00T-style policy, training, rollouts (rules dataset, train, rollout)
+    learn      LeRobot datasets, the policy types, training, rollouts (rules dataset, train, rollout)
     report     failure-driven target choice and the paper's tables (rules hard_objects, report)
     plan       configuration and the workflow's job planning, read by the Snakefile
 """

@@ -1,6 +1,6 @@
 rule rollout:
     """Rollouts of one trained policy on one object (policy in the loop, RGB views only, RoboCasa's success rule):
-    the GR00T-style checkpoint, or a lerobot:<type> policy loaded and run through lerobot's own API."""
+    the policy type its folder records (pose6daug.learn.policies): gr00t_flow, lerobot:<type> or the expert."""
     wildcard_constraints:
         policy=policy_ids(expert=False),
     input:

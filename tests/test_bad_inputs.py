@@ -278,19 +278,22 @@ class _Evil:
 def test_checkpoints_never_unpickle_code_and_other_configs_are_refused(workflow_run, tmp_path):
     import torch
 
-    from pose6daug.learn.modeling_groot import load_checkpoint
-    from pose6daug.learn.train import train_groot_style
+    from pose6daug.learn.policies import TrainJob
+    from pose6daug.learn.policies.gr00t_flow.modeling_gr00t_flow import Gr00tFlowPolicy
+    from pose6daug.learn.policies.gr00t_flow.training_gr00t_flow import train_policy
 
     torch.save({"state_dict": {}, "config": {}, "stats": _Evil()}, tmp_path / "evil.pt")
     with pytest.raises(ValueError, match=r"evil\.pt: not a loadable checkpoint \(UnpicklingError"):
-        load_checkpoint(tmp_path / "evil.pt")
+        Gr00tFlowPolicy.from_checkpoint(tmp_path / "evil.pt")
     torch.save({"config": {}}, tmp_path / "partial.pt")
     with pytest.raises(ValueError, match=r"partial\.pt: missing field 'state_dict'"):
-        load_checkpoint(tmp_path / "partial.pt")
+        Gr00tFlowPolicy.from_checkpoint(tmp_path / "partial.pt")
+    torch.save({"state_dict": {}, "config": {}, "stats": {}, "type": "expert"}, tmp_path / "other.pt")
+    with pytest.raises(ValueError, match=r"other\.pt: a checkpoint of policy type 'expert', not 'gr00t_flow'"):
+        Gr00tFlowPolicy.from_checkpoint(tmp_path / "other.pt")
     wd = workflow_run["dir"] / "results"
     with pytest.raises(ValueError, match="another architecture"):
-        train_groot_style(
-            wd / "datasets" / "original", "pose6daug/original", {"image_size": 32, "d_model": 48, "steps": 1}, 0,
-            wd / "policies" / "base" / "0", tmp_path / "x",
-        )  # fmt: skip
+        train_policy(TrainJob("gr00t_flow", wd / "datasets" / "original", "pose6daug/original",
+                              {"image_size": 32, "d_model": 48, "steps": 1}, 0, wd / "policies" / "base" / "0", 1,
+                              tmp_path / "x"))  # fmt: skip
     assert not (tmp_path / "x").exists()

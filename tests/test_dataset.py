@@ -84,7 +84,7 @@ def test_a_dataset_assembled_from_parts_reads_back_as_the_direct_build_without_r
     back, byte for byte, and every decoded frame, state, action, task and index equals the direct build's."""
     from lerobot.datasets import video_utils
 
-    from pose6daug.learn.modeling_groot import load_arrays
+    from pose6daug.learn.data_reader import load_arrays
 
     def no_encoding(*args, **kwargs):
         raise AssertionError("assembling a dataset encoded video")

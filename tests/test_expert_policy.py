@@ -50,10 +50,10 @@ def test_the_expert_policy_succeeds_through_the_rollout_and_report_path(expert_r
 def test_the_expert_policy_record_trains_nothing(tmp_path):
     out = tmp_path / "expert"
     _run("pose6daug.learn.train", "--policy", "expert", "--out", str(out))
-    rec = json.loads((out / "expert.json").read_text())
+    rec = json.loads((out / "train.json").read_text())
     assert rec["policy"] == "expert" and rec["dataset"] is None and not (out / "checkpoint.pt").exists()
     proc = subprocess.run(
-        [sys.executable, "-m", "pose6daug.learn.train", "--policy", "groot_style", "--out", str(tmp_path / "x")],
+        [sys.executable, "-m", "pose6daug.learn.train", "--policy", "gr00t_flow", "--out", str(tmp_path / "x")],
         capture_output=True,
         text=True,
     )

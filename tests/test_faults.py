@@ -79,7 +79,7 @@ def finished_outputs(log_text: str) -> set[str]:
 def check_outputs_valid(results: Path) -> int:
     """Load every output that exists with the loader its consumers use; returns how many were checked."""
     from pose6daug.core.contract import load_episode
-    from pose6daug.learn.modeling_groot import load_checkpoint
+    from pose6daug.learn.policies.gr00t_flow.modeling_gr00t_flow import Gr00tFlowPolicy
     from pose6daug.objects import load_object
 
     n = 0
@@ -98,7 +98,7 @@ def check_outputs_valid(results: Path) -> int:
         pd.read_parquet(p)
         n += 1
     for p in sorted((results / "policies").glob("*/*/checkpoint.pt")) if (results / "policies").exists() else []:
-        load_checkpoint(p)
+        Gr00tFlowPolicy.from_checkpoint(p)
         n += 1
     return n
 
@@ -162,11 +162,11 @@ def test_kill_9_a_job_then_the_scheduler_and_rerun(workflow_run, tmp_path):
                 np.testing.assert_array_equal(a[key], b[key], err_msg=f"{rel}:{key}")
     for rel in ("datasets/swap/data/chunk-000/file-000.parquet",):
         pd.testing.assert_frame_equal(pd.read_parquet(ref / rel), pd.read_parquet(results / rel))
-    from pose6daug.learn.modeling_groot import load_checkpoint
+    from pose6daug.learn.policies.gr00t_flow.modeling_gr00t_flow import Gr00tFlowPolicy
 
     for pol in ("base", "swap", "hard_ft"):
-        _, a = load_checkpoint(ref / "policies" / pol / "0" / "checkpoint.pt")
-        _, b = load_checkpoint(results / "policies" / pol / "0" / "checkpoint.pt")
+        _, a = Gr00tFlowPolicy.from_checkpoint(ref / "policies" / pol / "0" / "checkpoint.pt")
+        _, b = Gr00tFlowPolicy.from_checkpoint(results / "policies" / pol / "0" / "checkpoint.pt")
         for name, t in a["state_dict"].items():
             assert (t == b["state_dict"][name]).all(), f"{pol}: {name}"
     cols = ["object_id", "success", "steps", "final_object_xyz"]

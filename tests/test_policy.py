@@ -1,4 +1,5 @@
-"""The GR00T-style policy: it can overfit one episode, training is deterministic, checkpoints are safe to load."""
+"""The gr00t_flow policy: it can overfit one episode, training is deterministic, checkpoints are safe to load; and
+lerobot's policies through the same training and rollout entry points."""
 
 import json
 
@@ -6,14 +7,12 @@ import numpy as np
 import pytest
 import torch
 
-from pose6daug.learn.modeling_groot import (
-    PolicyConfig,
-    action_chunks,
-    load_arrays,
-    load_checkpoint,
-    random_shift,
-    train,
-)
+from pose6daug.core.state import OBS_IMAGES, OBS_STATE
+from pose6daug.learn.data_reader import action_chunks, load_arrays, policy_view
+from pose6daug.learn.policies import TrainJob
+from pose6daug.learn.policies.gr00t_flow.configuration_gr00t_flow import Gr00tFlowConfig
+from pose6daug.learn.policies.gr00t_flow.modeling_gr00t_flow import TASK_INDEX, Gr00tFlowPolicy
+from pose6daug.learn.policies.gr00t_flow.training_gr00t_flow import random_shift, train, train_policy
 
 pytestmark = pytest.mark.slow
 
@@ -36,8 +35,6 @@ def test_action_chunks_stay_inside_their_episode():
 def test_policy_view_crops_x_then_y_as_fractions_of_the_frame():
     """A marker at a known pixel of a wide frame lands where the crop box puts it (x is the width, y the height;
     a swapped or inverted box would move it), and a view without a box is the whole frame resized."""
-    from pose6daug.learn.modeling_groot import policy_view
-
     frame = np.zeros((100, 200, 3), np.uint8)
     frame[20:30, 150:160] = 255  # y 20..30, x 150..160
     out = policy_view(frame, 16, [0.5, 0.0, 1.0, 0.5])  # x 100..200, y 0..50 -> x 8..9.6, y 6.4..9.6 at 16 px
@@ -55,7 +52,7 @@ def test_random_shift_translates_each_image_by_at_most_pad():
     out = random_shift(imgs, 2, np.random.default_rng(0))
     assert out.shape == imgs.shape and out.dtype == torch.uint8
     moved = 0
-    for a, b in zip(imgs.reshape(-1, 8, 8), out.reshape(-1, 8, 8)):
+    for a, b in zip(imgs.reshape(-1, 8, 8), out.reshape(-1, 8, 8), strict=True):
         # the centre 4x4 of the shifted image is the original's, offset by (dy, dx) in [-2, 2]
         hits = [
             (dy, dx)
@@ -70,50 +67,48 @@ def test_random_shift_translates_each_image_by_at_most_pad():
 
 def test_policy_overfits_one_episode(arrays):
     assert arrays["n_episodes"] == 1
-    cfg = PolicyConfig(image_size=32, d_model=64, n_layers=2, chunk=8, steps=1200, batch_size=16, lr=1e-3, shift_px=0,
-                       warmup_steps=20)  # fmt: skip
+    cfg = Gr00tFlowConfig(image_size=32, d_model=64, n_layers=2, chunk=8, steps=1200, batch_size=16, lr=1e-3,
+                          shift_px=0, warmup_steps=20)  # fmt: skip
     model, stats, losses = train(arrays, cfg, progress=False)
     assert np.mean(losses[-20:]) < np.mean(losses[:10]) / 10, (np.mean(losses[:10]), np.mean(losses[-20:]))
     chunks, _ = action_chunks(arrays["action"], arrays["episode"], cfg.chunk)
     idx = np.arange(0, len(chunks), 10)
-    pred = model.predict(
-        torch.from_numpy(arrays["images"][idx]),
-        torch.from_numpy(arrays["state"][idx]),
-        torch.zeros(len(idx), dtype=torch.long),
-        torch.Generator().manual_seed(0),
-    ).numpy()
+    batch = {
+        OBS_IMAGES: torch.from_numpy(arrays["images"][idx]),
+        OBS_STATE: torch.from_numpy(arrays["state"][idx]),
+        TASK_INDEX: torch.zeros(len(idx), dtype=torch.long),
+    }
+    pred = model.select_action(batch, torch.Generator().manual_seed(0)).numpy()
     err = np.abs(pred - chunks[idx]).mean()
     baseline = np.abs(chunks[idx] - arrays["action"].mean(0)).mean()  # predicting the mean action
     assert err < 0.3 * baseline, (err, baseline)
 
 
 def test_training_is_deterministic(arrays):
-    cfg = PolicyConfig(image_size=32, d_model=32, n_layers=1, chunk=4, steps=5, batch_size=4)
+    cfg = Gr00tFlowConfig(image_size=32, d_model=32, n_layers=1, chunk=4, steps=5, batch_size=4)
     a, _, la = train(arrays, cfg, progress=False)
     b, _, lb = train(arrays, cfg, progress=False)
     assert la == lb
-    for (k, x), (_, y) in zip(a.state_dict().items(), b.state_dict().items()):
+    for (k, x), (_, y) in zip(a.state_dict().items(), b.state_dict().items(), strict=True):
         assert torch.equal(x, y), k
 
 
 def test_workflow_checkpoints_record_config_dataset_and_init(workflow_run, tmp_path):
-    from pose6daug.learn.train import train_groot_style
-
     pol = workflow_run["dir"] / "results" / "policies"
-    model, ckpt = load_checkpoint(pol / "base" / "0" / "checkpoint.pt")  # weights_only=True inside
-    assert ckpt["config"]["d_model"] == 32 and ckpt["code_version"]
+    model, ckpt = Gr00tFlowPolicy.from_checkpoint(pol / "base" / "0" / "checkpoint.pt")  # weights_only=True inside
+    assert ckpt["type"] == "gr00t_flow" and ckpt["config"]["d_model"] == 32 and ckpt["code_version"]
+    assert json.loads((pol / "base" / "0" / "train.json").read_text())["policy"] == ckpt["type"]
     assert ckpt["dataset"]["repo_id"] == "pose6daug/original" and ckpt["dataset"]["n_episodes"] == 1
     ft = json.loads((pol / "hard_ft" / "0" / "train.json").read_text())
     assert ft["regime"] == "finetune" and ft["init"].endswith("policies/base/0")
     assert ft["dataset"]["repo_id"] == "pose6daug/hard"
     with pytest.raises(ValueError, match="another architecture"):
-        train_groot_style(
-            workflow_run["dir"] / "results" / "datasets" / "swap", "pose6daug/swap",
-            {"image_size": 32, "d_model": 64, "steps": 1}, 0, pol / "base" / "0", tmp_path / "x",
-        )  # fmt: skip
+        train_policy(TrainJob("gr00t_flow", workflow_run["dir"] / "results" / "datasets" / "swap", "pose6daug/swap",
+                              {"image_size": 32, "d_model": 64, "steps": 1}, 0, pol / "base" / "0", 1,
+                              tmp_path / "x"))  # fmt: skip
     (tmp_path / "bad.pt").write_bytes(b"not a checkpoint")
     with pytest.raises(ValueError, match="bad.pt: not a loadable checkpoint"):
-        load_checkpoint(tmp_path / "bad.pt")
+        Gr00tFlowPolicy.from_checkpoint(tmp_path / "bad.pt")
 
 
 @pytest.fixture(scope="module")
@@ -135,7 +130,7 @@ def act_policy(workflow_run, tmp_path_factory):
 
 def test_lerobot_policy_route_trains_through_lerobot_train(act_policy):
     """``policy: lerobot:<type>``: one of lerobot's own policies trained through its entry point, offline."""
-    from pose6daug.learn.lerobot_policy import pretrained_dir
+    from pose6daug.learn.policies.lerobot_policy import pretrained_dir
 
     rec = json.loads((act_policy / "train.json").read_text())
     assert rec["policy"] == "lerobot:act" and rec["dataset"]["repo_id"] == "pose6daug/original"
@@ -146,10 +141,11 @@ def test_lerobot_fine_tuning_continues_from_the_init_policys_checkpoint(act_poli
     """``init`` with a lerobot policy: lerobot-train is pointed at the init policy's saved pretrained_model."""
     from pathlib import Path
 
+    import pose6daug.learn.policies.lerobot_policy as lerobot_policy
     import pose6daug.learn.train as train
 
     seen = {}
-    monkeypatch.setattr(train, "train_lerobot", lambda root, repo, kind, params, seed, out: seen.update(params) or {"wall_seconds": 0})  # fmt: skip
+    monkeypatch.setattr(lerobot_policy, "train_lerobot", lambda job, kind, params: seen.update(params) or {"wall_seconds": 0})  # fmt: skip
     args = ["--dataset", "d", "--repo-id", "x/y", "--policy", "lerobot:act", "--init", str(act_policy)]
     assert train.main(args + ["--params", "{}", "--out", str(tmp_path / "ft")]) == 0
     path = Path(seen["policy.pretrained_path"])
@@ -157,7 +153,7 @@ def test_lerobot_fine_tuning_continues_from_the_init_policys_checkpoint(act_poli
 
 
 def test_lerobot_args_the_workflow_sets_itself_are_refused():
-    from pose6daug.learn.lerobot_policy import check_lerobot_args
+    from pose6daug.learn.policies.lerobot_policy import check_lerobot_args
 
     check_lerobot_args({"policy.chunk_size": 20, "steps": 1000, "policy.device": "cuda", "batch_size": 8})
     for key in ("output_dir", "seed", "dataset.root", "dataset.repo_id", "policy.type", "config_path"):
@@ -186,7 +182,7 @@ def test_lerobot_policy_rolls_out_through_lerobots_own_loading(workflow_run, act
 
     from pose6daug.core.contract import load_episode
     from pose6daug.core.settings import RolloutParams
-    from pose6daug.learn.lerobot_policy import LeRobotRunner
+    from pose6daug.learn.policies.lerobot_policy import LeRobotRunner
     from pose6daug.learn.rollout import observe, run_rollouts
     from pose6daug.sim.render import MultiCameraRenderer
     from pose6daug.sim.scene import CAMERAS, TASK
@@ -226,7 +222,8 @@ def test_rollout_observes_what_training_saw(workflow_run, arrays):
     :func:`pose6daug.core.state.robot_state`).  A camera order, flip, colour order, resize or state layout that
     differs between the two would break it."""
     from pose6daug.core.contract import load_episode
-    from pose6daug.learn.rollout import groot_images, observe
+    from pose6daug.learn.policies.gr00t_flow.runner_gr00t_flow import policy_images
+    from pose6daug.learn.rollout import observe
     from pose6daug.sim.render import MultiCameraRenderer
     from pose6daug.sim.scene import CAMERAS
 
@@ -245,7 +242,7 @@ def test_rollout_observes_what_training_saw(workflow_run, arrays):
         with MultiCameraRenderer(env.sim.model._model, {c: CAMERAS[c] for c in cams}, W, H) as r:
             views, state = observe(env, r, cams)
         env.close()
-        imgs = groot_images(views, cams, 32).astype(np.float64)
+        imgs = policy_images(views, cams, 32).astype(np.float64)
         train_imgs = arrays["images"][t].astype(
             np.float64
         )  # (views, 3, 32, 32), decoded from the dataset's videos
@@ -261,7 +258,7 @@ def test_rollout_observes_what_training_saw(workflow_run, arrays):
         # the rollout loop sees it too); set from the state and forwarded here, it is at most a substep ahead
         np.testing.assert_allclose(state[8:], arrays["state"][t][8:], atol=2e-3)
         # a crop of the exocentric views: the same crop on both paths
-        crop_imgs = groot_images(views, cams, 32, crop).astype(np.float64)
+        crop_imgs = policy_images(views, cams, 32, crop).astype(np.float64)
         err = np.abs(crop_imgs - cropped["images"][t].astype(np.float64)).mean(axis=(1, 2, 3))
         assert (err < 6).all(), (t, err)
         assert np.abs(crop_imgs[:2] - imgs[:2]).mean() > 3 * err.max()  # the crop changed what the views show

@@ -173,10 +173,10 @@ def test_test_preset_through_slurm_equals_the_local_run(workflow_run, local_slur
         with np.load(ref / rel) as a, np.load(got / rel) as b:
             for key in a.files:
                 np.testing.assert_array_equal(a[key], b[key], err_msg=f"{rel}:{key}")
-    from pose6daug.learn.modeling_groot import load_checkpoint
+    from pose6daug.learn.policies.gr00t_flow.modeling_gr00t_flow import Gr00tFlowPolicy
 
-    _, a = load_checkpoint(ref / "policies" / "base" / "0" / "checkpoint.pt")
-    _, b = load_checkpoint(got / "policies" / "base" / "0" / "checkpoint.pt")
+    _, a = Gr00tFlowPolicy.from_checkpoint(ref / "policies" / "base" / "0" / "checkpoint.pt")
+    _, b = Gr00tFlowPolicy.from_checkpoint(got / "policies" / "base" / "0" / "checkpoint.pt")
     assert all((t == b["state_dict"][k]).all() for k, t in a["state_dict"].items())
     data = "datasets/original/data/chunk-000/file-000.parquet"  # what the training read
     pd.testing.assert_frame_equal(pd.read_parquet(ref / data), pd.read_parquet(got / data))

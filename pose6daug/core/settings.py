@@ -50,10 +50,12 @@ class Settings:
         return settings_from_dict(cls, dict(d or {}), cls.SECTION)
 
 
-SETTINGS: list[type[Settings]] = []  # filled below: every settings dataclass, for checks and tests
+# Filled below: every stage's settings dataclass, for checks and tests (a policy's own settings are its
+# configuration class, listed by pose6daug.learn.policies).
+SETTINGS: list[type[Settings]] = []
 
 
-def _check(ok: bool, section: str, key: str, msg: str, got) -> None:
+def check_setting(ok: bool, section: str, key: str, msg: str, got) -> None:
     if not ok:
         raise ConfigError(f"{section}.{key}: {msg}. Got {got!r}")
 
@@ -91,19 +93,19 @@ class SceneParams(Settings):
     def __post_init__(self):
         for key in ("region_x", "region_y", "yaw_range"):
             lo, hi = getattr(self, key)
-            _check(lo <= hi, self.SECTION, key, "needs low <= high", [lo, hi])
+            check_setting(lo <= hi, self.SECTION, key, "needs low <= high", [lo, hi])
         for name, cam in self.cameras.items():
-            _check(
+            check_setting(
                 set(cam) == {"pos", "lookat"}, self.SECTION, f"cameras.{name}", "needs exactly pos and lookat", cam
             )
-        _check(
+        check_setting(
             self.robot_visual in ("full", "lowpoly"),
             self.SECTION,
             "robot_visual",
             "must be 'full' or 'lowpoly'",
             self.robot_visual,
         )
-        _check(
+        check_setting(
             isinstance(self.robot_visual_faces, int) and self.robot_visual_faces >= 1000,
             self.SECTION,
             "robot_visual_faces",
@@ -123,7 +125,7 @@ class SceneParams(Settings):
         return lo, lo + np.array([d, w, h])
 
 
-def _supports(p: "SceneParams") -> list[dict]:
+def _supports(p: SceneParams) -> list[dict]:
     """Horizontal support surfaces (world): the counter top and the cabinet floor."""
     cx, cy, _ = p.counter_size
     lo, hi = p.interior_lo_hi
@@ -169,28 +171,28 @@ class SwapParams(Settings):
     preview: bool = True  # write preview.mp4 (original and augmented views side by side), ~0.3 CPU s per episode
 
     def __post_init__(self):
-        _check(
+        check_setting(
             self.pose_source in ("kinematic", "sim"),
             self.SECTION,
             "pose_source",
             "must be 'kinematic' or 'sim'",
             self.pose_source,
         )
-        _check(
+        check_setting(
             self.rescale_mode in ("fit", "paper"),
             self.SECTION,
             "rescale_mode",
             "must be 'fit' or 'paper'",
             self.rescale_mode,
         )
-        _check(
+        check_setting(
             self.renderer in ("mujoco", "raycast", "simulator"),
             self.SECTION,
             "renderer",
             "must be 'mujoco', 'raycast' or 'simulator'",
             self.renderer,
         )
-        _check(
+        check_setting(
             self.on_pose_error in ("sim", "reject"),
             self.SECTION,
             "on_pose_error",
@@ -199,7 +201,7 @@ class SwapParams(Settings):
         )
         for key in ("grasp_band_m", "vertical_scale_bounds", "width_scale_bounds"):
             lo, hi = getattr(self, key)
-            _check(lo <= hi, self.SECTION, key, "needs low <= high", [lo, hi])
+            check_setting(lo <= hi, self.SECTION, key, "needs low <= high", [lo, hi])
 
 
 # --- baselines.mimicgen ----------------------------------------------------------------------------------------
@@ -229,74 +231,6 @@ class QualityParams(Settings):
     physics_replay: bool = True
 
 
-# --- training.params -------------------------------------------------------------------------------------------
-@dataclass
-class PolicyConfig(Settings):
-    SECTION: ClassVar[str] = "training.params"
-    NOT_IN_SECTION: ClassVar[tuple[str, ...]] = ("state_dim", "action_dim", "seed", "threads")
-    cameras: list[str] = field(default_factory=lambda: ["left", "right", "wrist"])
-    image_size: int = 64
-    # camera -> [x0, y0, x1, y1] (fractions of the frame): the part of that view the policy sees, cropped before
-    # the resize, identically in training and rollouts; views not listed are seen whole
-    crop: dict[str, list[float]] = field(default_factory=dict)
-    d_model: int = 128
-    n_heads: int = 4
-    n_layers: int = 2
-    chunk: int = 16
-    flow_steps: int = 10
-    # what the policy predicts: "absolute" (the dataset's action: end-effector pose targets, converted to the
-    # env's OSC_POSE deltas against the pose at each executed step) or "delta" (the dataset's env_action)
-    action_space: str = "absolute"
-    state_dim: int = 17  # set from the dataset when training
-    action_dim: int = 10
-    n_tasks: int = 8
-    # optimisation
-    steps: int = 1000
-    batch_size: int = 32
-    lr: float = 3e-4
-    weight_decay: float = 1e-4
-    warmup_steps: int = 50
-    shift_px: int = 4  # random-shift image augmentation during training (pixels at image_size; 0 = off)
-    seed: int = 0
-    threads: int = 1
-
-    def __post_init__(self):
-        _check(
-            self.action_space in ("absolute", "delta"),
-            self.SECTION,
-            "action_space",
-            "must be 'absolute' (end-effector pose targets) or 'delta' (the env's OSC_POSE action)",
-            self.action_space,
-        )
-        for cam, box in self.crop.items():
-            _check(cam in self.cameras, self.SECTION, f"crop.{cam}", f"is not one of cameras {self.cameras}", box)
-            ok = len(box) == 4 and 0 <= box[0] < box[2] <= 1 and 0 <= box[1] < box[3] <= 1
-            _check(
-                ok, self.SECTION, f"crop.{cam}", "must be [x0, y0, x1, y1] with 0 <= x0 < x1 <= 1, same for y", box
-            )
-        _check(
-            self.image_size % 16 == 0,
-            self.SECTION,
-            "image_size",
-            "must be a multiple of 16 (the image encoder halves it four times)",
-            self.image_size,
-        )
-        _check(
-            self.d_model % self.n_heads == 0,
-            self.SECTION,
-            "d_model",
-            f"must be a multiple of n_heads ({self.n_heads})",
-            self.d_model,
-        )
-        _check(
-            self.d_model % 2 == 0,
-            self.SECTION,
-            "d_model",
-            "must be even (sinusoidal time embedding)",
-            self.d_model,
-        )
-
-
 # --- evaluation.params -----------------------------------------------------------------------------------------
 @dataclass
 class RolloutParams(Settings):
@@ -305,7 +239,7 @@ class RolloutParams(Settings):
     n: int = 2  # rollouts per job
     horizon: int = 400
     replan: int = 8  # actions executed per predicted chunk
-    # the GR00T-style policy's initial-noise scale when it samples a chunk: 1 draws from the learned distribution,
+    # the gr00t_flow policy's initial-noise scale when it samples a chunk: 1 draws from the learned distribution,
     # 0 integrates the flow from its centre (one chunk per observation: no mode switching between chunks)
     noise: float = 0.0
     width: int = 128
@@ -318,7 +252,7 @@ class RolloutParams(Settings):
     scene: dict = field(default_factory=dict)  # scene geometry overrides (the episodes')
 
     def __post_init__(self):
-        _check(self.videos <= self.n, self.SECTION, "videos", f"must not exceed n ({self.n})", self.videos)
+        check_setting(self.videos <= self.n, self.SECTION, "videos", f"must not exceed n ({self.n})", self.videos)
 
 
-SETTINGS += [SceneParams, SwapParams, MimicGenParams, QualityParams, PolicyConfig, RolloutParams]
+SETTINGS += [SceneParams, SwapParams, MimicGenParams, QualityParams, RolloutParams]

@@ -10,9 +10,10 @@ Two steps, so that an episode is encoded (SVT-AV1, the cost here) once, not once
 
 * ``part``: one LeRobot dataset per part of a dataset source (``original``: the source episodes; ``pose6daug``,
   ``mimicgen``, ``edit2d``: a method's episodes for the swap targets; ``hard_<method>``: its episodes for the
-  failure-driven pairs; ``dataset_parts.per_job`` episodes a part), written with ``LeRobotDataset.create`` / ``add_frame`` / ``save_episode`` / ``finalize``.  Only valid
-  episodes go in (rejected swaps and failed MimicGen-style attempts are left out); its ``sources.json`` lists every
-  episode considered, with the reason for those left out.  A part with no valid episode holds only
+  failure-driven pairs; ``dataset_parts.per_job`` episodes a part), written with ``LeRobotDataset.create`` /
+  ``add_frame`` / ``save_episode`` / ``finalize``.  Only valid episodes go in (rejected swaps and failed
+  MimicGen-style attempts are left out); its ``sources.json`` lists every episode considered, with the reason for
+  those left out.  A part with no valid episode holds only
   ``sources.json``.  A few episodes a part, not one: every job pays about 5 s of imports (torch, lerobot), as
   much as encoding one episode of the default run.
 * ``assemble``: a named dataset (config section ``datasets``) from its sources' parts, in order, with

@@ -1,18 +1,16 @@
 """Rollouts of a trained policy in the Counter-to-Cabinet scene (rule ``rollout``, per policy, object and seed).
 
-The policy is in the loop.  The GR00T-style policy (``checkpoint.pt``) sees, every ``replan`` steps, the three RGB
-views (rendered at the dataset's size and resized as in training) and the robot state, and predicts an action chunk
-whose first ``replan`` actions are executed; an absolute action (an end-effector pose target) becomes the env's
-OSC_POSE delta against the end-effector pose at the step it is executed.  ``kind: expert`` (``expert.json``) runs
-the scripted expert through the same loop, the oracle of the evaluation path.  A lerobot policy (``lerobot:<type>``: ``lerobot/`` as
-``lerobot-train`` saved it) is loaded and run through lerobot's own API (:mod:`pose6daug.learn.lerobot_policy`):
-it observes every step and ``select_action`` gives the step's action.  The state is built by
-:func:`pose6daug.core.state.robot_state`, as the datasets build it.  Success is the scene's RoboCasa rule (the
-object's bounding box inside the cabinet interior, the gripper open and away), checked every step; a rollout stops
-at success or at the horizon, and records how far it got (:class:`TaskProgress`: grasped, lifted, reached the
-cabinet).  With ``early_stop``, a rollout also stops once the object can no longer reach the cabinet (it fell off
-the counter or was knocked over: ``stop`` says why a rollout ended).  Only RGB is rendered (no depth read-back, no segmentation pass), with one renderer for all rollouts of
-the job.
+The policy is in the loop, loaded by the type its folder records (:func:`pose6daug.learn.policies.load_runner`):
+the gr00t_flow policy sees, every ``replan`` steps, its RGB views (rendered at the dataset's size, cropped and
+resized as in training) and the robot state, and predicts an action chunk whose first ``replan`` actions are
+executed; a lerobot policy (``lerobot:<type>``) is run through lerobot's own API and observes every step; the
+scripted expert (``kind: expert``), the oracle of the evaluation path, reads the simulator through the same loop.
+The state is built by :func:`pose6daug.core.state.robot_state`, as the datasets build it.  Success is the scene's
+RoboCasa rule (the object's bounding box inside the cabinet interior, the gripper open and away), checked every
+step; a rollout stops at success or at the horizon, and records how far it got (:class:`TaskProgress`: grasped,
+lifted, reached the cabinet).  With ``early_stop``, a rollout also stops once the object can no longer reach the
+cabinet (it fell off the counter or was knocked over: ``stop`` says why a rollout ended).  Only RGB is rendered (no
+depth read-back, no segmentation pass), with one renderer for all rollouts of the job.
 
     python -m pose6daug.learn.rollout --policy results/policies/swap/0 --object results/objects/jar_3 --seed 0 \\
         --params '{"n": 2, "horizon": 400}' --out results/rollouts/swap/0/jar_3/0.parquet
@@ -31,14 +29,12 @@ import numpy as np
 
 from pose6daug.core.io_utils import atomic
 from pose6daug.core.settings import RolloutParams, SceneParams
-from pose6daug.core.state import to_env_action
 from pose6daug.core.video import write_preview
-from pose6daug.learn.lerobot_policy import LeRobotRunner
-from pose6daug.learn.modeling_groot import load_checkpoint
+from pose6daug.learn.policies import load_runner
 from pose6daug.objects import load_object
 from pose6daug.sim.episode import observed_state
 from pose6daug.sim.render import MultiCameraRenderer
-from pose6daug.sim.scene import CAMERAS, TASK, make_env
+from pose6daug.sim.scene import CAMERAS, make_env
 
 log = logging.getLogger("pose6daug.learn.rollout")
 
@@ -80,90 +76,6 @@ def observe(env, renderer, cameras) -> tuple[dict[str, np.ndarray], np.ndarray]:
         return {}, observed_state(env)
     out = renderer.render(env.sim.data._data, segmentation=False, depth=False)
     return {c: out[c][0] for c in cameras}, observed_state(env)
-
-
-def groot_images(views: dict[str, np.ndarray], cameras, image_size: int, crop: dict | None = None) -> np.ndarray:
-    """The GR00T-style policy's images ``(views, 3, S, S) uint8``, cropped and resized as training does with the
-    decoded frames (:func:`pose6daug.learn.modeling_groot.policy_view`)."""
-    from pose6daug.learn.modeling_groot import policy_view
-
-    return np.stack([policy_view(views[c], image_size, (crop or {}).get(c)) for c in cameras])
-
-
-class GrootStyleRunner:
-    """The GR00T-style policy in the loop: :meth:`act` gives the first ``replan`` actions of a predicted chunk."""
-
-    def __init__(self, policy_dir, seed: int, replan: int, noise: float = 1.0):
-        import torch
-
-        self.model, _ = load_checkpoint(Path(policy_dir) / "checkpoint.pt")
-        self.cameras = self.model.cfg.cameras
-        self.gen = torch.Generator().manual_seed(seed)
-        self.replan = replan
-        self.noise = noise
-
-    def reset(self, env) -> None:
-        pass
-
-    def act(self, views: dict[str, np.ndarray], state: np.ndarray) -> list[np.ndarray]:
-        import torch
-
-        imgs = torch.from_numpy(groot_images(views, self.cameras, self.model.cfg.image_size, self.model.cfg.crop))[
-            None
-        ]
-        task = torch.zeros(1, dtype=torch.long)
-        pred = self.model.predict(imgs, torch.from_numpy(state)[None], task, self.gen, self.noise)[0].numpy()
-        return list(pred[: self.replan])
-
-    def env_action(self, action: np.ndarray, env) -> np.ndarray:
-        """The env's OSC_POSE action for one predicted action, at the step it is executed: an absolute target is
-        converted against the end-effector pose then (so a chunk does not accumulate drift)."""
-        if self.model.cfg.action_space == "absolute":
-            return to_env_action(action, env.T_world_eef())
-        return np.clip(action, -1, 1)
-
-
-class ExpertRunner:
-    """The scripted expert (:class:`pose6daug.sim.expert.ScriptedExpert`) behind the policies' interface: the
-    oracle of the evaluation path.  It reads the simulator (object pose, gripper), not the images, so it asks for
-    no views (``cameras`` empty: nothing is rendered) and gives one action per step, closed loop."""
-
-    cameras: list[str] = []
-
-    def __init__(self, policy_dir):
-        from pose6daug.sim.expert import ExpertParams, ScriptedExpert
-
-        record = json.loads((Path(policy_dir) / "expert.json").read_text())
-        self.expert = ScriptedExpert(ExpertParams(**record.get("params", {})))
-        self.env = None
-
-    def reset(self, env) -> None:
-        self.env = env
-        self.expert.reset(env)
-
-    def act(self, views: dict[str, np.ndarray], state: np.ndarray) -> list[np.ndarray]:
-        return [self.expert.act(self.env)]
-
-    def env_action(self, action: np.ndarray, env) -> np.ndarray:
-        return action  # the expert speaks the env's OSC_POSE action
-
-
-def load_runner(policy_dir, seed: int, params: RolloutParams):
-    """The policy a rule ``train`` folder holds: GR00T-style (``checkpoint.pt``), lerobot's (``lerobot/``) or the
-    scripted expert (``expert.json``)."""
-    policy_dir = Path(policy_dir)
-    if (policy_dir / "expert.json").exists():
-        return ExpertRunner(policy_dir)
-    if (policy_dir / "checkpoint.pt").exists():
-        return GrootStyleRunner(policy_dir, seed, params.replan, params.noise)
-    if (policy_dir / "lerobot").is_dir():
-        import torch
-
-        torch.manual_seed(seed)  # lerobot's policies that sample (diffusion, flow) draw from torch's global RNG
-        return LeRobotRunner(policy_dir, TASK)
-    raise FileNotFoundError(
-        f"{policy_dir}: none of checkpoint.pt (groot_style), lerobot/ (lerobot:<type>), expert.json (expert)"
-    )
 
 
 def run_rollouts(policy_dir, object_dir, seed: int, params: RolloutParams, out_path):

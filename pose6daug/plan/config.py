@@ -16,13 +16,12 @@ from pose6daug.core.methods import source_method
 from pose6daug.core.settings import (
     ConfigError,
     MimicGenParams,
-    PolicyConfig,
     QualityParams,
     RolloutParams,
     SceneParams,
     SwapParams,
 )
-from pose6daug.learn.lerobot_policy import check_lerobot_args
+from pose6daug.learn.policies import POLICIES, get_policy
 from pose6daug.objects.library import library_specs
 from pose6daug.plan import jobs
 from pose6daug.sources.registry import SOURCES
@@ -55,7 +54,7 @@ def validate_config(config: dict, source: str = "config", schema: dict | None = 
     errors = sorted(validator.iter_errors(config), key=lambda e: list(map(str, e.absolute_path)))
     if errors:
         lines = []
-        for e in (sub for e in errors for sub in _branch_errors(e)):
+        for e in (sub for err in errors for sub in _branch_errors(err)):
             path = ".".join(map(str, e.absolute_path)) or "<top level>"
             lines.append(f"{source}: {path}: {e.message}")
         raise ConfigError("invalid configuration:\n  " + "\n  ".join(lines))
@@ -109,8 +108,10 @@ def _branch_errors(e) -> list:
         if kind in titles and (branch := titles.index(kind)) in by_branch:
             return [x for sub in by_branch[branch] for x in _branch_errors(sub)]
     # the branches of the instance's own type (an object given where a camera name or a camera object may go)
-    fitting = [b for b, subs in by_branch.items()
-               if not any(x.validator in ("type", "const") and x.absolute_path == e.absolute_path for x in subs)]  # fmt: skip
+    def wrong_type(x) -> bool:
+        return x.validator in ("type", "const") and x.absolute_path == e.absolute_path
+
+    fitting = [b for b, subs in by_branch.items() if not any(map(wrong_type, subs))]
     if len(fitting) == 1:
         return [x for sub in by_branch[fitting[0]] for x in _branch_errors(sub)]
     return [jsonschema.exceptions.best_match(e.context)]
@@ -126,20 +127,20 @@ def _check_settings(config: dict, source: str) -> None:
         QualityParams.from_dict(jobs.quality_params(config))
         rollout = RolloutParams.from_dict({k: v for k, v in jobs.rollout_params(config).items()})
         try:
-            check_lerobot_args(config["training"]["lerobot_args"])
+            policy = get_policy(config["training"]["policy"])
         except ValueError as e:
+            raise ConfigError(f"training.policy: {e}") from None
+        try:
+            # lerobot-train's options are checked whichever type trains: a mistake there fails now too
+            POLICIES["lerobot"].check(config["training"]["lerobot_args"], rollout)
+            policy.check(jobs.section_params(config), rollout)
+        except ValueError as e:  # ConfigError included
             raise ConfigError(str(e)) from None
-        if config["training"]["policy"] == "groot_style":
-            policy = PolicyConfig.from_dict(config["training"]["params"])
-            if rollout.replan > policy.chunk:
-                raise ConfigError(
-                    f"evaluation.params.replan: at most training.params.chunk ({policy.chunk}). Got {rollout.replan}"
-                )
-            for name in config["training"]["policies"]:
-                try:
-                    PolicyConfig.from_dict(jobs.train_params(config, name))
-                except ConfigError as e:
-                    raise ConfigError(f"training.policies.{name}.params: {e}") from None
+        for name in config["training"]["policies"]:
+            try:
+                get_policy(jobs.train_kind(config, name)).check(jobs.train_params(config, name), rollout)
+            except ValueError as e:
+                raise ConfigError(f"training.policies.{name}.params: {e}") from None
     except ConfigError as e:
         raise ConfigError(f"{source}: {e}") from None
     for name, srcs in config["datasets"].items():

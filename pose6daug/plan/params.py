@@ -5,6 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from pose6daug.core.methods import get_method
+from pose6daug.learn.policies import get_policy
 from pose6daug.plan import paths
 
 
@@ -83,15 +84,22 @@ def repo_id(dataset_dir: str) -> str:
     return f"pose6daug/{Path(dataset_dir).name}"
 
 
+def section_params(config: dict) -> dict:
+    """training.policy's parameters: the section of ``training`` its type reads (training.params for gr00t_flow,
+    training.lerobot_args for lerobot:<type>)."""
+    key = get_policy(config["training"]["policy"]).params_key
+    return config["training"][key] if key else {}
+
+
 def train_params(config: dict, policy: str) -> dict:
-    """What rule train passes as ``--params``: the expert's parameters, training.params with the policy's own
-    ``params`` over them (groot_style) or training.lerobot_args (lerobot:<type>)."""
+    """What rule train passes as ``--params``: nothing for the expert; else training.policy's parameters, with the
+    policy's own ``params`` over them where its type takes them (gr00t_flow)."""
     if is_expert(config, policy):
         return {}
-    t = config["training"]
-    if t["policy"] != "groot_style":
-        return t["lerobot_args"]
-    return {**t["params"], **t["policies"][policy].get("params", {})}
+    params = section_params(config)
+    if get_policy(config["training"]["policy"]).overrides:
+        params = {**params, **config["training"]["policies"][policy].get("params", {})}
+    return params
 
 
 def init_policy(config: dict, policy: str, tseed: int | str) -> list[str]:
@@ -101,7 +109,8 @@ def init_policy(config: dict, policy: str, tseed: int | str) -> list[str]:
 
 
 def train_kind(config: dict, policy: str) -> str:
-    """What rule train passes as ``--policy``: ``expert`` for the scripted expert, else training.policy."""
+    """What rule train passes as ``--policy``, a type of :mod:`pose6daug.learn.policies`: ``expert`` for the
+    scripted expert, else training.policy."""
     return "expert" if is_expert(config, policy) else config["training"]["policy"]
 
 

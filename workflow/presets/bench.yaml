@@ -43,7 +43,7 @@ datasets:
   mimicgen: [original, hard_mimicgen]
   edit2d: [original, hard_edit2d]
 training:
-  policy: groot_style
+  policy: gr00t_flow
   params: {image_size: 64, d_model: 64, n_layers: 2, chunk: 16, steps: 8000, batch_size: 32, lr: 0.001, shift_px: 4}
   seeds: [0, 1, 2]
   policies:

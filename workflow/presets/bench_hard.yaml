@@ -50,7 +50,7 @@ datasets:
   hard_raycast_paper: [hard_swap_raycast_paper]
   hard_simulator: [hard_swap_simulator_paper]
 training:
-  policy: groot_style
+  policy: gr00t_flow
   params: {image_size: 64, d_model: 64, n_layers: 2, chunk: 16, steps: 8000, batch_size: 32, lr: 0.001, shift_px: 4}
   seeds: [0, 1, 2]
   policies:

@@ -29,7 +29,7 @@ datasets:
   mimicgen_only: [hard_mimicgen]
   edit2d_only: [hard_edit2d]
 training:
-  policy: groot_style
+  policy: gr00t_flow
   params: {image_size: 96, d_model: 256, n_layers: 4, chunk: 16, steps: 30000, batch_size: 64, lr: 0.0003}
   seeds: [0, 1, 2]
   policies:

@@ -477,16 +477,17 @@ properties:
     properties:
       policy:
         type: string
-        pattern: "^(groot_style|lerobot:[a-z0-9_]+)$"
-        default: groot_style
+        pattern: "^(gr00t_flow|lerobot:[a-z0-9_]+)$"
+        default: gr00t_flow
         description: >-
-          groot_style (pose6daug.learn.modeling_groot, CPU) or lerobot:<type> (lerobot's own policy through lerobot-train;
-          lerobot:groot is GR00T N1.5, which needs a GPU and its weights).
+          The policy type of the trained policies (pose6daug.learn.policies): gr00t_flow (a small GR00T-style
+          flow-matching policy, pose6daug.learn.policies.gr00t_flow, CPU) or lerobot:<type> (lerobot's own policy
+          through lerobot-train; lerobot:groot is GR00T N1.5, which needs a GPU and its weights).
       params:
         type: object
         description: >-
-          The groot_style policy (pose6daug.core.settings.PolicyConfig); state and action sizes come from the dataset,
-          the seed from training.seeds and the threads from the rule.
+          The gr00t_flow policy (pose6daug.learn.policies.gr00t_flow.configuration_gr00t_flow.Gr00tFlowConfig); state
+          and action sizes come from the dataset, the seed from training.seeds and the threads from the rule.
         additionalProperties: false
         default: {}
         properties:
@@ -548,7 +549,7 @@ properties:
               type: object
               default: {}
               description: >-
-                training.params keys overridden for this policy (groot_style; e.g. fewer steps to fine-tune); the
+                training.params keys overridden for this policy (gr00t_flow; e.g. fewer steps to fine-tune); the
                 architecture keys must match its init policy's.
           if: {properties: {kind: {const: expert}}, required: [kind]}
           then: {not: {anyOf: [{required: [dataset]}, {required: [init]}]}}

@@ -1,5 +1,5 @@
-"""lerobot's own policies (``training.policy: lerobot:<type>``): where ``lerobot-train`` leaves them, how the
-workflow's options for it are checked, and how a rollout runs one.
+"""lerobot's own policies (``training.policy: lerobot:<type>``): trained with ``lerobot-train`` on the same
+dataset, where it leaves them, how the workflow's options for it are checked, and how a rollout runs one.
 
 A rollout loads the policy as lerobot does (``<PolicyClass>.from_pretrained`` on the saved ``pretrained_model``
 folder, with the pre- and post-processor pipelines saved beside it: renaming, batching, device, normalisation) and
@@ -10,13 +10,24 @@ lerobot and torch are imported when a policy is loaded.
 
 from __future__ import annotations
 
+import logging
+import os
+import shutil
+import subprocess
+import sys
+import time
 from pathlib import Path
 
 import numpy as np
 
+from pose6daug.core.io_utils import atomic, write_json
+from pose6daug.core.settings import RolloutParams
 from pose6daug.core.state import OBS_IMAGES, OBS_STATE, TASK_KEY, image_key, to_env_action
+from pose6daug.learn.policies.base import TrainJob
 
-# lerobot-train options the workflow sets itself (pose6daug.learn.train.train_lerobot): the dataset, the policy
+log = logging.getLogger("pose6daug.learn.train")
+
+# lerobot-train options the workflow sets itself (train_lerobot): the dataset, the policy
 # type (training.policy), the seed (training.seeds) and the output folder (written atomically).
 RESERVED_ARGS = ("dataset.repo_id", "dataset.root", "policy.type", "seed", "output_dir")
 
@@ -37,6 +48,44 @@ def pretrained_dir(policy_dir) -> Path:
     if not (path / "config.json").exists():
         raise FileNotFoundError(f"{policy_dir}: no lerobot checkpoint ({path}/config.json not found)")
     return path
+
+
+def train_lerobot(job: TrainJob, policy_type: str, params: dict) -> dict:
+    """Train one of lerobot's policies with ``lerobot-train`` (offline); ``params`` become ``--key=value``."""
+    root, out = job.dataset, job.out
+    tmp_out = out.parent / f".{out.name}.lerobot-{os.getpid()}"
+    shutil.rmtree(tmp_out, ignore_errors=True)
+    cmd = [
+        sys.executable, "-m", "lerobot.scripts.lerobot_train", f"--dataset.repo_id={job.repo_id}",
+        f"--dataset.root={root}", "--dataset.video_backend=pyav", f"--policy.type={policy_type}",
+        "--policy.device=cpu", "--policy.push_to_hub=false", "--wandb.enable=false", f"--seed={job.seed}",
+        f"--output_dir={tmp_out}",
+    ]  # fmt: skip
+    cmd += [f"--{k}={v}" for k, v in params.items()]
+    env = dict(os.environ, HF_HUB_OFFLINE="1", WANDB_MODE="disabled")
+    t0 = time.time()
+    proc = subprocess.run(cmd, env=env, capture_output=True, text=True)
+    sys.stderr.write(proc.stdout[-20000:] + proc.stderr[-20000:])
+    if proc.returncode != 0:
+        shutil.rmtree(tmp_out, ignore_errors=True)
+        raise RuntimeError(f"lerobot-train failed ({proc.returncode}); see the log above: {' '.join(cmd)}")
+    record = {"policy": f"lerobot:{policy_type}", "seed": job.seed, "command": cmd, "wall_seconds": time.time() - t0}
+    with atomic(out, folder=True) as tmp:
+        shutil.move(str(tmp_out), tmp / "lerobot")
+        write_json(tmp / "train.json", {**record, "dataset": job.dataset_record()})
+    return record
+
+
+def train_policy(job: TrainJob) -> dict:
+    """Rule ``train`` for ``lerobot:<type>``: ``job.params`` are ``training.lerobot_args``; with ``job.init``,
+    ``lerobot-train`` continues from that policy's last checkpoint."""
+    params = dict(job.params)
+    check_lerobot_args(params)
+    if job.init:
+        params.setdefault("policy.pretrained_path", str(pretrained_dir(job.init)))
+    rec = train_lerobot(job, job.variant, params)
+    log.info("%s: lerobot-train done in %.0f s", job.out, rec["wall_seconds"])
+    return rec
 
 
 class LeRobotRunner:
@@ -94,3 +143,12 @@ class LeRobotRunner:
         with torch.inference_mode():
             action = self.post(self.policy.select_action(self.pre(self.observation(views, state))))
         return [action[0].detach().cpu().numpy().astype(np.float64)]
+
+
+def make_runner(policy_dir, seed: int, params: RolloutParams) -> LeRobotRunner:
+    import torch
+
+    from pose6daug.sim.scene import TASK
+
+    torch.manual_seed(seed)  # lerobot's policies that sample (diffusion, flow) draw from torch's global RNG
+    return LeRobotRunner(policy_dir, TASK)

@@ -73,7 +73,7 @@ rule compat:
     conda:
         "../envs/swap.yaml"
     shell:
-        "python -m pose6daug.swap.compat --episode {input.ep} --poses {input.poses} --objects {params.objects}"
+        "python -m pose6daug.swap.compat --episode {input.ep} --poses {input.poses} --objects {params.objects:q}"
         " --targets {params.targets:q} --seeds {params.seeds:q} --params {params.swap:q} --out {output.compat}"
         " > {log} 2>&1"
 
@@ -98,7 +98,7 @@ rule compat_report:
     conda:
         "../envs/report.yaml"
     shell:
-        "python -m pose6daug.report.compat --inputs {input:q} --out-prefix {params.prefix} > {log} 2>&1"
+        "python -m pose6daug.report.compat --inputs {input:q} --out-prefix {params.prefix:q} > {log} 2>&1"
 
 
 rule augment_batch:
@@ -130,5 +130,5 @@ rule augment_batch:
         "../envs/swap.yaml"
     shell:
         "python -m pose6daug.swap.augment --episode {input.ep} --poses {input.poses} --plates {input.plates}"
-        " --jobs {params.jobs:q} --objects {params.objects} --out-root {params.out_root}"
+        " --jobs {params.jobs:q} --objects {params.objects:q} --out-root {params.out_root:q}"
         " --manifest {output.manifest} --params {params.swap:q} > {log} 2>&1"

@@ -41,6 +41,13 @@ def episode_ids(kind):
     return "|".join(re.escape(e) for e in ids) if ids else "(?!)"
 
 
+def imported_episode_ids():
+    """A wildcard regex matching the ids of the episodes made outside the project's scene (every source kind but
+    the expert's)."""
+    ids = [e for e in EPISODES if e not in jobs.scene_episodes(config)]
+    return "|".join(re.escape(e) for e in ids) if ids else "(?!)"
+
+
 def policy_ids(expert):
     """A wildcard regex matching the expert policies' names (``kind: expert``), or the other policies'."""
     ids = [p for p in config["training"]["policies"] if jobs.is_expert(config, p) == expert]

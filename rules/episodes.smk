@@ -24,21 +24,24 @@ rule episode:
         "python -m pose6daug.sources.expert --spec {params.spec:q} --object-dir {input.obj} --out {output.ep} > {log} 2>&1"
 
 
-rule import_hdf5:
-    """A source episode from a demo of a robosuite, robomimic or MimicGen HDF5 file: replayed in the dataset's own
-    environment (its env args and model XML), rendered in the chosen cameras with depth and labels."""
+rule import_episode:
+    """A source episode made outside the project's scene, by the importer of its source
+    (pose6daug.sources.registry): a demo of a robosuite, robomimic or MimicGen HDF5 file replayed in its own model
+    and rendered with depth and labels, or an episode folder in the contract (any simulator, a calibrated RGB-D rig)
+    validated and copied."""
     wildcard_constraints:
-        ep=episode_ids("hdf5"),
+        ep=imported_episode_ids(),
     input:
-        hdf5=lambda wc: EPISODES[wc.ep]["hdf5"],
+        src=lambda wc: jobs.source_input(config, wc.ep),
     output:
         ep=directory(paths.EPISODE),
     params:
+        kind=lambda wc: jobs.episode_kind(EPISODES[wc.ep]),
         spec=lambda wc: as_json(jobs.import_spec(config, wc.ep)),
     log:
-        paths.log("import_hdf5", "{ep}"),
+        paths.log("import_episode", "{ep}"),
     benchmark:
-        paths.benchmark("import_hdf5", "{ep}")
+        paths.benchmark("import_episode", "{ep}")
     threads: 1
     priority: 10
     resources:
@@ -47,32 +50,4 @@ rule import_hdf5:
     conda:
         "../envs/sim.yaml"
     shell:
-        "python -m pose6daug.sources.hdf5 --spec {params.spec:q} --out {output.ep} > {log} 2>&1"
-
-
-rule import_folder:
-    """A source episode from an episode folder in the contract made elsewhere (any simulator, a calibrated RGB-D
-    rig): validated, then copied as it is."""
-    wildcard_constraints:
-        ep=episode_ids("folder"),
-    input:
-        path=lambda wc: EPISODES[wc.ep]["path"],
-    output:
-        ep=directory(paths.EPISODE),
-    params:
-        category=lambda wc: EPISODES[wc.ep].get("object_category", ""),
-    log:
-        paths.log("import_folder", "{ep}"),
-    benchmark:
-        paths.benchmark("import_folder", "{ep}")
-    threads: 1
-    priority: 10
-    resources:
-        mem_mb=2000,
-        runtime=10,
-    conda:
-        "../envs/sim.yaml"
-    shell:
-        "python -m pose6daug.sources.folder --episode {wildcards.ep} --path {input.path:q}"
-        # --category=VALUE: an empty category (meta.json's) stays one word
-        " --category={params.category:q} --out {output.ep} > {log} 2>&1"
+        "python -m pose6daug.sources {params.kind:q} --spec {params.spec:q} --out {output.ep} > {log} 2>&1"

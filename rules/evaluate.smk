@@ -1,6 +1,6 @@
 rule rollout:
     """Rollouts of one trained policy on one object (policy in the loop, RGB views only, RoboCasa's success rule):
-    the policy type its folder records (pose6daug.learn.policies): gr00t_flow, lerobot:<type> or the expert."""
+    the policy type its folder records (pose6daug.learn.policies.registry): gr00t_flow, lerobot:<type> or the expert."""
     wildcard_constraints:
         policy=policy_ids(expert=False),
     input:
@@ -139,5 +139,5 @@ rule report:
         "printf '%s\\n' {input.rollouts:q} | python -m pose6daug.report --rollouts - --base {params.base:q}"
         " --policies {params.policies:q} {params.hard:q} --hard-threshold {params.threshold:q}"
         " --primary {params.primary:q} --ablation {params.ablation:q} --seen-controls {params.seen:q}"
-        " --out-dir {params.out_dir}"
+        " --out-dir {params.out_dir:q}"
         " > {log} 2>&1"

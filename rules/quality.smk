@@ -53,5 +53,5 @@ rule quality_report:
     conda:
         "../envs/report.yaml"
     shell:
-        "python -m pose6daug.quality.report --inputs {input:q} --out-prefix {params.prefix}"
+        "python -m pose6daug.quality.report --inputs {input:q} --out-prefix {params.prefix:q}"
         " > {log} 2>&1"

@@ -8,7 +8,8 @@ import json
 
 import pytest
 
-from pose6daug.core.settings import SETTINGS, ConfigError, PolicyConfig, RolloutParams, SceneParams
+from pose6daug.core.settings import SETTINGS, ConfigError, RolloutParams, SceneParams
+from pose6daug.learn.policies.gr00t_flow.configuration_gr00t_flow import Gr00tFlowConfig
 from pose6daug.plan.config import load_schema, validate_config
 from pose6daug.plan.jobs import JOB_LIST_KEYS
 from tests.conftest import TEST_CONFIG, run_snakemake, write_config
@@ -55,8 +56,8 @@ def test_the_drift_check_sees_a_missing_key():
 @pytest.mark.parametrize(
     "cls, values, key",
     [
-        (PolicyConfig, {"image_size": 40}, "training.params.image_size"),
-        (PolicyConfig, {"d_model": 30, "n_heads": 4}, "training.params.d_model"),
+        (Gr00tFlowConfig, {"image_size": 40}, "training.params.image_size"),
+        (Gr00tFlowConfig, {"d_model": 30, "n_heads": 4}, "training.params.d_model"),
         (RolloutParams, {"n": 2, "videos": 3}, "evaluation.params.videos"),
         (SceneParams, {"region_x": [0.1, -0.1]}, "scene.geometry.region_x"),
     ],

@@ -64,4 +64,21 @@ def test_each_kind_is_made_by_its_rule_with_its_module(tmp_path):
     for kind, source in SOURCES.items():
         rule, body = made[f"e_{kind}"]
         assert rule == source.rule, (kind, rule)
-        assert f"python -m {source.module} " in body, (kind, body)
+        command = f"python -m {source.module} " if source.in_scene else f"python -m pose6daug.sources {kind} "
+        assert command in body, (kind, body)
+
+
+@pytest.mark.parametrize("kind", sorted(k for k, s in SOURCES.items() if not s.in_scene))
+def test_the_import_command_runs_the_kinds_module(kind, monkeypatch):
+    """``python -m pose6daug.sources <kind>`` hands its arguments to the main of the kind's module, and an unknown
+    kind exits 2 naming the known ones."""
+    import importlib
+
+    from pose6daug.core import cli
+    from pose6daug.sources.__main__ import main
+
+    seen = []
+    monkeypatch.setattr(importlib.import_module(SOURCES[kind].module), "main", lambda argv: seen.append(argv) or 0)
+    assert cli.run(main, [kind, "--spec", "{}", "--out", "x"]) == 0
+    assert seen == [["--spec", "{}", "--out", "x"]]
+    assert cli.run(main, ["lab", "--out", "x"]) == cli.EXIT_BAD_INPUT

@@ -30,6 +30,7 @@ from typing import Protocol
 
 import numpy as np
 
+from pose6daug.core import cli
 from pose6daug.core.contract import LABEL_OBJECT, LABEL_ROBOT, CameraFrames
 from pose6daug.core.geometry import T_world_cam_look_at, intrinsics_from_fovy, inv_T
 from pose6daug.core.io_utils import atomic, write_job, write_json
@@ -167,7 +168,6 @@ def main(argv=None) -> int:
     ap.add_argument("--seed", type=int, required=True)
     ap.add_argument("--params", default="{}", help="swap parameters as JSON (the target is planned as the swap's)")
     args = ap.parse_args(argv)
-    logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s %(levelname)s %(message)s")
     params = SwapParams.from_dict(json.loads(args.params))
     rec = edit_episode(args.episode, args.poses, args.plates, args.target, args.seed, params, args.out)
     log.info("%s: edited in %.1f s CPU, writing included", args.out, rec["job"]["cpu_seconds"])
@@ -175,4 +175,4 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(cli.run(main))

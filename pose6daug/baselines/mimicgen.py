@@ -34,6 +34,7 @@ import pandas as pd
 from scipy.spatial.transform import Rotation, Slerp
 
 import pose6daug
+from pose6daug.core import cli
 from pose6daug.core.contract import Episode, load_episode, write_episode_files
 from pose6daug.core.geometry import inv_T
 from pose6daug.core.io_utils import atomic, write_job, write_json
@@ -247,7 +248,6 @@ def main(argv=None) -> int:
     ap.add_argument("--attempt", type=int, required=True)
     ap.add_argument("--params", default="{}", help="MimicGen-style settings as JSON")
     args = ap.parse_args(argv)
-    logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s %(levelname)s %(message)s")
     params = MimicGenParams.from_dict(json.loads(args.params))
     rec = run_attempt(args.episode, args.poses, args.target, args.attempt, params, Path(args.out))
     log.info(
@@ -261,4 +261,4 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(cli.run(main))

@@ -51,7 +51,7 @@ class Settings:
 
 
 # Filled below: every stage's settings dataclass, for checks and tests (a policy's own settings are its
-# configuration class, listed by pose6daug.learn.policies).
+# configuration class, listed by pose6daug.learn.policies.registry).
 SETTINGS: list[type[Settings]] = []
 
 

@@ -38,6 +38,7 @@ from pathlib import Path
 
 import numpy as np
 
+from pose6daug.core import cli
 from pose6daug.core.contract import load_episode
 from pose6daug.core.io_utils import atomic, read_json, write_json
 from pose6daug.core.methods import DATASET_SOURCES, JOB_FILE, ORIGINAL, source_method
@@ -285,7 +286,6 @@ def main(argv=None) -> int:
     asm.add_argument("--out", required=True)
     asm.add_argument("--parts", nargs="+", required=True)
     args = ap.parse_args(argv)
-    logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s %(levelname)s %(message)s")
     if args.cmd == "part":
         entries = sys.stdin.read().split("\n") if args.entries == ["-"] else args.entries
         src = build_part(args.source, [e for e in entries if e], args.out)
@@ -303,4 +303,4 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(cli.run(main))

@@ -21,10 +21,12 @@ from __future__ import annotations
 
 import json
 import logging
+import sys
 from pathlib import Path
 
 import numpy as np
 
+from pose6daug.core import cli
 from pose6daug.core.contract import load_episode
 from pose6daug.core.io_utils import atomic, load_npz, write_json
 from pose6daug.core.state import ACTION_NAMES, JOINT_NAMES, OBS_STATE, STATE_NAMES, image_key
@@ -157,7 +159,6 @@ def export_robomimic(folders: list[str], out_path) -> dict:
 
 def main(argv=None) -> int:
     import argparse
-    import sys
 
     from pose6daug.core.io_utils import read_json
 
@@ -165,17 +166,12 @@ def main(argv=None) -> int:
     ap.add_argument("--dataset", required=True, help="a dataset folder (its sources.json lists the episodes)")
     ap.add_argument("--out", required=True, help="the robomimic HDF5 file to write")
     args = ap.parse_args(argv)
-    logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s %(levelname)s %(message)s")
     rows = sorted((r for r in read_json(Path(args.dataset) / "sources.json")["episodes"] if r["included"]),
                   key=lambda r: r["index"])  # fmt: skip
-    try:
-        res = export_robomimic([r["folder"] for r in rows], args.out)
-    except (ValueError, FileNotFoundError) as e:
-        print(f"error: {e}", file=sys.stderr)
-        return 2
+    res = export_robomimic([r["folder"] for r in rows], args.out)
     log.info("%s: %d demos, %d frames", args.out, res["demos"], res["frames"])
     return 0
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    sys.exit(cli.run(main))

@@ -27,10 +27,11 @@ from pathlib import Path
 
 import numpy as np
 
+from pose6daug.core import cli
 from pose6daug.core.io_utils import atomic
 from pose6daug.core.settings import RolloutParams, SceneParams
 from pose6daug.core.video import write_preview
-from pose6daug.learn.policies import load_runner
+from pose6daug.learn.policies.registry import load_runner
 from pose6daug.objects import load_object
 from pose6daug.sim.episode import observed_state
 from pose6daug.sim.render import MultiCameraRenderer
@@ -167,7 +168,6 @@ def main(argv=None) -> int:
     ap.add_argument("--params", default="{}")
     ap.add_argument("--out", required=True)
     args = ap.parse_args(argv)
-    logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s %(levelname)s %(message)s")
     df = run_rollouts(
         args.policy, args.object, args.seed, RolloutParams.from_dict(json.loads(args.params)), args.out
     )
@@ -176,4 +176,4 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(cli.run(main))

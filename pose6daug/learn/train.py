@@ -2,7 +2,7 @@
 
 Two regimes, as in the paper: from scratch on a dataset (e.g. original + augmented, Table 1), or continuing from a
 base checkpoint on another dataset (e.g. augmented episodes only, Table 2).  ``--policy`` names a policy type of
-:mod:`pose6daug.learn.policies`: ``gr00t_flow`` (the small GR00T-style flow-matching policy; ``checkpoint.pt``
+:mod:`pose6daug.learn.policies.registry`: ``gr00t_flow`` (the small GR00T-style flow-matching policy; ``checkpoint.pt``
 loads with ``weights_only=True``: config, normalisation, dataset, code version), ``lerobot:<type>`` (one of
 lerobot's own policies, through its training entry point ``lerobot-train``) or ``expert`` (the scripted expert,
 nothing trained).  Every output folder holds ``train.json``: the policy type, and what the training did (losses,
@@ -20,7 +20,8 @@ import logging
 import sys
 from pathlib import Path
 
-from pose6daug.learn.policies import POLICIES, TrainJob, get_policy
+from pose6daug.core import cli
+from pose6daug.learn.policies.registry import POLICIES, TrainJob, get_policy
 
 log = logging.getLogger("pose6daug.learn.train")
 
@@ -36,7 +37,6 @@ def main(argv=None) -> int:
     ap.add_argument("--threads", type=int, default=1, help="CPU threads (the job's; params.threads wins)")
     ap.add_argument("--out", required=True)
     args = ap.parse_args(argv)
-    logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s %(levelname)s %(message)s")
     try:
         policy = get_policy(args.policy)
     except ValueError as e:
@@ -59,4 +59,4 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(cli.run(main))

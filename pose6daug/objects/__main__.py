@@ -14,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
+from pose6daug.core import cli
 from pose6daug.core.io_utils import write_json
 from pose6daug.objects.library import build_object, load_object
 
@@ -49,7 +50,6 @@ def main(argv=None) -> int:
     s.add_argument("--out-png", required=True)
     s.add_argument("dirs", nargs="+")
     args = ap.parse_args(argv)
-    logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s %(levelname)s %(message)s")
     if args.cmd == "build":
         info = build_object(json.loads(args.spec), args.out)
         log.info(
@@ -82,4 +82,4 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(cli.run(main))

@@ -21,7 +21,7 @@ from pose6daug.core.settings import (
     SceneParams,
     SwapParams,
 )
-from pose6daug.learn.policies import POLICIES, get_policy
+from pose6daug.learn.policies.registry import POLICIES, get_policy
 from pose6daug.objects.library import library_specs
 from pose6daug.plan import jobs
 from pose6daug.sources.registry import SOURCES

@@ -11,24 +11,24 @@ from functools import cache
 
 from pose6daug.core.methods import METHODS, Method, get_method, source_method
 from pose6daug.plan import paths
-from pose6daug.sources.registry import SOURCES, source_kind
 from pose6daug.plan.params import (  # noqa: F401  the stages' slices of config, which the rules reach through jobs
     JOB_LIST_KEYS,
     episode_spec,
     init_policy,
     is_expert,
+    mimicgen_params,
     policy_meta,
+    quality_params,
     repo_id,
+    rollout_params,
+    section_params,
+    swap_params,
     train_dataset,
     train_input_args,
     train_kind,
-    section_params,
     train_params,
-    mimicgen_params,
-    quality_params,
-    rollout_params,
-    swap_params,
 )
+from pose6daug.sources.registry import SOURCES, source_kind
 
 
 def _key(config: dict) -> str:
@@ -89,20 +89,17 @@ def expert_objects(config: dict) -> list[str]:
 
 
 def import_spec(config: dict, ep: str) -> dict:
-    """What the HDF5 importer reads for one episode (defaults filled in)."""
-    spec = config["episodes"][ep]
+    """What an importer (``python -m pose6daug.sources <kind>``) reads for one episode: its entry, its id, and the
+    render settings the project's scene renders with; each importer fills in its own defaults."""
     render = {k: v for k, v in config["render"].items() if k != "cameras"}
     geometry = config["scene"]["geometry"]  # the robot's visual meshes, as the project's scene renders them
     render |= {k: geometry[k] for k in ("robot_visual", "robot_visual_faces") if k in geometry}
-    return {
-        "episode": ep,
-        "hdf5": spec["hdf5"],
-        "demo": spec["demo"],
-        "cameras": spec.get("cameras") or ["agentview", "robot0_eye_in_hand"],
-        "render": render,
-        "object_category": spec.get("object_category", "unknown"),
-        **{k: spec[k] for k in ("object_body", "object_id", "task") if k in spec},
-    }
+    return {**config["episodes"][ep], "episode": ep, "render": render}
+
+
+def source_input(config: dict, ep: str) -> str:
+    """The file or folder an imported episode is made from: the value of its source's key."""
+    return config["episodes"][ep][SOURCES[episode_kind(config["episodes"][ep])].key]
 
 
 def swap_episodes(config: dict) -> list[str]:

@@ -5,7 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from pose6daug.core.methods import get_method
-from pose6daug.learn.policies import get_policy
+from pose6daug.learn.policies.registry import get_policy
 from pose6daug.plan import paths
 
 
@@ -109,7 +109,7 @@ def init_policy(config: dict, policy: str, tseed: int | str) -> list[str]:
 
 
 def train_kind(config: dict, policy: str) -> str:
-    """What rule train passes as ``--policy``, a type of :mod:`pose6daug.learn.policies`: ``expert`` for the
+    """What rule train passes as ``--policy``, a type of :mod:`pose6daug.learn.policies.registry`: ``expert`` for the
     scripted expert, else training.policy."""
     return "expert" if is_expert(config, policy) else config["training"]["policy"]
 

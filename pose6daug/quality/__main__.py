@@ -2,7 +2,8 @@
 
 import sys
 
+from pose6daug.core import cli
 from pose6daug.quality.evaluate import main
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(cli.run(main))

@@ -33,10 +33,12 @@ from pathlib import Path
 
 import numpy as np
 
+from pose6daug.core import cli
 from pose6daug.core.contract import LABEL_OBJECT, load_episode
 from pose6daug.core.io_utils import read_json, write_json
 from pose6daug.core.methods import JOB_FILE, METHODS, get_method
 from pose6daug.core.settings import QualityParams
+from pose6daug.objects.library import load_mesh_file
 from pose6daug.quality.measures import (
     _summary,
     cross_view_errors,
@@ -46,9 +48,8 @@ from pose6daug.quality.measures import (
     static_and_moving,
     temporal_changes,
 )
-from pose6daug.objects.library import load_mesh_file
-from pose6daug.quality.simulator import physics_replay, simulator_reference, target_env
 from pose6daug.quality.reference import render_swap_reference
+from pose6daug.quality.simulator import physics_replay, simulator_reference, target_env
 from pose6daug.swap.grasp import penetration_depths
 from pose6daug.swap.poses import gripper_geometry
 
@@ -186,7 +187,6 @@ def main(argv=None) -> int:
     ap.add_argument("--params", default="{}")
     ap.add_argument("--out", required=True)
     args = ap.parse_args(argv)
-    logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s %(levelname)s %(message)s")
     params = QualityParams(**json.loads(args.params))
     res = evaluate(args.episode, args.source, args.target, args.method, params)
     res["source_episode"] = str(args.source)
@@ -197,4 +197,4 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(cli.run(main))

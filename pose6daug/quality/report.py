@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from pose6daug.core import cli
 from pose6daug.core.io_utils import atomic_write_text, read_json
 from pose6daug.core.methods import METHODS
 
@@ -205,11 +206,10 @@ def main(argv=None) -> int:
     ap.add_argument("--inputs", nargs="+", required=True, help="per-episode quality files")
     ap.add_argument("--out-prefix", required=True, help="writes <prefix>.md and <prefix>.csv")
     args = ap.parse_args(argv)
-    logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s %(levelname)s %(message)s")
     for row in write_report([read_json(p) for p in args.inputs], Path(args.out_prefix)):
         log.info("%s", row)
     return 0
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(cli.run(main))

@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from pose6daug.core import cli
 from pose6daug.core.io_utils import atomic_write_text
 from pose6daug.report.ablation import ABLATION_COLUMNS, ablation_markdown, ablation_table
 from pose6daug.report.plots import plot_hard, plot_success
@@ -100,7 +101,6 @@ def main(argv=None) -> int:
     ap.add_argument("--seen-controls", default="[]", help="JSON list: the seen objects the ablation reports")
     ap.add_argument("--out-dir", required=True)
     args = ap.parse_args(argv)
-    logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s %(levelname)s %(message)s")
     policies, base = json.loads(args.policies), args.base
     paths = rollout_paths(args.rollouts)
     df = load_rollouts(paths)
@@ -272,4 +272,4 @@ def write_report(
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(cli.run(main))

@@ -14,6 +14,7 @@ from pathlib import Path
 
 import pandas as pd
 
+from pose6daug.core import cli
 from pose6daug.core.io_utils import atomic_write_text, read_json
 
 log = logging.getLogger("pose6daug.report.compat")
@@ -81,11 +82,10 @@ def main(argv=None) -> int:
     ap.add_argument("--inputs", nargs="+", required=True, help="per-episode compatibility reports")
     ap.add_argument("--out-prefix", required=True, help="writes <prefix>.md and <prefix>.csv")
     args = ap.parse_args(argv)
-    logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s %(levelname)s %(message)s")
     df = write_report([read_json(p) for p in args.inputs], Path(args.out_prefix))
     log.info("%d rows, %d fit", len(df), int(df["fits"].sum()) if len(df) else 0)
     return 0
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(cli.run(main))

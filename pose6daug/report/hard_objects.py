@@ -27,6 +27,7 @@ import logging
 import sys
 from pathlib import Path
 
+from pose6daug.core import cli
 from pose6daug.core.io_utils import read_json, write_json
 from pose6daug.report.rollouts import add_rollouts_argument, load_rollouts, rollout_paths
 
@@ -102,7 +103,6 @@ def main(argv=None) -> int:
     ap.add_argument("--expert-rollouts", nargs="*", default=[], help="the scripted expert's rollouts of the pool")
     ap.add_argument("--out", required=True)
     args = ap.parse_args(argv)
-    logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s %(levelname)s %(message)s")
     df = load_rollouts(rollout_paths(args.rollouts))
     if len(policies := sorted(set(df["policy"]))) != 1:
         raise ValueError(f"--rollouts: tables of several policies {policies}; give the base policy's only")
@@ -156,4 +156,4 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(cli.run(main))

@@ -4,7 +4,6 @@ expert's recorder (:mod:`pose6daug.sources.expert`), MimicGen-style generation a
 
 from __future__ import annotations
 
-
 import numpy as np
 import pandas as pd
 
@@ -13,6 +12,7 @@ from pose6daug.core.state import robot_state
 from pose6daug.sim import jit
 from pose6daug.sim.gripper import pad_gap
 from pose6daug.sim.render import MultiCameraRenderer
+
 
 def attempt_seed(seed: int, attempt: int) -> int:
     """Placement seed of one attempt: a pure function of the episode's scene seed and the attempt number."""

@@ -20,7 +20,7 @@ import time
 import numpy as np
 
 import pose6daug
-from pose6daug.core import runtime
+from pose6daug.core import cli, runtime
 from pose6daug.core.contract import Episode, write_episode
 from pose6daug.core.settings import SceneParams
 from pose6daug.objects import load_object
@@ -137,15 +137,13 @@ def main(argv=None) -> int:
     ap.add_argument("--object-dir", required=True)
     ap.add_argument("--out", required=True)
     args = ap.parse_args(argv)
-    logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s %(levelname)s %(message)s")
     try:
         spec = json.loads(args.spec)
     except json.JSONDecodeError as e:
-        print(f"--spec: not valid JSON ({e})", file=sys.stderr)
-        return 2
+        raise ValueError(f"--spec: not valid JSON ({e})") from None
     record_episode(spec, args.object_dir, args.out)
     return 0
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(cli.run(main))

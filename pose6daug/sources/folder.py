@@ -1,20 +1,22 @@
 """Import an episode folder in the contract (DESIGN.md section 3) made elsewhere: any simulator, or a calibrated
-real RGB-D rig with masks (rule ``import_folder``).  It is validated on the way in, every error naming the file and
+real RGB-D rig with masks (rule ``import_episode``).  It is validated on the way in, every error naming the file and
 the field, and copied as it is into ``results/episodes/{ep}``.  Its ``meta.json`` needs only what the contract asks
 for: the episode's id is the workflow's (the config's key), and the import's ``source`` record keeps whatever the
 folder says of its source (``source.original``).  What it lacks has documented defaults downstream: no ``gripper.npz``, the Panda gripper about
 ``T_world_eef``; no ``supports``, the surface under the object estimated from depth; no ``sim_state``, no replay.
 
-    python -m pose6daug.sources.folder --episode lab0 --path /data/rig/episode_0 --out results/episodes/lab0
+    python -m pose6daug.sources.folder --spec '{"episode": "lab0", "path": "/data/rig/episode_0"}' --out results/episodes/lab0
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import shutil
 import sys
 from pathlib import Path
 
+from pose6daug.core import cli
 from pose6daug.core.contract import GRIPPER_FILE, load_episode
 from pose6daug.core.io_utils import atomic, read_json, write_json
 
@@ -77,18 +79,13 @@ def import_folder(episode: str, path, out_dir, category: str | None = None) -> d
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--episode", required=True, help="the workflow's id of the episode")
-    ap.add_argument("--path", required=True, help="the episode folder to import")
-    ap.add_argument("--category", default="", help="the object's category (default, or empty: meta.json's)")
+    ap.add_argument("--spec", required=True, help="JSON: {episode, path, object_category} (what the workflow passes)")
     ap.add_argument("--out", required=True)
     args = ap.parse_args(argv)
-    try:
-        import_folder(args.episode, args.path, args.out, args.category)
-    except (ValueError, FileNotFoundError) as e:
-        print(f"error: {e}", file=sys.stderr)
-        return 2
+    spec = json.loads(args.spec)
+    import_folder(spec["episode"], spec["path"], args.out, spec.get("object_category") or "")
     return 0
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(cli.run(main))

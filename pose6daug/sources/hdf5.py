@@ -1,5 +1,5 @@
 """Import one demonstration of a robosuite, robomimic or MimicGen HDF5 file as a source episode (rule
-``import_hdf5``): replayed in the dataset's *own* environment, rebuilt from its env args and its model XML, as
+``import_episode``): replayed in the dataset's *own* environment, rebuilt from its env args and its model XML, as
 robomimic's ``dataset_states_to_obs`` does, and rendered in the chosen cameras with depth and labels.
 
 The file's layout (robosuite's ``collect_human_demonstrations`` / robomimic / MimicGen):
@@ -40,7 +40,7 @@ import numpy as np
 import pandas as pd
 
 import pose6daug
-from pose6daug.core import runtime
+from pose6daug.core import cli, runtime
 from pose6daug.core.contract import Episode, write_episode_files
 from pose6daug.core.io_utils import atomic
 from pose6daug.sim.episode import render_states, robot_joints
@@ -63,6 +63,8 @@ from pose6daug.sources.model import (
 )
 
 log = logging.getLogger("pose6daug.sources.hdf5")
+
+DEFAULT_CAMERAS = ["agentview", "robot0_eye_in_hand"]  # an entry without ``cameras``: robosuite's usual two
 
 SEGMENTATION = {"background": 0, "robot": 1, "object": 2, "fixture": 3, "marker": 4}
 
@@ -162,7 +164,7 @@ def import_demo(spec: dict, out_dir) -> dict:
     states, actions = d["states"], d["actions"]
     env = make_source_env(d["env_name"], d["env_kwargs"], str(path))
     xml = resolve_assets(d["xml"], env, where=f"{where}.attrs['model_file']")
-    xml, cameras = add_cameras(xml, spec["cameras"])
+    xml, cameras = add_cameras(xml, spec.get("cameras") or DEFAULT_CAMERAS)
     render = spec.get("render", {})
     if render.get("robot_visual", "full") == "lowpoly":  # as the project's scene: a third of a render pass
         root = ET.fromstring(xml)
@@ -280,14 +282,9 @@ def main(argv=None) -> int:
     ap.add_argument("--spec", required=True, help="the episode's import spec as JSON (what the workflow passes)")
     ap.add_argument("--out", required=True)
     args = ap.parse_args(argv)
-    logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s %(levelname)s %(message)s")
-    try:
-        import_demo(json.loads(args.spec), args.out)
-    except (ValueError, FileNotFoundError) as e:
-        print(f"error: {e}", file=sys.stderr)
-        return 2
+    import_demo(json.loads(args.spec), args.out)
     return 0
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(cli.run(main))

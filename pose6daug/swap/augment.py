@@ -36,6 +36,7 @@ from pathlib import Path
 
 import numpy as np
 
+from pose6daug.core import cli
 from pose6daug.core.contract import LABEL_OBJECT, CameraFrames
 from pose6daug.core.geometry import pixel_box, transform_points
 from pose6daug.core.io_utils import atomic, folder_fingerprint, read_json, write_job, write_json
@@ -283,7 +284,6 @@ def main(argv=None) -> int:
     ap.add_argument("--manifest", help="the batch's manifest (batch)")
     ap.add_argument("--params", default="{}", help="swap parameters as JSON (config section swap)")
     args = ap.parse_args(argv)
-    logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s %(levelname)s %(message)s")
     params = SwapParams.from_dict(json.loads(args.params))
     if args.jobs is not None:
         if not (args.objects and args.out_root and args.manifest):
@@ -307,4 +307,4 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(cli.run(main))

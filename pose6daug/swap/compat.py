@@ -20,6 +20,7 @@ import logging
 import sys
 from pathlib import Path
 
+from pose6daug.core import cli
 from pose6daug.core.io_utils import atomic_write_text
 from pose6daug.core.settings import SwapParams
 from pose6daug.swap.augment import rejected_by
@@ -74,15 +75,10 @@ def main(argv=None) -> int:
     ap.add_argument("--params", default="{}", help="swap parameters as JSON (config section swap)")
     ap.add_argument("--out", required=True)
     args = ap.parse_args(argv)
-    logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s %(levelname)s %(message)s")
-    try:
-        params = SwapParams.from_dict(json.loads(args.params))
-        report = compat_report(
-            args.episode, args.poses, args.objects, json.loads(args.targets), json.loads(args.seeds), params
-        )
-    except (ValueError, FileNotFoundError) as e:
-        print(f"error: {e}", file=sys.stderr)
-        return 2
+    params = SwapParams.from_dict(json.loads(args.params))
+    report = compat_report(
+        args.episode, args.poses, args.objects, json.loads(args.targets), json.loads(args.seeds), params
+    )
     atomic_write_text(Path(args.out), json.dumps(report, indent=1, sort_keys=True) + "\n")
     n = len(report["targets"])
     log.info("%s: %d of %d targets fit: %s", args.episode, len(report["fitting"]), n, report["fitting"])
@@ -90,4 +86,4 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(cli.run(main))

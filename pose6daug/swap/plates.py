@@ -39,10 +39,11 @@ import time
 
 import numpy as np
 
-from pose6daug.core.runtime import configure_gl
+from pose6daug.core import cli
 from pose6daug.core.contract import LABEL_FIXTURE, LABEL_MARKER, LABEL_OBJECT, LABEL_ROBOT, load_episode
 from pose6daug.core.geometry import inv_T, pixel_box, transform_points, unproject
 from pose6daug.core.io_utils import atomic, save_npz, write_json
+from pose6daug.core.runtime import configure_gl
 from pose6daug.objects.library import load_mesh_file
 from pose6daug.swap.mjrender import MODEL_FILE, episode_model_xml, has_model, restore_plate
 
@@ -359,7 +360,6 @@ def main(argv=None) -> int:
     ap.add_argument("--model-render", action=argparse.BooleanOptionalAction, default=True,
                     help="with the episode's model: restore the robot the source hid, and take out its shadow")  # fmt: skip
     args = ap.parse_args(argv)
-    logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s %(levelname)s %(message)s")
     configure_gl()  # before anything imports mujoco: the model's renders
     t0 = time.process_time()
     ep = load_episode(args.episode)
@@ -397,4 +397,4 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(cli.run(main))

@@ -28,11 +28,12 @@ import time
 
 import numpy as np
 
+from pose6daug.core import cli
 from pose6daug.core.contract import GRIPPER_FILE, load_episode
 from pose6daug.core.geometry import T_obj_canon_at_rest, inv_T, rotation_angle_deg, transform_points
 from pose6daug.sim.gripper import default_pads, grasp_interval
-from pose6daug.swap.support import episode_supports
 from pose6daug.swap.pose_files import write_poses
+from pose6daug.swap.support import episode_supports
 
 log = logging.getLogger("pose6daug.swap.poses")
 
@@ -174,7 +175,6 @@ def main(argv=None) -> int:
     ap.add_argument("--episode", required=True, help="source episode folder")
     ap.add_argument("--out", required=True)
     args = ap.parse_args(argv)
-    logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s %(levelname)s %(message)s")
     t0 = time.process_time()
     ep = load_episode(args.episode, frames=False)
     if not ep.meta.get("supports"):  # estimated from depth: the frames are needed
@@ -196,4 +196,4 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(cli.run(main))

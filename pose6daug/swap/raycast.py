@@ -18,7 +18,6 @@ import numpy as np
 
 from pose6daug.core.geometry import inv_T
 
-
 SMOOTH_ANGLE_DEG = 40.0
 LIGHT_SPECULAR = 0.3  # MuJoCo's default light specular
 MATERIAL_SPECULAR, MATERIAL_SHININESS = 0.2, 0.2  # the library's object material (objects.library)

@@ -15,7 +15,6 @@ import numpy as np
 from pose6daug.core.contract import LABEL_OBJECT, LABEL_ROBOT
 from pose6daug.core.geometry import transform_points, unproject
 
-
 log = logging.getLogger("pose6daug.swap.support")
 
 RING_M = 0.05  # the ring around the footprint whose depth points estimate the support

@@ -624,7 +624,7 @@ properties:
           n: {type: integer, minimum: 1, maximum: 100000, default: 2, description: Rollouts per job.}
           horizon: {type: integer, minimum: 1, maximum: 100000, default: 400, description: Most control steps of a rollout.}
           replan: {type: integer, minimum: 1, maximum: 256, default: 8, description: Actions executed per predicted chunk (at most training.params.chunk).}
-          noise: {type: number, minimum: 0, maximum: 10, default: 0.0, description: "The groot_style policy's initial-noise scale when it samples an action chunk: 1 draws from the learned distribution, 0 integrates the flow from the noise's centre (deterministic; measured better in closed loop, README 'Measured')."}
+          noise: {type: number, minimum: 0, maximum: 10, default: 0.0, description: "The gr00t_flow policy's initial-noise scale when it samples an action chunk: 1 draws from the learned distribution, 0 integrates the flow from the noise's centre (deterministic; measured better in closed loop, README 'Measured')."}
           videos: {type: integer, minimum: 0, maximum: 100000, default: 1, description: Rollouts of each job kept as video (at most n).}
           early_stop: {type: boolean, default: true, description: Stop a rollout once the object fell off the counter or was knocked over (the column stop says why each rollout ended).}
           width: {type: integer, minimum: 16, maximum: 2048, description: Image width (pixels; default render.width).}
@@ -635,8 +635,8 @@ properties:
     type: object
     description: >-
       Source episodes by id, of three kinds: the scripted expert in the project's scene ({object, seed}); an episode
-      folder in the contract made elsewhere ({path}, rule import_folder); a demo of a robosuite, robomimic or
-      MimicGen HDF5 file ({hdf5, demo}, rule import_hdf5), or all or some of its demos ({hdf5, demos}: one episode
+      folder in the contract made elsewhere ({path}, rule import_episode); a demo of a robosuite, robomimic or
+      MimicGen HDF5 file ({hdf5, demo}, rule import_episode), or all or some of its demos ({hdf5, demos}: one episode
       <id>_<demo> per demo).
     default: {}
     propertyNames: {pattern: "^[A-Za-z0-9_-]+$"}

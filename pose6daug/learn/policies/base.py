@@ -1,7 +1,7 @@
 """What every policy type provides, as lerobot's policies do: a model with ``forward`` (the training loss) and
 ``select_action``, a training entry point taking a :class:`TrainJob`, and a :class:`Runner` for the rollout loop.
 
-Importing this module is cheap (no torch): the registry (:mod:`pose6daug.learn.policies`) is read when the
+Importing this module is cheap (no torch): the registry (:mod:`pose6daug.learn.policies.registry`) is read when the
 workflow is parsed.
 """
 

@@ -189,9 +189,9 @@ def test_rejected_episodes_are_left_out_and_recorded(workflow_run, two_ways, tmp
     wd = workflow_run["dir"] / "results"
     bad = tmp_path / "rejected"
     shutil.copytree(wd / "augmented" / "t000" / "rs_can" / "0", bad)
-    qc = json.loads((bad / "qc.json").read_text())
-    qc.update({"pass": False, "reasons": ["width: test"]})
-    (bad / "qc.json").write_text(json.dumps(qc))
+    job = json.loads((bad / "job.json").read_text())
+    job.update({"valid": False, "reasons": ["width: test"]})
+    (bad / "job.json").write_text(json.dumps(job))
     out = tmp_path / "ds"
     src = build_dataset([str(wd / "episodes" / "t000"), str(bad)], "pose6daug/t", out, "t")
     assert src["n_episodes"] == 1 and src["episodes"][1]["included"] is False

@@ -79,3 +79,36 @@ def test_the_methods_folders_and_the_rules_patterns_agree():
         assert jobs.method_folder(v, "e0", "t0", 3) == paths.ABLATION.format(variant=v, ep="e0", target="t0", seed=3)
     assert paths.method_folder(METHODS["mimicgen"].output, seed="{attempt}").endswith("/{ep}/{target}/{attempt}")
     assert paths.BATCH.format(ep="e0", batch=1).startswith(paths.AUGMENTED_ROOT.format(ep="e0") + "/")
+
+
+def _constants(path) -> list[tuple[int, object]]:
+    tree = ast.parse(path.read_text())
+    docs = _docstrings(tree)
+    return [(n.lineno, n.value) for n in ast.walk(tree) if isinstance(n, ast.Constant) and id(n) not in docs]
+
+
+def _label_dicts(path) -> list[int]:
+    """Lines of dict literals that spell segmentation labels (the keys ``background`` and ``robot``)."""
+    keys = lambda d: {k.value for k in d.keys if isinstance(k, ast.Constant)}  # noqa: E731
+    tree = ast.parse(path.read_text())
+    return [n.lineno for n in ast.walk(tree) if isinstance(n, ast.Dict) and {"background", "robot"} <= keys(n)]
+
+
+def test_each_shared_file_is_named_in_one_module():
+    """The poses stage's files are read and written only through swap/pose_files.py, a method's ``job.json`` only
+    through core/io_utils.py, and the segmentation labels are spelled only in core/contract.py."""
+    owners = {"poses.npz": "swap/pose_files.py", "poses.json": "swap/pose_files.py", "job.json": "core/io_utils.py"}
+    offenders = []
+    for path in sorted(PACKAGE.rglob("*.py")):
+        rel = str(path.relative_to(PACKAGE))
+        offenders += [f"{rel}:{line}: {value!r}" for line, value in _constants(path)
+                      if value in owners and owners[value] != rel]  # fmt: skip
+        if rel != "core/contract.py":
+            offenders += [f"{rel}:{line}: segmentation labels" for line in _label_dicts(path)]
+    assert not offenders, "name these through their module:\n" + "\n".join(offenders)
+
+
+def test_the_one_place_check_sees_a_second_reader(tmp_path):
+    py = tmp_path / "m.py"
+    py.write_text('import numpy as np\nz = np.load(d / "poses.npz")\nL = {"background": 0, "robot": 1}\n')
+    assert (2, "poses.npz") in _constants(py) and _label_dicts(py) == [3]

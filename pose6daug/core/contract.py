@@ -23,6 +23,9 @@ from pose6daug.core.video import write_preview
 # not physical (robosuite's Visual* objects, e.g. the goal markers of PickPlace), which hides nothing it stands in
 # front of: the plates erase it where it covers the object.
 LABEL_BACKGROUND, LABEL_ROBOT, LABEL_OBJECT, LABEL_FIXTURE, LABEL_MARKER = 0, 1, 2, 3, 4
+# what an episode's meta.json records as ``segmentation_labels`` (the only place the names are spelled)
+SEGMENTATION_LABELS = {"background": LABEL_BACKGROUND, "robot": LABEL_ROBOT, "object": LABEL_OBJECT,
+                       "fixture": LABEL_FIXTURE, "marker": LABEL_MARKER}  # fmt: skip
 
 MATRIX_COLUMNS = ("T_world_eef", "T_world_obj")
 VECTOR_COLUMNS = ("action", "joint_pos")

@@ -70,6 +70,9 @@ def read_json(path: str | os.PathLike) -> dict:
         raise ValueError(f"{path}: not valid JSON ({e})") from None
 
 
+JOB_FILE = "job.json"
+
+
 def write_job(folder: str | os.PathLike, method: str, valid: bool, t0: float, reasons=()) -> dict:
     """``job.json``, the last file of every method's atomic output folder: the method, whether the episode is valid
     and why not, and the CPU seconds (``time.process_time()``) from ``t0``, the start of this episode's work, to
@@ -80,8 +83,21 @@ def write_job(folder: str | os.PathLike, method: str, valid: bool, t0: float, re
         "cpu_seconds": time.process_time() - t0,
         "reasons": [str(r) for r in reasons],
     }
-    write_json(Path(folder) / "job.json", record)
+    write_json(Path(folder) / JOB_FILE, record)
     return record
+
+
+def read_job(folder: str | os.PathLike) -> dict | None:
+    """The ``job.json`` of a method's output folder, its fields checked (an error names the file and the field), or
+    None for a folder no method made (a source episode).  The one reader of a method's verdict on its episode."""
+    path = Path(folder) / JOB_FILE
+    if not path.exists():
+        return None
+    rec = read_json(path)
+    for key, kind in (("method", str), ("valid", bool), ("cpu_seconds", (int, float)), ("reasons", list)):
+        if not isinstance(rec.get(key), kind):
+            raise ValueError(f"{path}: field {key!r} missing or not {getattr(kind, '__name__', kind)}")
+    return rec
 
 
 def folder_fingerprint(folder: str | os.PathLike) -> str:

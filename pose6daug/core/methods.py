@@ -13,7 +13,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-JOB_FILE = "job.json"
+from pose6daug.core.io_utils import JOB_FILE  # noqa: F401  the last file of every method's folder
+
 
 
 @dataclass(frozen=True)

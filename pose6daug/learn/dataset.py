@@ -40,8 +40,8 @@ import numpy as np
 
 from pose6daug.core import cli
 from pose6daug.core.contract import load_episode
-from pose6daug.core.io_utils import atomic, read_json, write_json
-from pose6daug.core.methods import DATASET_SOURCES, JOB_FILE, ORIGINAL, source_method
+from pose6daug.core.io_utils import atomic, read_job, read_json, write_json
+from pose6daug.core.methods import DATASET_SOURCES, ORIGINAL, source_method
 from pose6daug.core.state import (
     ACTION,
     ACTION_NAMES,
@@ -94,22 +94,12 @@ def episode_actions(ep) -> tuple[np.ndarray, np.ndarray]:
 
 
 def validity(folder: Path) -> tuple[bool, str]:
-    """Whether an episode folder is usable for training, and why not: any of the method's ``job.json``, a
-    MimicGen-style ``attempt.json`` or the swap's ``qc.json`` that says it is not valid leaves it out."""
-    if (folder / JOB_FILE).exists():
-        rec = read_json(folder / JOB_FILE)
-        if not rec.get("valid", True):
-            why = "; ".join(rec.get("reasons", []))
-            return False, f"{rec.get('method', 'the method')} marked it invalid: {why}"
-    if (folder / "attempt.json").exists():
-        rec = read_json(folder / "attempt.json")
-        if not rec.get("valid"):
-            return False, "MimicGen-style attempt failed (task not completed)"
-    if (folder / "qc.json").exists():
-        qc = read_json(folder / "qc.json")
-        if not qc.get("pass"):
-            return False, "rejected by the swap's checks: " + "; ".join(qc.get("reasons", []))
-    return True, ""
+    """Whether an episode folder is usable for training, and why not: the method's verdict in its ``job.json``
+    (the swap's checks, a MimicGen-style attempt's success); a source episode has none and is usable."""
+    rec = read_job(folder)
+    if rec is None or rec["valid"]:
+        return True, ""
+    return False, f"{rec['method']} marked it invalid: {'; '.join(rec['reasons'])}"
 
 
 def check_video_spans(root: Path, shown: Path) -> None:

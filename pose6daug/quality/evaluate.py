@@ -35,7 +35,7 @@ import numpy as np
 
 from pose6daug.core import cli
 from pose6daug.core.contract import LABEL_OBJECT, load_episode
-from pose6daug.core.io_utils import read_json, write_json
+from pose6daug.core.io_utils import read_job, read_json, write_json
 from pose6daug.core.methods import JOB_FILE, METHODS, get_method
 from pose6daug.core.settings import QualityParams
 from pose6daug.objects.library import load_mesh_file
@@ -59,11 +59,9 @@ log = logging.getLogger("pose6daug.quality.evaluate")
 def method_cost(aug_dir: Path) -> tuple[bool, float]:
     """(valid, CPU seconds of the method's whole job for this episode or attempt, writing included): ``job.json``,
     which every method writes last."""
-    path = aug_dir / JOB_FILE
-    rec = read_json(path)
-    for key, kind in (("valid", bool), ("cpu_seconds", (int, float))):
-        if not isinstance(rec.get(key), kind):
-            raise ValueError(f"{path}: field {key!r} missing or not {kind}")
+    rec = read_job(aug_dir)
+    if rec is None:
+        raise FileNotFoundError(f"{aug_dir / JOB_FILE}: file not found (every method writes it last)")
     return rec["valid"], float(rec["cpu_seconds"])
 
 
@@ -76,7 +74,7 @@ def evaluate(aug_dir, source_dir, target_dir, method: str, params: QualityParams
     renderer, perturbation = augment.get("renderer"), augment.get("perturbation") or {}
     result = {"method": m.name, "episode": str(aug_dir), "valid": valid, "method_cpu_seconds": cost, "renderer": renderer,
               "scales": {k: perturbation[k] for k in ("scale_z", "scale_xy") if k in perturbation} or None,
-              "rejected_by": sorted({str(r).split(":", 1)[0] for r in read_json(aug_dir / JOB_FILE)["reasons"]})}  # fmt: skip
+              "rejected_by": sorted({str(r).split(":", 1)[0] for r in read_job(aug_dir)["reasons"]})}  # fmt: skip
     if not valid:
         return result
     ep = load_episode(aug_dir)

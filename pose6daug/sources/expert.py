@@ -21,7 +21,7 @@ import numpy as np
 
 import pose6daug
 from pose6daug.core import cli, runtime
-from pose6daug.core.contract import Episode, write_episode
+from pose6daug.core.contract import SEGMENTATION_LABELS, Episode, write_episode
 from pose6daug.core.settings import SceneParams
 from pose6daug.objects import load_object
 from pose6daug.sim.episode import CommandNoise, attempt_seed, render_states, simulate
@@ -107,7 +107,7 @@ def record_episode(spec: dict, object_dir: str, out_dir: str) -> dict:
         "success": True,
         "T_body_canon": info.T_body_canon.tolist(),
         "object_dims_m": info.dims_m.tolist(),
-        "segmentation_labels": {"background": 0, "robot": 1, "object": 2, "fixture": 3},
+        "segmentation_labels": SEGMENTATION_LABELS,
         "supports": scene.supports(),
         "software": {
             "pose6daug": pose6daug.__version__,

@@ -41,7 +41,7 @@ import pandas as pd
 
 import pose6daug
 from pose6daug.core import cli, runtime
-from pose6daug.core.contract import Episode, write_episode_files
+from pose6daug.core.contract import SEGMENTATION_LABELS, Episode, write_episode_files
 from pose6daug.core.io_utils import atomic
 from pose6daug.sim.episode import render_states, robot_joints
 from pose6daug.sim.gripper import eef_pose, finger_pad_geoms, grasp_interval, pad_gaps, record_gripper
@@ -66,7 +66,6 @@ log = logging.getLogger("pose6daug.sources.hdf5")
 
 DEFAULT_CAMERAS = ["agentview", "robot0_eye_in_hand"]  # an entry without ``cameras``: robosuite's usual two
 
-SEGMENTATION = {"background": 0, "robot": 1, "object": 2, "fixture": 3, "marker": 4}
 
 
 def make_source_env(env_name: str, env_kwargs: dict, where: str):
@@ -245,7 +244,7 @@ def import_demo(spec: dict, out_dir) -> dict:
         "image_size": [render.get("height", 128), render.get("width", 128)],
         "n_frames": len(rows),
         "success": success,
-        "segmentation_labels": SEGMENTATION,
+        "segmentation_labels": SEGMENTATION_LABELS,
         "visual_markers": [model.body(b).name for b in marker_bodies(model, obj)],
         "supports": supports,
         "lighting": lighting,

@@ -44,6 +44,7 @@ from pose6daug.core.settings import SwapParams
 from pose6daug.swap.composite import composite, lost_to_plate
 from pose6daug.swap.mjrender import MODEL_FILE, ModelRenderer, render_composite_mujoco, render_simulator
 from pose6daug.swap.plan import grasp_checks, load_plates, plan_target
+from pose6daug.swap.pose_files import load_summary
 from pose6daug.swap.raycast import Lighting, MeshRenderer
 from pose6daug.swap.writer import augmented_meta, write_augmented_files
 
@@ -137,7 +138,7 @@ def augment_episode(ep_dir, poses_dir, plates_dir, target_dir, seed: int, params
     pen, pen_src, gaps = checks["penetration"], checks["penetration_source"], checks["pad_gaps"]
     lowest0 = transform_points(T_world_tgt[0], vertices)[:, 2].min()
     # the episode's supports, or those the poses stage estimated from its depth
-    supports = ep.meta.get("supports") or read_json(Path(poses_dir) / "poses.json").get("supports", [])
+    supports = ep.meta.get("supports") or load_summary(poses_dir).get("supports", [])
     support0 = min((s["z"] for s in supports), key=lambda z: abs(z - lowest0), default=lowest0)
 
     tgt_tm = trimesh.Trimesh(vertices, faces, visual=plan.visual, process=False)

@@ -27,7 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
-from pose6daug.core.contract import LABEL_FIXTURE, LABEL_OBJECT, LABEL_ROBOT, CameraFrames
+from pose6daug.core.contract import LABEL_BACKGROUND, LABEL_FIXTURE, LABEL_OBJECT, LABEL_ROBOT, CameraFrames
 from pose6daug.core.geometry import quat_wxyz_from_matrix
 from pose6daug.swap.composite import composite, lost_to_plate
 
@@ -199,7 +199,7 @@ def _ratio(num, den):
 
 def relight(rgb, depth, seg, ratio, scene_depth):
     """The plate scaled by ``ratio`` where it shows the model's scene surface (scene label, same depth)."""
-    on_scene = np.isin(seg, (0, LABEL_FIXTURE)) & (np.abs(depth - scene_depth) < SAME_SURFACE * scene_depth)
+    on_scene = np.isin(seg, (LABEL_BACKGROUND, LABEL_FIXTURE)) & (np.abs(depth - scene_depth) < SAME_SURFACE * scene_depth)
     return np.clip(rgb * np.where(on_scene[..., None], ratio, 1.0), 0, 255).astype(np.uint8)
 
 

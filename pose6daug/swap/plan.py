@@ -17,7 +17,7 @@ from pose6daug.objects.library import load_mesh_file
 from pose6daug.sim.gripper import pad_gaps
 from pose6daug.swap.grasp import GraspGeometry, grasp_geometry, penetration_depths, plan_swap
 from pose6daug.swap.perturb import perturbation_rng
-from pose6daug.swap.pose_files import load_gripper, load_poses
+from pose6daug.swap.pose_files import load_gripper, load_optional, load_poses
 
 
 @dataclass
@@ -54,8 +54,7 @@ def plan_target(ep_dir, poses_dir, target_dir, seed: int, params: SwapParams, fr
     src_mesh = load_mesh_file(Path(ep_dir) / "object_mesh.glb")
     # the source in its canonical frame at rest (base at the origin, z up), whatever its mesh's origin: the
     # target's canonical mesh takes the source's canonical pose
-    with np.load(Path(poses_dir) / "poses.npz") as z:  # the poses stage's; else from the first pose
-        T_obj_canon = z["T_obj_canon"] if "T_obj_canon" in z else None
+    T_obj_canon = load_optional(poses_dir, "T_obj_canon")  # the poses stage's; else from the first pose
     if T_obj_canon is None:
         T_obj_canon = T_obj_canon_at_rest(np.asarray(src_mesh.vertices), T_world_obj[0])
     src_mesh.apply_transform(inv_T(T_obj_canon))
@@ -123,9 +122,9 @@ def pose_check(poses_dir, params: SwapParams) -> dict:
     bound (``max_pose_error_mm``), the source used and why.  Beyond the bound the kinematic pose is wrong (an object
     let go onto something else, a wrong object body): the swap follows the recorded pose instead
     (``on_pose_error: sim``) or is rejected with the reason (``reject``)."""
-    with np.load(Path(poses_dir) / "poses.npz") as z:
-        err = float(z["error_mm"].max()) if "error_mm" in z else 0.0
-        frame = int(z["error_mm"].argmax()) if "error_mm" in z else 0
+    error_mm = load_optional(poses_dir, "error_mm")
+    err = float(error_mm.max()) if error_mm is not None else 0.0
+    frame = int(error_mm.argmax()) if error_mm is not None else 0
     out = {"max_error_mm": err, "frame_of_max": frame, "bound_mm": params.max_pose_error_mm,
            "used": params.pose_source, "reason": None}  # fmt: skip
     if params.pose_source != "kinematic" or err <= params.max_pose_error_mm:

@@ -1,19 +1,21 @@
-"""The files of the poses stage (``results/poses/{ep}/``): ``poses.npz`` and ``poses.json``, written and read
-without a simulator (the swap and the baselines read them)."""
+"""The files of the poses stage (:data:`pose6daug.plan.paths.POSES`): ``poses.npz`` and ``poses.json``, written
+and read here and nowhere else, without a simulator (the swap and the baselines read them)."""
 
 from __future__ import annotations
+
+from pathlib import Path
 
 import numpy as np
 
 from pose6daug.core.geometry import check_rigid
-from pose6daug.core.io_utils import atomic, load_npz, write_json
+from pose6daug.core.io_utils import atomic, load_npz, read_json, write_json
+
+ARRAYS, SUMMARY = "poses.npz", "poses.json"
 
 
 def load_gripper(poses_dir, n_frames: int) -> tuple[np.ndarray, np.ndarray]:
     """``(pads_world (T, P, 3), closing_axis_eef (3,))`` written by the poses stage."""
-    from pathlib import Path
-
-    path = Path(poses_dir) / "poses.npz"
+    path = Path(poses_dir) / ARRAYS
     with np.load(path) as z:
         for key in ("pads_world", "closing_axis_eef"):
             if key not in z:
@@ -47,16 +49,14 @@ def write_poses(out_dir, poses: dict, episode: str, cpu_seconds: float | None = 
         "cpu_seconds": cpu_seconds,
     }
     with atomic(out_dir, folder=True) as tmp:
-        np.savez(tmp / "poses.npz", **{k: v for k, v in poses.items() if k != "supports"})
-        write_json(tmp / "poses.json", summary)
+        np.savez(tmp / ARRAYS, **{k: v for k, v in poses.items() if k != "supports"})
+        write_json(tmp / SUMMARY, summary)
     return summary
 
 
 def load_poses(poses_dir, source: str = "kinematic") -> tuple[np.ndarray, tuple[int, int]]:
     """``T_world_obj (T, 4, 4)`` of the chosen source (``kinematic`` or ``sim``) and the grasp interval."""
-    from pathlib import Path
-
-    path = Path(poses_dir) / "poses.npz"
+    path = Path(poses_dir) / ARRAYS
     key = {"kinematic": "T_world_obj_kinematic", "sim": "T_world_obj_sim"}.get(source)
     if key is None:
         raise ValueError(f"pose source must be 'kinematic' or 'sim'. Got {source!r}")
@@ -67,3 +67,15 @@ def load_poses(poses_dir, source: str = "kinematic") -> tuple[np.ndarray, tuple[
     if not 0 <= onset <= release <= len(T):
         raise ValueError(f"{path}: grasp interval {onset}-{release} outside the {len(T)} frames")
     return T, (onset, release)
+
+
+def load_optional(poses_dir, key: str) -> np.ndarray | None:
+    """An array the poses stage writes where it can (``T_obj_canon``: the source's canonical frame at rest;
+    ``error_mm``: the kinematic pose's error per frame), or None."""
+    with np.load(Path(poses_dir) / ARRAYS) as z:
+        return z[key] if key in z else None
+
+
+def load_summary(poses_dir) -> dict:
+    """``poses.json``: the grasp interval, the pose errors, the gripper, the supports found, the CPU time."""
+    return read_json(Path(poses_dir) / SUMMARY)

@@ -10,6 +10,7 @@ import pytest
 
 from pose6daug.core.settings import SETTINGS, ConfigError, RolloutParams, SceneParams
 from pose6daug.learn.policies.gr00t_flow.configuration_gr00t_flow import Gr00tFlowConfig
+from pose6daug.learn.policies.registry import POLICIES
 from pose6daug.plan.config import load_schema, validate_config
 from pose6daug.plan.jobs import JOB_LIST_KEYS
 from tests.conftest import TEST_CONFIG, run_snakemake, write_config
@@ -30,7 +31,11 @@ def field_default(f: dataclasses.Field):
     return json.loads(json.dumps(value))  # tuples as lists, as YAML has them
 
 
-@pytest.mark.parametrize("cls", SETTINGS, ids=lambda c: c.__name__)
+# every stage's settings and every policy type's configuration
+ALL_SETTINGS = SETTINGS + [p.config for p in POLICIES.values() if p.config is not None]
+
+
+@pytest.mark.parametrize("cls", ALL_SETTINGS, ids=lambda c: c.__name__)
 def test_settings_and_schema_do_not_drift(cls):
     schema = section_schema(cls.SECTION)
     assert schema.get("additionalProperties") is False, f"{cls.SECTION}: free-form in the schema"

@@ -40,7 +40,11 @@ bench: setup
 dry-run: setup
 	snakemake -n
 
+# The style checks CI runs before the tests: ruff (lint and format), snakefmt and Snakemake's own linter.
 lint: setup
+	ruff check .
+	ruff format --check .
+	snakefmt --check Snakefile rules
 	snakemake --lint
 
 test: setup

@@ -61,8 +61,6 @@ rule all:
         rules.compat_report.output,
         rules.quality_report.output if config["quality"]["enabled"] else [],
         expand(paths.DATASET, name=config["datasets"]),
-        expand(
-            paths.POLICY, policy=config["training"]["policies"], tseed=config["training"]["seeds"]
-        ),
+        expand(paths.POLICY, policy=config["training"]["policies"], tseed=config["training"]["seeds"]),
         rules.report.output if config["training"]["policies"] else [],
     default_target: True

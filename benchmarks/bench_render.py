@@ -19,15 +19,13 @@ from __future__ import annotations
 import argparse
 import time
 
+import mujoco  # noqa: E402
 import numpy as np
 
 from pose6daug.core.contract import LABEL_ROBOT
 from pose6daug.core.settings import SceneParams
-from pose6daug.sim.scene import CAMERAS, make_env  # chooses MUJOCO_GL before mujoco is imported
-
-import mujoco  # noqa: E402
-
 from pose6daug.sim.render import MultiCameraRenderer, geom_labels  # noqa: E402
+from pose6daug.sim.scene import CAMERAS, make_env  # chooses MUJOCO_GL before mujoco is imported
 
 
 def robot_visual_geoms(model: mujoco.MjModel) -> np.ndarray:

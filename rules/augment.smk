@@ -49,7 +49,8 @@ use rule augment as augment_variant with:
 rule compat:
     """Which library targets fit an episode's grasp, before any rendering: every target planned against the
     episode and put through the swap's grasp checks (height, width, penetration, pads at grasp onset, pose), for
-    each perturbation seed, with the scales it would need; the failure-driven pairing pairs only fitting targets."""
+    each perturbation seed, with the scales it would need; the failure-driven pairing pairs only fitting targets.
+    """
     input:
         ep=paths.EPISODE,
         poses=paths.POSES,
@@ -57,7 +58,7 @@ rule compat:
     output:
         compat=paths.COMPAT,
     params:
-        objects=paths.OBJECTS,
+        objects=lambda wc, input: os.path.dirname(input.targets[0]),  # the library's folder
         targets=as_json(list(OBJECTS)),
         seeds=as_json(jobs.compat_seeds(config)),
         swap=get_swap_params,
@@ -86,7 +87,7 @@ rule compat_report:
         md=paths.report("compatibility.md"),
         csv=paths.report("compatibility.csv"),
     params:
-        prefix=paths.report("compatibility"),
+        prefix=lambda wc, output: os.path.splitext(output.md)[0],
     log:
         paths.log("compat_report"),
     benchmark:

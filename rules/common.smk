@@ -2,6 +2,7 @@
 # object library's specs.  The configuration was loaded and validated by the Snakefile.
 
 import json
+import os
 import re
 from pathlib import Path
 
@@ -110,7 +111,9 @@ def get_report_rollouts(wildcards):
     return jobs.report_rollout_outputs(config, hard)
 
 
-_SOURCE_PARTS = {}  # source -> its parts, planned once for all its part jobs (a failure-driven one after the checkpoint)
+_SOURCE_PARTS = (
+    {}
+)  # source -> its parts, planned once for all its part jobs (a failure-driven one after the checkpoint)
 
 
 def get_part_source(wildcards):
@@ -121,7 +124,9 @@ def get_part_source(wildcards):
     parts = _SOURCE_PARTS[src]
     k = int(wildcards.part)
     if k >= len(parts):
-        raise ValueError(f"{jobs.part_folder(src, k)}: source {src!r} has {len(parts)} parts (dataset_parts.per_job)")
+        raise ValueError(
+            f"{jobs.part_folder(src, k)}: source {src!r} has {len(parts)} parts (dataset_parts.per_job)"
+        )
     return parts[k]
 
 

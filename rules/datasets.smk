@@ -31,7 +31,8 @@ rule dataset_part:
 
 rule dataset:
     """A LeRobot v3.0 dataset assembled from its sources' parts in order (config section datasets) with lerobot's
-    aggregate_datasets: the encoded video is copied, not re-encoded; sources.json records which episodes went in."""
+    aggregate_datasets: the encoded video is copied, not re-encoded; sources.json records which episodes went in.
+    """
     input:
         parts=get_dataset_parts,
     output:

@@ -1,6 +1,7 @@
 rule rollout:
     """Rollouts of one trained policy on one object (policy in the loop, RGB views only, RoboCasa's success rule):
-    the policy type its folder records (pose6daug.learn.policies.registry): gr00t_flow, lerobot:<type> or the expert."""
+    the policy type its folder records (pose6daug.learn.policies.registry): gr00t_flow, lerobot:<type> or the expert.
+    """
     wildcard_constraints:
         policy=policy_ids(expert=False),
     input:
@@ -92,16 +93,22 @@ rule report:
     output:
         md=paths.report("policies.md"),
         table1=report(
-            paths.report("table1_failure_episodes.csv"), caption="../workflow/report/table1.rst", category="Policies"
+            paths.report("table1_failure_episodes.csv"),
+            caption="../workflow/report/table1.rst",
+            category="Policies",
         ),
         table2=report(
             paths.report("table2_hard_objects.csv"), caption="../workflow/report/table2.rst", category="Policies"
         ),
         appendix=report(
-            paths.report("appendix_all_episodes.csv"), caption="../workflow/report/policies.rst", category="Policies"
+            paths.report("appendix_all_episodes.csv"),
+            caption="../workflow/report/policies.rst",
+            category="Policies",
         ),
         progress=report(
-            paths.report("progress_all_episodes.csv"), caption="../workflow/report/progress.rst", category="Policies"
+            paths.report("progress_all_episodes.csv"),
+            caption="../workflow/report/progress.rst",
+            category="Policies",
         ),
         plot=report(
             paths.report("policies_success.png"), caption="../workflow/report/policies.rst", category="Policies"
@@ -123,7 +130,7 @@ rule report:
         primary=as_json(config["evaluation"]["primary_comparisons"]),
         ablation=as_json(config["evaluation"]["ablation"]),
         seen=as_json(config["evaluation"]["seen_controls"]),
-        out_dir=paths.REPORT,
+        out_dir=lambda wc, output: os.path.dirname(output.md),
     log:
         paths.log("report"),
     benchmark:

@@ -28,8 +28,11 @@ rule object_library:
         objs=expand(paths.OBJECT, obj=OBJECTS),
     output:
         index=paths.LIBRARY,
-        sheet=report(paths.report("object_library.png"), caption="../workflow/report/object_library.rst",
-                     category="Object library"),
+        sheet=report(
+            paths.report("object_library.png"),
+            caption="../workflow/report/object_library.rst",
+            category="Object library",
+        ),
     log:
         paths.log("object_library"),
     benchmark:

@@ -19,5 +19,4 @@ rule poses:
     conda:
         "../envs/sim.yaml"
     shell:
-        "python -m pose6daug.swap.poses --episode {input.ep} --out {output.poses}"
-        " > {log} 2>&1"
+        "python -m pose6daug.swap.poses --episode {input.ep} --out {output.poses}" " > {log} 2>&1"

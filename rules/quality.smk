@@ -41,7 +41,7 @@ rule quality_report:
             category="Augmentation quality",
         ),
     params:
-        prefix=paths.report("augmentation_quality"),
+        prefix=lambda wc, output: os.path.splitext(output.md)[0],
     log:
         paths.log("quality_report"),
     benchmark:
@@ -53,5 +53,4 @@ rule quality_report:
     conda:
         "../envs/report.yaml"
     shell:
-        "python -m pose6daug.quality.report --inputs {input:q} --out-prefix {params.prefix:q}"
-        " > {log} 2>&1"
+        "python -m pose6daug.quality.report --inputs {input:q} --out-prefix {params.prefix:q}" " > {log} 2>&1"

@@ -239,9 +239,8 @@ def test_keep_going_finishes_the_other_swaps(workflow_run, tmp_path):
 
 def test_penetration_measures_fingers_inside_a_too_wide_target(expert_rollout, object_dir):
     from pose6daug.objects import load_object
-    from pose6daug.sim.gripper import pad_points
+    from pose6daug.sim.gripper import grasp_interval, pad_points
     from pose6daug.swap.grasp import penetration_depths
-    from pose6daug.sim.gripper import grasp_interval
 
     env, traj = expert_rollout
     onset, release = grasp_interval(traj["gripper_closed"].to_numpy(), traj["gripper_opening_m"].to_numpy())

@@ -278,9 +278,9 @@ class _Evil:
 def test_checkpoints_never_unpickle_code_and_other_configs_are_refused(workflow_run, tmp_path):
     import torch
 
-    from pose6daug.learn.policies.registry import TrainJob
     from pose6daug.learn.policies.gr00t_flow.modeling_gr00t_flow import Gr00tFlowPolicy
     from pose6daug.learn.policies.gr00t_flow.training_gr00t_flow import train_policy
+    from pose6daug.learn.policies.registry import TrainJob
 
     torch.save({"state_dict": {}, "config": {}, "stats": _Evil()}, tmp_path / "evil.pt")
     with pytest.raises(ValueError, match=r"evil\.pt: not a loadable checkpoint \(UnpicklingError"):

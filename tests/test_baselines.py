@@ -61,9 +61,8 @@ def test_plan_shifts_the_grasp_segment_with_the_object_and_keeps_the_place_segme
 
 
 def _run(wd, ep, T_obj, onset, T_new, params):
-    from pose6daug.sim.scene import make_env
-
     from pose6daug.core.settings import SceneParams
+    from pose6daug.sim.scene import make_env
 
     scene = SceneParams.from_dict(ep.meta["scene"])
     env = make_env(wd / "objects" / ep.meta["object_id"], seed=0, horizon=10**6, scene=scene)

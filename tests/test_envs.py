@@ -50,9 +50,12 @@ def _optional_imports(tree: ast.AST) -> set[int]:
     out = set()
     for node in ast.walk(tree):
         if isinstance(node, ast.Try) and any(
-            isinstance(h.type, ast.Name) and h.type.id in ("ImportError", "ModuleNotFoundError") for h in node.handlers
+            isinstance(h.type, ast.Name) and h.type.id in ("ImportError", "ModuleNotFoundError")
+            for h in node.handlers
         ):
-            out |= {id(n) for stmt in node.body for n in ast.walk(stmt) if isinstance(n, (ast.Import, ast.ImportFrom))}
+            out |= {
+                id(n) for stmt in node.body for n in ast.walk(stmt) if isinstance(n, (ast.Import, ast.ImportFrom))
+            }
     return out
 
 
@@ -146,7 +149,9 @@ def test_every_rule_is_covered():
     }
     assert not uncovered, f"rules without a conda env or a python -m command: {uncovered}"
     assert set(RULES) == set(workflow_rules()) - set(NO_JOB)
-    assert not any(workflow_rules()[name]["runs"] for name in NO_JOB), "a rule left out as running nothing runs a job"
+    assert not any(workflow_rules()[name]["runs"] for name in NO_JOB), (
+        "a rule left out as running nothing runs a job"
+    )
     missing = {name: str(env) for name, (env, _) in RULES.items() if not env.is_file()}
     assert not missing, f"conda env files that do not exist: {missing}"
 

@@ -41,7 +41,7 @@ def test_the_gr00t_modality_map_spans_the_datasets_features(workflow_run):
     features = json.loads((root / "meta" / "info.json").read_text())["features"]
     for group, key in (("state", "observation.state"), ("action", "action")):
         spans = sorted((v["start"], v["end"]) for v in modality[group].values())
-        assert spans[0][0] == 0 and all(a[1] == b[0] for a, b in zip(spans, spans[1:]))  # contiguous
+        assert spans[0][0] == 0 and all(a[1] == b[0] for a, b in zip(spans, spans[1:], strict=False))  # contiguous
         assert spans[-1][1] == features[key]["shape"][0]
     for cam, v in modality["video"].items():
         assert features[v["original_key"]]["dtype"] == "video", cam
@@ -61,7 +61,7 @@ def test_the_robomimic_export_holds_the_frames_lerobot_reads(workflow_run, tmp_p
         assert len(demos) == len(rows) == res["demos"] and f["data"].attrs["total"] == res["frames"] == len(ds)
         assert sorted(x.decode() for x in f["mask/train"][()]) == sorted(demos)
         start = 0
-        for name, (index, folder) in zip(demos, rows):
+        for name, (index, folder) in zip(demos, rows, strict=False):
             g = f["data"][name]
             ep = load_episode(folder)
             T = g.attrs["num_samples"]

@@ -111,7 +111,7 @@ def test_the_swap_matches_mujocos_own_render_in_the_stock_model(imported, task):
     ref = render_swap_reference(imported[task]["episode"], aug.matrices("T_world_obj"), mesh, frames)
     for c in aug.cameras:
         ious = []
-        for a, b in zip(aug.frames[c].seg[frames] == LABEL_OBJECT, ref[c][2] == LABEL_OBJECT):
+        for a, b in zip(aug.frames[c].seg[frames] == LABEL_OBJECT, ref[c][2] == LABEL_OBJECT, strict=False):
             if a.any() or b.any():
                 ious.append((a & b).sum() / (a | b).sum())
         assert np.median(ious) >= 0.9, f"{task}/{c}: median mask IoU {np.median(ious):.2f}"
@@ -321,7 +321,7 @@ def test_a_folder_written_to_the_contract_imports_and_swaps_through_the_workflow
 
     import pandas as pd
 
-    from tests.conftest import copy_tree, run_snakemake, write_config, TEST_CONFIG
+    from tests.conftest import TEST_CONFIG, copy_tree, run_snakemake, write_config
 
     wd = workflow_run["dir"]
     rig = tmp_path / "rig_episode"
@@ -441,8 +441,8 @@ def milk_demo(tmp_path_factory):
     """robosuite's PickPlaceMilk (the milk into its bin, where the visual-only VisualMilk marker stands), one
     scripted demo through its collection path, imported with a fixed and the eye-in-hand camera, and its plates."""
     from pose6daug.sources.hdf5 import import_demo
-    from tests.stock_demos import record
     from pose6daug.swap.plates import main as plates_main
+    from tests.stock_demos import record
 
     root = tmp_path_factory.mktemp("milk")
     path = record(

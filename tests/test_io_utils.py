@@ -16,7 +16,9 @@ def test_a_file_replaces_the_old_one_and_no_temporary_stays(tmp_path):
     final = tmp_path / "table.parquet"
     final.write_text("old")
     with atomic(final) as tmp:
-        assert tmp.parent == final.parent and tmp.name.startswith(".table.parquet.tmp-") and tmp.suffix == ".parquet"
+        assert (
+            tmp.parent == final.parent and tmp.name.startswith(".table.parquet.tmp-") and tmp.suffix == ".parquet"
+        )
         assert not tmp.exists()
         tmp.write_text("new")
     assert final.read_text() == "new"

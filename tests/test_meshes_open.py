@@ -78,10 +78,9 @@ def test_swap_keeps_an_open_cup_that_the_grasp_fits(open_cup, expert_rollout, ob
     rest on its wall, so the swap's penetration rule (augment.py) passes it."""
     from pose6daug.core.settings import SwapParams
     from pose6daug.objects import load_object
-    from pose6daug.sim.gripper import closing_axis_eef, pad_points
+    from pose6daug.sim.gripper import closing_axis_eef, grasp_interval, pad_points
     from pose6daug.swap.grasp import grasp_geometry, plan_swap
     from pose6daug.swap.perturb import perturbation_rng
-    from pose6daug.sim.gripper import grasp_interval
 
     _, cup = open_cup
     env, traj = expert_rollout

@@ -199,7 +199,7 @@ def test_progress_table_counts_each_stage_over_all_rollouts():
         ("p", 1): [(1, 1, 1, 0), (0, 0, 0, 0), (0, 0, 0, 0), (0, 0, 0, 0)],
     }
     rows = [{"policy": pol, "train_seed": seed, **dict(zip(["grasped", "lifted", "reached_cabinet", "success"],
-                                                           map(bool, r)))}
+                                                           map(bool, r), strict=False))}
             for (pol, seed), rs in stages.items() for r in rs]  # fmt: skip
     t = progress_table(pd.DataFrame(rows)).set_index("policy")
     assert t.loc["p", "rollouts"] == 8
@@ -306,7 +306,9 @@ def test_the_report_writes_paired_comparisons(tmp_path):
                                  "seed_ci_lo", "seed_ci_hi", "train_seeds", "a_only", "b_only", "p_mcnemar"]  # fmt: skip
     scopes = ["failure episodes", "object b", "all hard objects"]
     pairs = [("aug", "base"), ("aug", "mg"), ("ft", "base")]
-    assert list(zip(cmp["a"], cmp["b"], cmp["scope"])) == [(a, b, s) for a, b in pairs for s in scopes]
+    assert list(zip(cmp["a"], cmp["b"], cmp["scope"], strict=False)) == [
+        (a, b, s) for a, b in pairs for s in scopes
+    ]
     c = cmp.set_index(["a", "b", "scope"])
     r = c.loc[("aug", "base", "failure episodes")]  # base failed a/2, a/3, b/0..3; aug solves a/2 and b/0
     assert (r["n_pairs"], r["a_only"], r["b_only"], r["p_mcnemar"]) == (6, 2, 0, 0.5)

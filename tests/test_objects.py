@@ -65,7 +65,7 @@ def test_ood_instances_differ_in_shape_family():
         z = mesh.vertices[:, 2]
         r = np.hypot(mesh.vertices[:, 0], mesh.vertices[:, 1])
         bins = np.linspace(0.02, 0.6, 12) * z.max()
-        return np.array([r[(z > a) & (z < b)].max() for a, b in zip(bins[:-1], bins[1:])])
+        return np.array([r[(z > a) & (z < b)].max() for a, b in zip(bins[:-1], bins[1:], strict=False)])
 
     id_r = radius_profile(procedural.generate("bottle", "id", 0)[0])
     ood_r = radius_profile(procedural.generate("bottle", "ood", 0)[0])

@@ -72,11 +72,13 @@ def test_the_check_sees_a_spelled_path(tmp_path):
 def test_the_methods_folders_and_the_rules_patterns_agree():
     """Every method's folder is under results/, the ablation's variants match the variant rule's pattern, and the
     batch manifests sit in the swap's episode root."""
-    for name, m in METHODS.items():
+    for name in METHODS:
         folder = jobs.method_folder(name, "e0", "t0", 3)
         assert folder.startswith(f"{paths.RESULTS}/") and folder.endswith("/e0/t0/3"), folder
     for v in VARIANTS:
-        assert jobs.method_folder(v, "e0", "t0", 3) == paths.ABLATION.format(variant=v, ep="e0", target="t0", seed=3)
+        assert jobs.method_folder(v, "e0", "t0", 3) == paths.ABLATION.format(
+            variant=v, ep="e0", target="t0", seed=3
+        )
     assert paths.method_folder(METHODS["mimicgen"].output, seed="{attempt}").endswith("/{ep}/{target}/{attempt}")
     assert paths.BATCH.format(ep="e0", batch=1).startswith(paths.AUGMENTED_ROOT.format(ep="e0") + "/")
 
@@ -97,7 +99,11 @@ def _label_dicts(path) -> list[int]:
 def test_each_shared_file_is_named_in_one_module():
     """The poses stage's files are read and written only through swap/pose_files.py, a method's ``job.json`` only
     through core/io_utils.py, and the segmentation labels are spelled only in core/contract.py."""
-    owners = {"poses.npz": "swap/pose_files.py", "poses.json": "swap/pose_files.py", "job.json": "core/io_utils.py"}
+    owners = {
+        "poses.npz": "swap/pose_files.py",
+        "poses.json": "swap/pose_files.py",
+        "job.json": "core/io_utils.py",
+    }
     offenders = []
     for path in sorted(PACKAGE.rglob("*.py")):
         rel = str(path.relative_to(PACKAGE))

@@ -225,4 +225,6 @@ def test_an_ablation_variant_is_the_swap_with_its_renderer_and_rescale():
     p = jobs.swap_params(cfg, "swap_raycast_fit")
     assert (p["renderer"], p["rescale_mode"]) == ("raycast", "fit")
     assert {m for m, *_ in jobs.method_jobs(cfg)} == {"pose6daug", "swap_raycast_fit"}
-    assert jobs.method_folder("swap_raycast_fit", "e0", "can_1", 0) == "results/ablation/swap_raycast_fit/e0/can_1/0"
+    assert (
+        jobs.method_folder("swap_raycast_fit", "e0", "can_1", 0) == "results/ablation/swap_raycast_fit/e0/can_1/0"
+    )

@@ -32,7 +32,9 @@ def test_the_schema_takes_exactly_the_registrys_trainable_types():
 
 
 def test_an_unknown_type_names_the_known_ones():
-    with pytest.raises(ValueError, match=r"unknown policy type 'diffusion'; known: gr00t_flow, lerobot:<type>, expert"):
+    with pytest.raises(
+        ValueError, match=r"unknown policy type 'diffusion'; known: gr00t_flow, lerobot:<type>, expert"
+    ):
         get_policy("diffusion")
     with pytest.raises(ValueError, match="unknown policy type 'gr00t_flow:big'"):
         get_policy("gr00t_flow:big")
@@ -63,4 +65,7 @@ def test_training_and_rollouts_dispatch_only_through_the_registry():
     for module in ("train", "rollout"):
         text = (REPO / "pose6daug" / "learn" / f"{module}.py").read_text()
         for name in POLICIES:
-            assert not re.search(rf"==\s*['\"]{name}|['\"]{name}['\"]\s*==|startswith\(['\"]{name}", text), (module, name)
+            assert not re.search(rf"==\s*['\"]{name}|['\"]{name}['\"]\s*==|startswith\(['\"]{name}", text), (
+                module,
+                name,
+            )

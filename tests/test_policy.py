@@ -9,10 +9,10 @@ import torch
 
 from pose6daug.core.state import OBS_IMAGES, OBS_STATE
 from pose6daug.learn.data_reader import action_chunks, load_arrays, policy_view
-from pose6daug.learn.policies.registry import TrainJob
 from pose6daug.learn.policies.gr00t_flow.configuration_gr00t_flow import Gr00tFlowConfig
 from pose6daug.learn.policies.gr00t_flow.modeling_gr00t_flow import TASK_INDEX, Gr00tFlowPolicy
 from pose6daug.learn.policies.gr00t_flow.training_gr00t_flow import random_shift, train, train_policy
+from pose6daug.learn.policies.registry import TrainJob
 
 pytestmark = pytest.mark.slow
 

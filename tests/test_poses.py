@@ -6,8 +6,8 @@ import trimesh
 
 from pose6daug.core.contract import load_episode
 from pose6daug.core.geometry import T_obj_canon_at_rest, inv_T, make_T, rot_z, transform_points
-from pose6daug.swap.pose_files import load_poses
 from pose6daug.sim.gripper import grasp_interval
+from pose6daug.swap.pose_files import load_poses
 from pose6daug.swap.poses import kinematic_trajectory, seat_on_support
 
 
@@ -116,9 +116,9 @@ def test_an_episode_with_another_mesh_origin_and_no_supports_swaps_alike(workflo
     gripper record, match those of the original: the base comes from the mesh and pose, the support from depth,
     the pads from the Panda default; only the canonical heading, which follows the mesh's x axis, turns with it."""
     from pose6daug.core.settings import SwapParams
+    from pose6daug.swap.plan import plan_target
     from pose6daug.swap.pose_files import write_poses
     from pose6daug.swap.poses import compute_poses, gripper_geometry
-    from pose6daug.swap.plan import plan_target
 
     wd = workflow_run["dir"] / "results"
     orig = load_episode(wd / "episodes" / "t000")

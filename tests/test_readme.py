@@ -60,10 +60,14 @@ def preset_row(cfg: dict) -> dict[str, str]:
     return {
         "library objects": str(len(library_specs(cfg["objects"]))),
         "source episodes": str(len(cfg["episodes"])),
-        "placement region (cm)": " x ".join(str(round(100 * (r[1] - r[0]))) for r in (geo["region_x"], geo["region_y"])),
+        "placement region (cm)": " x ".join(
+            str(round(100 * (r[1] - r[0]))) for r in (geo["region_x"], geo["region_y"])
+        ),
         "yaw (+- deg)": str(round(math.degrees(max(map(abs, geo["yaw_range"]))))),
         "static swap targets x seeds": f"{len(cfg['swap']['targets'])} x {len(cfg['swap']['seeds'])}",
-        "source episodes per hard object": "all" if fd["per_object"] in (None, 0, "all") else str(fd["per_object"]),
+        "source episodes per hard object": "all"
+        if fd["per_object"] in (None, 0, "all")
+        else str(fd["per_object"]),
         "augmented episodes per hard pair": str(len(fd["seeds"])),
         "MimicGen-style attempts per pair": str(cfg["baselines"]["mimicgen"]["attempts"]),
         "evaluation pool": f"{len(pool)}: {len(seen & set(pool))} seen, {len(unseen_id)} unseen ID, {len(ood)} OOD",
@@ -165,7 +169,11 @@ def schema_has(key: str, schema: dict) -> bool:
 def test_every_config_key_the_documentation_names_exists():
     schema = load_schema()
     sections = set(schema["properties"])
-    keys = [(doc, k) for doc, k in named(r"`([a-z_]+(?:\.[a-z_0-9]+)+)(?:[:=][^`]*)?`") if k.split(".")[0] in sections and not k.endswith(FILE_SUFFIXES)]
+    keys = [
+        (doc, k)
+        for doc, k in named(r"`([a-z_]+(?:\.[a-z_0-9]+)+)(?:[:=][^`]*)?`")
+        if k.split(".")[0] in sections and not k.endswith(FILE_SUFFIXES)
+    ]
     assert len(keys) > 20
     wrong = [f"{doc}: {k}" for doc, k in keys if not schema_has(k, schema)]
     assert not wrong, f"config keys not in workflow/schemas/config.schema.yaml: {wrong}"
@@ -201,7 +209,9 @@ def test_every_headline_number_is_in_the_file_it_links():
     for line in lines:
         links = re.findall(r"\]\((benchmarks/results/[^)]+)\)", line)
         values = [float(v) for p in links for v in numbers((REPO / p).read_text())]
-        values += [float(v) for p in links for v in re.findall(r"(?<![\w.])-?\d+(?![\w.])", (REPO / p).read_text())]
+        values += [
+            float(v) for p in links for v in re.findall(r"(?<![\w.])-?\d+(?![\w.])", (REPO / p).read_text())
+        ]
         missing = [n for n in numbers(re.sub(r"\]\([^)]*\)", "]", line)) if not matches(n, values)]
         assert not missing, f"README headline: {missing} not in {links}: {line[:120]}..."
 

@@ -42,7 +42,9 @@ def test_every_rule_declares_log_benchmark_threads_resources_and_conda(rule):
     r = workflow_rules()[rule]
     missing = [k for k in REQUIRED if r[k] in (None, [])]
     assert not missing, f"{_where(rule)} declares no {', '.join(missing)}"
-    assert re.fullmatch(rf"results/benchmarks/{rule}(/.*)?\.tsv", r["benchmark"]), f"{_where(rule)}: {r['benchmark']}"
+    assert re.fullmatch(rf"results/benchmarks/{rule}(/.*)?\.tsv", r["benchmark"]), (
+        f"{_where(rule)}: {r['benchmark']}"
+    )
     for key in ("mem_mb", "runtime"):
         assert key in r["resources"], f"{_where(rule)} has no resource {key}"
     assert re.fullmatch(r"\.\./envs/[\w.-]+\.ya?ml", r["conda"]), f"{_where(rule)}: conda {r['conda']}"

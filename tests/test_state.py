@@ -42,7 +42,7 @@ def test_absolute_actions_are_the_commanded_pose_and_convert_back_to_the_env_act
     """``action`` is where the OSC_POSE step sends the end effector (position + 0.05 m per unit, axis-angle of
     0.5 rad per unit applied in the world frame); converting it back at the same pose gives the env's action."""
     rng = np.random.default_rng(0)
-    T = np.stack([_pose(y, p) for y, p in zip(rng.uniform(-3, 3, 5), rng.uniform(-1, 1, (5, 3)))])
+    T = np.stack([_pose(y, p) for y, p in zip(rng.uniform(-3, 3, 5), rng.uniform(-1, 1, (5, 3)), strict=False)])
     env = np.concatenate([rng.uniform(-0.9, 0.9, (5, 6)), np.sign(rng.uniform(-1, 1, (5, 1)))], 1)
     a = state.absolute_action(env, T)
     assert a.shape == (5, 10) and a.dtype == np.float32

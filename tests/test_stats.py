@@ -160,7 +160,7 @@ def test_declared_primary_comparisons_are_holm_adjusted_and_the_rest_exploratory
         [rollouts(p, o, obj, split) for p, per in {
             "base": {"a": [0] * 10, "b": [1] * 10}, "swap": {"a": [1] * 8 + [0] * 2, "b": [1] * 10},
             "ctrl": {"a": [1] * 3 + [0] * 7, "b": [1] * 9 + [0]},
-        }.items() for (obj, split), o in zip([("a", "ood"), ("b", "id")], per.values())]
+        }.items() for (obj, split), o in zip([("a", "ood"), ("b", "id")], per.values(), strict=False)]
     )  # fmt: skip
     policies = {
         "base": {"dataset": "o"},

@@ -154,7 +154,7 @@ def execute(env, segments, params: MimicGenParams, rng, horizon: int):
         phase = "grasp" if ref == "object" else "place"
         for goal in interpolate(last_goal, seg[0], interpolation_steps(last_goal, seg[0], params)):
             step(goal, grippers[0] if ref == "object" else 1.0, f"interp_{phase}")
-        for goal, g in zip(seg, grippers):
+        for goal, g in zip(seg, grippers, strict=False):
             step(goal, g, phase)
             if t >= horizon:
                 break

@@ -16,7 +16,6 @@ from dataclasses import dataclass
 from pose6daug.core.io_utils import JOB_FILE  # noqa: F401  the last file of every method's folder
 
 
-
 @dataclass(frozen=True)
 class Method:
     name: str  # wildcard value, dataset source name and quality-file folder

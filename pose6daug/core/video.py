@@ -22,7 +22,7 @@ def write_preview(path: str | os.PathLike, views: list[np.ndarray], fps: int) ->
         stream.pix_fmt = "yuv420p"
         stream.options = {"crf": "18", "preset": "ultrafast"}
         for t in range(T):
-            for v, x0, x1 in zip(views, edges[:-1], edges[1:]):
+            for v, x0, x1 in zip(views, edges[:-1], edges[1:], strict=False):
                 canvas[:H, x0:x1] = v[t]
             for packet in stream.encode(av.VideoFrame.from_ndarray(canvas, format="rgb24")):
                 container.mux(packet)

@@ -30,7 +30,7 @@ def contact_sheet(dirs: list[Path], columns: int = 6):
     rows = (len(thumbs) + columns - 1) // columns
     sheet = Image.new("RGB", (columns * w, rows * (h + 14)), "white")
     draw = ImageDraw.Draw(sheet)
-    for i, (d, t) in enumerate(zip(dirs, thumbs)):
+    for i, (d, t) in enumerate(zip(dirs, thumbs, strict=False)):
         info = load_object(d)
         x, y = (i % columns) * w, (i // columns) * (h + 14)
         sheet.paste(t, (x, y))

@@ -241,7 +241,7 @@ def build_object(spec: dict, out_dir: str | os.PathLike) -> dict:
     return info
 
 
-def entry_from_mesh(mesh, base: "ObjectInfo", obj_id: str, out_dir: str | os.PathLike) -> dict:
+def entry_from_mesh(mesh, base: ObjectInfo, obj_id: str, out_dir: str | os.PathLike) -> dict:
     """A simulator entry (``object.xml``, ``mesh.obj``, texture, ``info.json``) for a mesh derived from the library
     object ``base`` (e.g. a swap target with its perturbation and scale baked in): body frame = the mesh's frame,
     mass scaled with the convex hull's volume, friction kept.  No drop test: the mesh may be posed arbitrarily."""

@@ -21,7 +21,7 @@ class TexturedMesh:
     faces: np.ndarray  # (F, 3) int64, counter-clockwise seen from outside
     uv: np.ndarray  # (V, 2) float64 in [0, 1], v up
 
-    def transformed(self, T: np.ndarray) -> "TexturedMesh":
+    def transformed(self, T: np.ndarray) -> TexturedMesh:
         v = transform_points(T, self.vertices)
         faces = self.faces if np.linalg.det(T[:3, :3]) > 0 else self.faces[:, ::-1]
         return TexturedMesh(v, faces.copy(), self.uv.copy())
@@ -35,7 +35,7 @@ def concatenate(parts: list[TexturedMesh]) -> TexturedMesh:
     offsets = np.cumsum([0] + [len(p.vertices) for p in parts[:-1]])
     return TexturedMesh(
         np.concatenate([p.vertices for p in parts]),
-        np.concatenate([p.faces + o for p, o in zip(parts, offsets)]),
+        np.concatenate([p.faces + o for p, o in zip(parts, offsets, strict=False)]),
         np.concatenate([p.uv for p in parts]),
     )
 

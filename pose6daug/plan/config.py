@@ -107,6 +107,7 @@ def _branch_errors(e) -> list:
         kind = jobs.episode_kind(e.instance)
         if kind in titles and (branch := titles.index(kind)) in by_branch:
             return [x for sub in by_branch[branch] for x in _branch_errors(sub)]
+
     # the branches of the instance's own type (an object given where a camera name or a camera object may go)
     def wrong_type(x) -> bool:
         return x.validator in ("type", "const") and x.absolute_path == e.absolute_path

@@ -201,6 +201,7 @@ def uses_failure_driven(config: dict) -> bool:
 # dataset_part, a few episodes each), encoded once for every dataset that lists the source (e.g. ``original`` in
 # every dataset of config.yaml).
 
+
 def _source_items(config: dict, source: str, pairs: list[dict] | None) -> list[tuple[str, str, str | None]]:
     """(entry, the file it depends on, its method) of each entry of one dataset source, in order."""
     method, hard = source_method(source)

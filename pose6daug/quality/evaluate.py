@@ -124,7 +124,7 @@ def evaluate(aug_dir, source_dir, target_dir, method: str, params: QualityParams
                 src_seg = z["seg"][frames]
         region = m_aug | m_ref | (src_seg == LABEL_OBJECT if src_seg is not None else False)
         masks_aug[c], masks_ref[c] = m_aug, m_ref
-        ious = [iou(a, b) for a, b in zip(m_aug, m_ref)]
+        ious = [iou(a, b) for a, b in zip(m_aug, m_ref, strict=False)]
         if m.simulated:
             view = {
                 "iou": 1.0,
@@ -135,7 +135,7 @@ def evaluate(aug_dir, source_dir, target_dir, method: str, params: QualityParams
                 "by_construction": True,
             }
         else:
-            ssim = [ssim_map(a, b) for a, b in zip(rgb, ref_rgb)]
+            ssim = [ssim_map(a, b) for a, b in zip(rgb, ref_rgb, strict=False)]
             total_union = np.logical_or(m_aug, m_ref).sum()
             view = {
                 "iou": float(np.logical_and(m_aug, m_ref).sum() / total_union) if total_union else None,

@@ -41,7 +41,7 @@ def mask_centroid(mask: np.ndarray, min_px: int) -> np.ndarray | None:
 def triangulate(Ps: list[np.ndarray], uvs: list[np.ndarray]) -> np.ndarray:
     """Least-squares (DLT) point from two or more 3x4 projection matrices and pixel observations."""
     rows = []
-    for P, (u, v) in zip(Ps, uvs):
+    for P, (u, v) in zip(Ps, uvs, strict=False):
         rows += [u * P[2] - P[0], v * P[2] - P[1]]
     _, _, vt = np.linalg.svd(np.asarray(rows))
     X = vt[-1]

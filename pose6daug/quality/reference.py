@@ -78,6 +78,6 @@ def render_swap_reference(src_dir, T_world_tgt: np.ndarray, mesh, frames) -> dic
             mujoco.mj_forward(model, data)
             res = r.render(data)
             for c in ep.cameras:
-                for lst, arr in zip(out[c], res[c]):
+                for lst, arr in zip(out[c], res[c], strict=False):
                     lst.append(arr)
     return {c: tuple(np.stack(x) for x in out[c]) for c in ep.cameras}

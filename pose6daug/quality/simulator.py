@@ -43,7 +43,7 @@ def simulator_reference(env, ep, frames):
             env.set_object_pose(T_world_obj[t])
             res = r.render(data)
             for c in cams:
-                for lst, arr in zip(out[c], res[c]):
+                for lst, arr in zip(out[c], res[c], strict=False):
                     lst.append(arr)
     return {c: tuple(np.stack(x) for x in out[c]) for c in cams}
 

@@ -36,7 +36,7 @@ def stratified_wilson(ks, ns, z: float = 1.96) -> tuple[float, float]:
     have a small variance of the mean for a middling ``p``, whose Wilson interval would then count more trials
     than there are).  One stratum gives :func:`wilson`; the mean always lies inside.  With the mean at 0 or 1 (no
     variance) the effective size is the total number of trials."""
-    kn = [(float(k), float(n)) for k, n in zip(ks, ns) if n > 0]
+    kn = [(float(k), float(n)) for k, n in zip(ks, ns, strict=False) if n > 0]
     if not kn:
         return np.nan, np.nan
     rates = np.array([k / n for k, n in kn])

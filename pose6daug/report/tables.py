@@ -90,7 +90,7 @@ def _add_ci(out: pd.DataFrame, key: str, col: str, counts: pd.DataFrame) -> None
     """Insert ``<col>_ci_lo``, ``<col>_ci_hi`` (Wilson 95% of ``counts.k`` in ``counts.n``, indexed by ``key``) and
     ``<col>_n`` after ``<col>_std``."""
     c = counts.reindex(out[key]).fillna(0)
-    ci = [wilson(k, n) for k, n in zip(c["k"], c["n"])]
+    ci = [wilson(k, n) for k, n in zip(c["k"], c["n"], strict=False)]
     at = out.columns.get_loc(f"{col}_std") + 1
     out.insert(at, f"{col}_n", c["n"].astype(int).to_numpy())
     out.insert(at, f"{col}_ci_hi", [hi for _, hi in ci])
@@ -158,7 +158,7 @@ def failure_episodes(df: pd.DataFrame, base_policy: str) -> pd.DataFrame:
     ``failure_episodes`` (their number), ``failure_successes`` and ``failure_success`` (their share)."""
     sub = df.merge(base_failures(df, base_policy), on=PAIR_KEY)
     rows = []
-    for (pol, seed), g in df.groupby(["policy", "train_seed"]):
+    for (pol, seed), _ in df.groupby(["policy", "train_seed"]):
         f = sub[(sub["policy"] == pol) & (sub["train_seed"] == seed)]["success"].astype(bool)
         rows.append({"policy": pol, "train_seed": seed, "failure_episodes": len(f), "failure_successes": int(f.sum()),
                      "failure_success": float(f.mean()) if len(f) else np.nan})  # fmt: skip
@@ -358,7 +358,7 @@ def comparisons(
         ):
             rows.append({"a": c["a"], "b": c["b"], "scope": name, **compare(df, c["a"], c["b"], named[name])})
     out = pd.DataFrame(rows, columns=COMPARISON_COLUMNS)
-    out["primary"] = [(a, b, sc) in declared for a, b, sc in zip(out["a"], out["b"], out["scope"])]
+    out["primary"] = [(a, b, sc) in declared for a, b, sc in zip(out["a"], out["b"], out["scope"], strict=False)]
     out["p_holm"] = np.nan
     out.loc[out["primary"], "p_holm"] = holm(out.loc[out["primary"], "p_mcnemar"].to_numpy())
     return out

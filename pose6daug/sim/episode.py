@@ -123,7 +123,7 @@ def render_states(
             out = r.render(data)
             ext = r.extrinsics(data)
             for c in cameras:
-                for lst, arr in zip(buf[c], out[c]):
+                for lst, arr in zip(buf[c], out[c], strict=False):
                     lst.append(arr)
                 T_cam_world[c].append(ext[c])
     frames = {c: CameraFrames(*(np.stack(lst) for lst in buf[c])) for c in cameras}

@@ -65,7 +65,10 @@ def pad_points(env, states: np.ndarray, n: int = 4, geoms=PAD_GEOMS) -> np.ndarr
         env.sim.set_state_from_flattened(state)
         env.sim.forward()
         out[t] = np.concatenate(
-            [data.geom_xpos[i] + (grid * h) @ data.geom_xmat[i].reshape(3, 3).T for i, h in zip(gids, half)]
+            [
+                data.geom_xpos[i] + (grid * h) @ data.geom_xmat[i].reshape(3, 3).T
+                for i, h in zip(gids, half, strict=False)
+            ]
         )
     return out
 
@@ -96,7 +99,7 @@ def default_pads(T_world_eef: np.ndarray, opening_m: np.ndarray, n: int = 4) -> 
     with the finger gap ``opening_m (T,)``: the documented default for an episode that records no gripper."""
     grid = _grid(n) * PANDA_PAD_HALF
     out = np.empty((len(T_world_eef), 2 * len(grid), 3))
-    for t, (T, o) in enumerate(zip(T_world_eef, np.asarray(opening_m, float))):
+    for t, (T, o) in enumerate(zip(T_world_eef, np.asarray(opening_m, float), strict=False)):
         x = float(o) / 2 + PANDA_PAD_OFFSET
         pads = np.concatenate([grid + [-x, 0.0, PANDA_PAD_Z], grid + [x, 0.0, PANDA_PAD_Z]])
         out[t] = transform_points(T, pads)

@@ -79,7 +79,9 @@ def import_folder(episode: str, path, out_dir, category: str | None = None) -> d
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--spec", required=True, help="JSON: {episode, path, object_category} (what the workflow passes)")
+    ap.add_argument(
+        "--spec", required=True, help="JSON: {episode, path, object_category} (what the workflow passes)"
+    )
     ap.add_argument("--out", required=True)
     args = ap.parse_args(argv)
     spec = json.loads(args.spec)

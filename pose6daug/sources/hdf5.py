@@ -67,7 +67,6 @@ log = logging.getLogger("pose6daug.sources.hdf5")
 DEFAULT_CAMERAS = ["agentview", "robot0_eye_in_hand"]  # an entry without ``cameras``: robosuite's usual two
 
 
-
 def make_source_env(env_name: str, env_kwargs: dict, where: str):
     """The dataset's environment, camera-less (rendering is the import's own), with its robots and controller.
     A controller config of another robosuite version gives way to the BASIC composite controller: replaying

@@ -161,7 +161,7 @@ def augment_episode(ep_dir, poses_dir, plates_dir, target_dir, seed: int, params
         # the lights of the episode's own model where its import recorded them (meta.json: lighting), else the default
         lighting = ep.meta.get("lighting")
         caster = MeshRenderer(tgt_tm, Lighting(**lighting) if lighting else None)
-        corners = np.array(np.meshgrid(*zip(vertices.min(0), vertices.max(0)))).reshape(3, -1).T
+        corners = np.array(np.meshgrid(*zip(vertices.min(0), vertices.max(0), strict=False))).reshape(3, -1).T
         for c in ep.cameras:
             plates[c]["source_object"] = ep.frames[c].seg == LABEL_OBJECT
             frames[c], *counts[c] = render_composite(

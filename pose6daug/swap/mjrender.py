@@ -199,7 +199,9 @@ def _ratio(num, den):
 
 def relight(rgb, depth, seg, ratio, scene_depth):
     """The plate scaled by ``ratio`` where it shows the model's scene surface (scene label, same depth)."""
-    on_scene = np.isin(seg, (LABEL_BACKGROUND, LABEL_FIXTURE)) & (np.abs(depth - scene_depth) < SAME_SURFACE * scene_depth)
+    on_scene = np.isin(seg, (LABEL_BACKGROUND, LABEL_FIXTURE)) & (
+        np.abs(depth - scene_depth) < SAME_SURFACE * scene_depth
+    )
     return np.clip(rgb * np.where(on_scene[..., None], ratio, 1.0), 0, 255).astype(np.uint8)
 
 
@@ -284,6 +286,6 @@ def render_simulator(mr: ModelRenderer, T_world_tgt, ep) -> dict:
     for t in range(ep.n_frames):
         mr.set_frame(t, T_world_tgt[t])
         for c, arrays in mr.render("simulator", list(ep.cameras), segmentation=True).items():
-            for lst, a in zip(out[c], arrays):
+            for lst, a in zip(out[c], arrays, strict=False):
                 lst.append(a)
     return {c: CameraFrames(*(np.stack(x) for x in out[c])) for c in ep.cameras}

@@ -204,7 +204,7 @@ def project_object(renderer, K, T_cam_world, T_world_obj, h: int, w: int) -> np.
     :class:`~pose6daug.swap.raycast.MeshRenderer`) cast into every frame at its recorded pose, rays only inside
     its projected bounding box."""
     v = renderer.vertices
-    corners = np.array(np.meshgrid(*zip(v.min(0), v.max(0)))).reshape(3, -1).T
+    corners = np.array(np.meshgrid(*zip(v.min(0), v.max(0), strict=False))).reshape(3, -1).T
     out = np.full((len(T_world_obj), h, w), np.inf, np.float32)
     for t in range(len(T_world_obj)):
         box = pixel_box(K, T_cam_world[t] @ T_world_obj[t], corners, h, w)

@@ -69,7 +69,12 @@ def train_lerobot(job: TrainJob, policy_type: str, params: dict) -> dict:
     if proc.returncode != 0:
         shutil.rmtree(tmp_out, ignore_errors=True)
         raise RuntimeError(f"lerobot-train failed ({proc.returncode}); see the log above: {' '.join(cmd)}")
-    record = {"policy": f"lerobot:{policy_type}", "seed": job.seed, "command": cmd, "wall_seconds": time.time() - t0}
+    record = {
+        "policy": f"lerobot:{policy_type}",
+        "seed": job.seed,
+        "command": cmd,
+        "wall_seconds": time.time() - t0,
+    }
     with atomic(out, folder=True) as tmp:
         shutil.move(str(tmp_out), tmp / "lerobot")
         write_json(tmp / "train.json", {**record, "dataset": job.dataset_record()})

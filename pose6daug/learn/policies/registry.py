@@ -19,7 +19,16 @@ from pose6daug.learn.policies.gr00t_flow.configuration_gr00t_flow import Gr00tFl
 from pose6daug.learn.policies.gr00t_flow.configuration_gr00t_flow import check_params as check_gr00t_flow
 from pose6daug.learn.policies.lerobot_policy import check_lerobot_args
 
-__all__ = ["POLICIES", "Policy", "PolicyType", "Runner", "TrainJob", "get_policy", "load_runner", "recorded_policy"]
+__all__ = [
+    "POLICIES",
+    "Policy",
+    "PolicyType",
+    "Runner",
+    "TrainJob",
+    "get_policy",
+    "load_runner",
+    "recorded_policy",
+]
 
 
 @dataclass(frozen=True)

@@ -18,10 +18,11 @@ import hashlib
 import importlib.metadata
 import os
 import struct
-import tempfile
 from pathlib import Path
 
 import numpy as np
+
+from pose6daug.core.io_utils import atomic
 
 MIN_FACES = 12  # no mesh is decimated below this
 _VERSION = 1  # bump when the decimation recipe changes
@@ -104,16 +105,8 @@ def decimated_mesh(src: str | Path, faces: int, cache: Path | None = None) -> Pa
     v, f = _decimate(src, faces)
     text = "".join(f"v {x:.9g} {y:.9g} {z:.9g}\n" for x, y, z in v)
     text += "".join(f"f {a + 1} {b + 1} {c + 1}\n" for a, b, c in f)
-    cache.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=cache, prefix=f".{out.stem}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w") as fh:
-            fh.write(text)
-        os.chmod(tmp, 0o644)  # mkstemp's 0600 would keep a shared cache from other users
-        os.replace(tmp, out)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    with atomic(out) as tmp:  # concurrent jobs may fill the shared cache at once
+        tmp.write_text(text)
     return out
 
 

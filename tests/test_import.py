@@ -340,7 +340,9 @@ def test_a_folder_written_to_the_contract_imports_and_swaps_through_the_workflow
         "swap": {**TEST_CONFIG["swap"], "episodes": ["lab0"]},
     }
     write_config(run_dir, cfg)
-    run_snakemake(run_dir, "results/augmented/lab0/rs_can/0")
+    run_snakemake(run_dir, "results/augmented/lab0/rs_can/0", "results/baselines/edit2d/lab0/rs_can/0")
+    edited = load_episode(run_dir / "results" / "baselines" / "edit2d" / "lab0" / "rs_can" / "0", frames=False)
+    assert "sim_state" not in edited.trajectory.columns and len(edited.trajectory) == len(traj)
     ep = load_episode(run_dir / "results" / "episodes" / "lab0", frames=False)
     assert ep.meta["episode"] == "lab0" and ep.meta["source"]["original"] == "a calibrated RGB-D rig"
     assert ep.meta["object_category"] == meta["object_category"]

@@ -5,7 +5,9 @@ The package reads as the workflow's DAG; each subpackage is one stage and import
 
     core       geometry, settings, file I/O, the episode contract and its labels, process set-up
     objects    the object library (rule objects, object_library)
-    sim        the Counter-to-Cabinet scene, scripted expert, simulator rendering, gripper geometry (rule episode)
+    sim        the Counter-to-Cabinet scene, scripted expert, simulator rendering, gripper geometry
+    sources    where episodes come from: the expert's recordings, HDF5 demos, episode folders (rules episode,
+               import_episode)
     swap       poses, plates, perturbation, grasp checks, ray casting, compositing (rules poses, plates, augment)
     baselines  MimicGen-style generation and per-view 2D editing (rules mimicgen, edit2d)
     quality    augmentation quality (rules quality, quality_report)

@@ -54,6 +54,7 @@ def test_a_defect_keeps_its_traceback():
         ("pose6daug.swap.poses", ["--episode", "{tmp}/no_episode", "--out", "{tmp}/poses"]),
         ("pose6daug.sources", ["lab", "--spec", "{{}}", "--out", "{tmp}/ep"]),
         ("pose6daug.sources.folder", ["--spec", '{{"episode": "e", "path": "{tmp}/none"}}', "--out", "{tmp}/e"]),
+        ("pose6daug.sources.folder", ["--spec", "{{}}", "--out", "{tmp}/e"]),
     ],
 )
 def test_a_command_line_given_bad_input(module, args, tmp_path):

@@ -4,9 +4,10 @@ bad input.
 A module's ``main(argv)`` parses its arguments and does its work, raising on bad input; its
 ``if __name__ == "__main__"`` block is ``sys.exit(cli.run(main))``.  :func:`run` sets up logging (time, logger,
 level, message, on stderr, which the rule's log captures) and turns the errors that mean *the input is wrong* --
-``ValueError`` (``ConfigError`` and JSON errors included), a missing file, a ``KeyError`` naming a missing field --
-into one line ``error: <message>`` and exit status 2, without a traceback.  Anything else is a defect of the code
-and keeps its traceback (exit status 1).  Outputs are written atomically by the stages, so nothing is left behind
+``ValueError`` (``ConfigError`` and JSON errors included) or a missing file --
+into one line ``error: <message>`` and exit status 2, without a traceback.  Anything else (a ``KeyError``
+included: a missing field is reported as a ``ValueError`` naming it) is a defect of the code and keeps its
+traceback (exit status 1).  Outputs are written atomically by the stages, so nothing is left behind
 either way.
 """
 

@@ -6,6 +6,8 @@ import os
 
 import numpy as np
 
+from pose6daug.core.io_utils import atomic
+
 
 def write_preview(path: str | os.PathLike, views: list[np.ndarray], fps: int) -> None:
     """Write views (each (T, H, W, 3) uint8, the same T and H) side by side as an MP4.  x264's ``ultrafast`` preset:
@@ -16,7 +18,7 @@ def write_preview(path: str | os.PathLike, views: list[np.ndarray], fps: int) ->
     widths = [v.shape[2] for v in views]
     edges = np.cumsum([0] + widths)
     canvas = np.zeros((H + H % 2, edges[-1] + edges[-1] % 2, 3), np.uint8)  # yuv420p needs even sizes
-    with av.open(str(path), mode="w") as container:
+    with atomic(path) as tmp, av.open(str(tmp), mode="w") as container:
         stream = container.add_stream("libx264", rate=int(fps))
         stream.height, stream.width = canvas.shape[:2]
         stream.pix_fmt = "yuv420p"

@@ -1,6 +1,6 @@
 """Rollouts of a trained policy in the Counter-to-Cabinet scene (rule ``rollout``, per policy, object and seed).
 
-The policy is in the loop, loaded by the type its folder records (:func:`pose6daug.learn.policies.load_runner`):
+The policy is in the loop, loaded by the type its folder records (:func:`pose6daug.learn.policies.registry.load_runner`):
 the gr00t_flow policy sees, every ``replan`` steps, its RGB views (rendered at the dataset's size, cropped and
 resized as in training) and the robot state, and predicts an action chunk whose first ``replan`` actions are
 executed; a lerobot policy (``lerobot:<type>``) is run through lerobot's own API and observes every step; the

@@ -85,6 +85,9 @@ def main(argv=None) -> int:
     ap.add_argument("--out", required=True)
     args = ap.parse_args(argv)
     spec = json.loads(args.spec)
+    for key in ("episode", "path"):
+        if not isinstance(spec.get(key), str):
+            raise ValueError(f"--spec: field {key!r} missing or not a string")
     import_folder(spec["episode"], spec["path"], args.out, spec.get("object_category") or "")
     return 0
 

@@ -14,7 +14,7 @@ The file's layout (robosuite's ``collect_human_demonstrations`` / robomimic / Mi
 
 What the episode records, from the replay (DESIGN.md section 3): every camera's ``K`` and ``T_cam_world`` per frame,
 RGB, metric depth and labels (robot, object and fixtures, from the model's body tree), the eef pose (robosuite's
-eef site), the gripper opening (its two finger joints) and closing command (the action's last entry > 0), the
+eef site), the gripper opening (the gap between its finger pads) and closing command (the action's last entry > 0), the
 object body's pose, the finger-pad points (``gripper.npz``), the object's mesh from its geoms in its body frame, and
 the supports (the top faces of the model's fixed boxes).  The resolved model XML is kept as ``source_model.xml``.
 With ``render.robot_visual: lowpoly`` (the config's ``scene.geometry.robot_visual``), the robot's visual-only

@@ -2,8 +2,8 @@
 takes, how an entry's kind is known, and which command line and rule turn it into an episode folder.
 
 The configuration's check (:mod:`pose6daug.plan.config`: the schema's ``episodes`` branches carry each kind as
-their ``title``), the planning (:mod:`pose6daug.plan.jobs`) and the rules (``rules/episodes.smk``: each rule
-matches the ids of its kind) read this table; ``tests/test_sources.py`` checks that the schema, this table and the
+their ``title``), the planning (:mod:`pose6daug.plan.jobs`) and the rules (``rules/episodes.smk``: rule ``episode``
+matches the expert's ids, rule ``import_episode`` every other kind's) read this table; ``tests/test_sources.py`` checks that the schema, this table and the
 Snakefile's rules agree.  Adding a source means one entry here, its module under ``pose6daug/sources/`` (a command
 line ``--spec JSON --out DIR`` that writes one episode folder in the contract, DESIGN.md section 3, atomically)
 and its branch of the schema; rule ``import_episode`` runs every source made outside the project's scene, its input

@@ -685,6 +685,6 @@ properties:
                     required: [name, pos, lookat]
                     properties:
                       name: {type: string, pattern: "^[A-Za-z0-9_-]+$"}
-                      pos: {type: array, items: {type: number}, minItems: 3, maxItems: 3, description: Camera position (world, m).}
+                      pos: {type: array, items: {type: number}, minItems: 3, maxItems: 3, description: "Camera position (world, m)."}
                       lookat: {type: array, items: {type: number}, minItems: 3, maxItems: 3, description: The point it looks at.}
                       fovy: {type: number, exclusiveMinimum: 0, maximum: 170, description: "Vertical field of view (degrees; default 45)."}

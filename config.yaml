@@ -79,12 +79,14 @@ training:
   seeds: [0]
   policies:
     base: {dataset: original} # Tables 1 and 2: the baseline
-    # each method's policy: the base policy continued on the original episodes plus that method's episodes for the
+    # each method's policy: the base policy fine-tuned on the original episodes plus that method's episodes for the
     # hard pairs (the paper fine-tunes GR00T on the augmented data): Table 1 (failure episodes) and Table 2
-    # (recovery on the hard objects)
-    swap: {dataset: swap, init: base, params: {steps: 1000}}
-    mimicgen: {dataset: mimicgen, init: base, params: {steps: 1000}}
-    edit2d: {dataset: edit2d, init: base, params: {steps: 1000}}
+    # (recovery on the hard objects). Fine-tuning at a tenth of the base's rate, with warm-up and cosine decay: on
+    # the original episodes 1e-4 kept every success of the base where 1e-3 is the base's own rate
+    # (benchmarks/results/finetune_lr.json)
+    swap: {dataset: swap, init: base, params: {steps: 1000, lr: 0.0001, warmup_steps: 100}}
+    mimicgen: {dataset: mimicgen, init: base, params: {steps: 1000, lr: 0.0001, warmup_steps: 100}}
+    edit2d: {dataset: edit2d, init: base, params: {steps: 1000, lr: 0.0001, warmup_steps: 100}}
     expert: {kind: expert} # the scripted expert behind the rollout interface: the evaluation path's oracle
 
 evaluation:

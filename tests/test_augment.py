@@ -40,23 +40,26 @@ def test_seeds_are_deterministic_and_distinct():
     assert a[1] == b[1] and a[1]["yaw_rad"] != c[1]["yaw_rad"]
 
 
+FIT = SwapParams(rotation_deg=0, rescale_mode="fit")
+
+
 def test_height_is_brought_into_the_grasp_band():
     v, f = _box(0.05, 0.05, 0.05)  # too short for fingertips 8 cm up
-    out, rec = plan_swap(v, f, _grasp(tip_z=0.08), SwapParams(rotation_deg=0), perturbation_rng(0, "e", "t"))
+    out, rec = plan_swap(v, f, _grasp(tip_z=0.08), FIT, perturbation_rng(0, "e", "t"))
     assert (
         0.08 + 0.015 - 1e-9 <= out[:, 2].max() <= 0.08 + 0.04 + 1e-9 and rec["scale_z"] > 1 and not rec["reasons"]
     )
-    out, rec = plan_swap(v, f, _grasp(tip_z=0.3), SwapParams(rotation_deg=0), perturbation_rng(0, "e", "t"))
+    out, rec = plan_swap(v, f, _grasp(tip_z=0.3), FIT, perturbation_rng(0, "e", "t"))
     assert any(r.startswith("height") for r in rec["reasons"])  # would need a 6.3x stretch
 
 
 def test_a_target_wider_than_the_grasp_is_rescaled_or_rejected():
     wide_v, f = _box(0.075, 0.075, 0.1)
-    out, rec = plan_swap(wide_v, f, _grasp(width=0.06), SwapParams(rotation_deg=0), perturbation_rng(0, "e", "t"))
+    out, rec = plan_swap(wide_v, f, _grasp(width=0.06), FIT, perturbation_rng(0, "e", "t"))
     assert rec["scale_xy"] == pytest.approx(0.06 / 0.075) and rec["target_width_m"] == pytest.approx(0.06)
     assert np.ptp(out[:, 0]) == pytest.approx(0.06)
     huge_v, f = _box(0.2, 0.2, 0.1)
-    out, rec = plan_swap(huge_v, f, _grasp(width=0.06), SwapParams(rotation_deg=0), perturbation_rng(0, "e", "t"))
+    out, rec = plan_swap(huge_v, f, _grasp(width=0.06), FIT, perturbation_rng(0, "e", "t"))
     assert any(r.startswith("width") for r in rec["reasons"])
 
 
@@ -286,7 +289,7 @@ def test_the_panda_default_pads_follow_the_simulated_fingers(expert_rollout):
 def test_a_rejection_names_a_scale_that_differs_from_its_bound():
     """0.698 printed as 0.70 read "a scale of 0.70 is outside [0.7, 1.3]"."""
     v, f = _box(0.05, 0.05, 0.1)
-    _, rec = plan_swap(v, f, _grasp(width=0.0349), SwapParams(rotation_deg=0), perturbation_rng(0, "e", "t"))
+    _, rec = plan_swap(v, f, _grasp(width=0.0349), FIT, perturbation_rng(0, "e", "t"))
     (reason,) = [r for r in rec["reasons"] if r.startswith("width")]
     assert "0.698" in reason and "below the lower bound 0.7" in reason
 
@@ -338,7 +341,7 @@ def test_the_compatibility_report_predicts_the_swaps_grasp_checks(workflow_run):
 def test_the_papers_rescale_keeps_a_target_its_true_size_unless_too_short():
     """rescale_mode: paper scales up vertically only a target too short for the grasp; a tall one keeps its height
     (fit shrinks it into the band), and one wider than the finger gap is rejected (fit narrows it)."""
-    paper, fit = SwapParams(rotation_deg=0, rescale_mode="paper"), SwapParams(rotation_deg=0)
+    paper, fit = SwapParams(rotation_deg=0), SwapParams(rotation_deg=0, rescale_mode="fit")
     tall_v, f = _box(0.05, 0.05, 0.2)
     out, rec = plan_swap(tall_v, f, _grasp(tip_z=0.08), paper, perturbation_rng(0, "e", "t"))
     assert rec["scale_z"] == 1.0 and out[:, 2].max() == pytest.approx(0.2) and not rec["reasons"]

@@ -151,9 +151,9 @@ class SwapParams(Settings):
     flip_prob: float = 0.0
     shift_m: float = 0.02  # along the horizontal part of the approach axis, uniformly in [-shift_m, shift_m]
     rescale: bool = True
-    # fit: the target's height into the band above the fingertips and its width to the finger gap, both ways;
-    # paper: up only, when it is too short for the grasp, and its true width (wider than the gap: rejected)
-    rescale_mode: str = "fit"
+    # paper: up only, when it is too short for the grasp, and its true width (wider than the gap: rejected);
+    # fit: the target's height into the band above the fingertips and its width to the finger gap, both ways
+    rescale_mode: str = "paper"
     grasp_band_m: tuple[float, float] = (0.015, 0.04)  # target top above the fingertips
     vertical_scale_bounds: tuple[float, float] = (0.5, 2.0)
     width_tolerance_m: float = 0.004

@@ -247,12 +247,13 @@ properties:
         description: "mujoco: the target's shadow drawn into the plate where the model's lights cast shadows."
       rescale_mode:
         enum: [fit, paper]
-        default: fit
+        default: paper
         description: >-
+          paper (the default, the paper's protocol): scaled up vertically only when it is too short for the grasp,
+          otherwise its true size, and rejected when wider than the gap (the closed fingers would be inside it).
           fit: the target's height into grasp_band_m above the fingertips and its width across the fingers to the
-          gap they closed to, both ways (within the scale bounds); paper: scaled up vertically only when it is too
-          short for the grasp, otherwise its true size, and rejected when wider than the gap (the closed fingers
-          would be inside it).
+          gap they closed to, both ways (within the scale bounds): the policy then never sees the target at its
+          true size.
       grasp_band_m:
         type: array
         description: The target's top must end this far above the fingertips [min, max] (m).

@@ -74,8 +74,9 @@ def test_open_cup_is_measured_as_the_simulator_collides_with_it(open_cup):
 
 @pytest.mark.slow
 def test_swap_keeps_an_open_cup_that_the_grasp_fits(open_cup, expert_rollout, object_dir):
-    """The source grasp (the scripted expert on a box) applied to the cup after the swap's rescale: the fingers
-    rest on its wall, so the swap's penetration rule (augment.py) passes it."""
+    """The source grasp (the scripted expert on a box) applied to the cup after the fit-to-grasp rescale (its width
+    brought to the gap the fingers closed to): the fingers rest on its wall, so the swap's penetration rule
+    (augment.py) passes it."""
     from pose6daug.core.settings import SwapParams
     from pose6daug.objects import load_object
     from pose6daug.sim.gripper import closing_axis_eef, grasp_interval, pad_points
@@ -100,7 +101,7 @@ def test_swap_keeps_an_open_cup_that_the_grasp_fits(open_cup, expert_rollout, ob
         src_f,
         traj["gripper_opening_m"].iloc[onset],
     )
-    params = SwapParams()
+    params = SwapParams(rescale_mode="fit")
     v, record = plan_swap(
         np.asarray(cup.vertices), np.asarray(cup.faces), grasp, params, perturbation_rng(0, "e", "cup")
     )

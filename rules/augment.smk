@@ -79,6 +79,17 @@ rule compat:
         " > {log} 2>&1"
 
 
+use rule compat as compat_rescale with:
+    # the compatibility under another rescale mode than section swap's (an ablation variant's, such as
+    # swap_raycast_fit): the failure-driven pairing pairs that variant by its own grasp checks
+    output:
+        compat=paths.COMPAT_RESCALE,
+    log:
+        paths.log("compat_rescale", "{rescale}/{ep}"),
+    benchmark:
+        paths.benchmark("compat_rescale", "{rescale}/{ep}")
+
+
 rule compat_report:
     """The compatibility of every library target with every episode, as one table."""
     input:

@@ -24,6 +24,7 @@ wildcard_constraints:
     policy="[A-Za-z0-9_-]+",
     tseed="[0-9]+",
     rseed="[0-9]+",
+    rescale="fit|paper",
 
 
 OBJECTS = library_specs(config["objects"])
@@ -70,7 +71,9 @@ def get_episode_spec(wildcards):
 
 
 def get_swap_params(wildcards):
-    return as_json(jobs.swap_params(config, getattr(wildcards, "variant", "pose6daug")))
+    """Section swap's settings, with an ablation variant's ({variant}) or another rescale mode ({rescale}) over them."""
+    params = jobs.swap_params(config, getattr(wildcards, "variant", "pose6daug"))
+    return as_json(params | ({"rescale_mode": wildcards.rescale} if hasattr(wildcards, "rescale") else {}))
 
 
 def get_mimicgen_params(wildcards):

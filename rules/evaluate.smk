@@ -41,6 +41,7 @@ use rule rollout as rollout_expert with:
 
 
 HARD_OBJECTS = jobs.hard_objects_params(config, OBJECTS)
+RESCALE_COMPAT = jobs.pairing_rescale_compat(config)  # rescale mode -> reports, for the variants' own pairs
 
 
 checkpoint hard_objects:
@@ -51,6 +52,7 @@ checkpoint hard_objects:
         rollouts=jobs.base_rollout_outputs(config),  # exactly the script reads: stale files never enter
         expert=jobs.expert_selection_outputs(config),
         compat=jobs.pairing_compat_outputs(config),
+        rescale_compat=sum(RESCALE_COMPAT.values(), []),
     output:
         targets=paths.HARD_TARGETS,
     params:
@@ -62,6 +64,8 @@ checkpoint hard_objects:
         episodes=HARD_OBJECTS["episodes"],
         pairing=config["failure_driven"]["pairing"],
         per_object=config["failure_driven"]["per_object"],
+        rescale=config["swap"]["rescale_mode"],
+        rescale_compat=as_json(RESCALE_COMPAT),
     log:
         paths.log("hard_objects"),
     benchmark:
@@ -80,6 +84,7 @@ checkpoint hard_objects:
         " --pool {params.pool:q} --threshold {params.threshold:q} --include-unseen {params.unseen:q}"
         " --seen {params.seen:q} --categories {params.categories:q} --episodes {params.episodes:q}"
         " --pairing {params.pairing:q} --per-object {params.per_object:q} --compat {input.compat:q}"
+        " --rescale-mode {params.rescale:q} --rescale-compat {params.rescale_compat:q}"
         " --expert-rollouts {input.expert:q} --out {output.targets} > {log} 2>&1"
 
 

@@ -11,6 +11,7 @@ import pytest
 
 from pose6daug.report.__main__ import _md
 from pose6daug.report.hard_objects import hard_objects, pair_sources
+from pose6daug.report.hard_objects import main as hard_objects_main
 from pose6daug.report.stats import mcnemar_exact, stratified_wilson, wilson
 from pose6daug.report.tables import (
     appendix_table,
@@ -150,6 +151,45 @@ def test_the_pairing_takes_only_episodes_whose_grasp_the_target_fits():
     pairs, notes = pair_sources(["can_1", "jar_0"], cats, eps, fits={"e0": set(), "e1": {"jar_0"}})
     assert pairs == [{"episode": "e1", "target": "jar_0"}]
     assert "fits no source episode" in notes["can_1"] and "that it fits" in notes["jar_0"]
+
+
+def test_each_rescale_mode_is_paired_by_its_own_reports(tmp_path):
+    """hard_objects chooses the pairs under each rescale mode from that mode's compatibility reports and lists
+    every pair once, with the modes it is paired under; an object no grasp fits at its true size is still
+    augmented by the fit-to-grasp variant, and targets.json says under which mode."""
+    rollouts = []
+    for o, s in (("can_1", False), ("jar_0", False), ("rs_can", True)):
+        (f := tmp_path / "base" / "0" / o / "100.parquet").parent.mkdir(parents=True)
+        pd.DataFrame([{"seed": 100, "object_id": o, "success": s, "progress": 0.0}]).to_parquet(f)
+        rollouts.append(str(f))
+    write = lambda name, ep, fitting: (tmp_path / name).write_text(json.dumps({"episode": ep, "fitting": fitting}))  # noqa: E731
+    write("p0.json", "e0", ["jar_0"]), write("p1.json", "e1", [])
+    write("f0.json", "e0", ["jar_0", "can_1"]), write("f1.json", "e1", ["jar_0"])
+    out = tmp_path / "targets.json"
+    hard_objects_main([
+        "--rollouts", *rollouts, "--pool", '["can_1", "jar_0", "rs_can"]', "--threshold", "0.3",
+        "--seen", '["rs_can"]', "--categories", '{"can_1": "can", "jar_0": "jar", "rs_can": "can"}',
+        "--episodes", '{"e0": "can", "e1": "jar"}', "--per-object", "1",
+        "--compat", str(tmp_path / "p0.json"), str(tmp_path / "p1.json"), "--rescale-mode", "paper",
+        "--rescale-compat", json.dumps({"fit": [str(tmp_path / "f0.json"), str(tmp_path / "f1.json")]}),
+        "--out", str(out),
+    ])  # fmt: skip
+    info = json.loads(out.read_text())
+    assert info["pairs"] == [
+        {"episode": "e0", "target": "can_1", "rescale_modes": ["fit"]},
+        {
+            "episode": "e0",
+            "target": "jar_0",
+            "rescale_modes": ["paper"],
+        },  # e1 is jar_0's category: not under paper
+        {"episode": "e1", "target": "jar_0", "rescale_modes": ["fit"]},
+    ]
+    can = info["objects"]["can_1"]
+    assert (
+        "fits no source episode" in can["note"] and can["paired_under"] == ["fit"] and "rescale_notes" not in can
+    )
+    assert info["objects"]["jar_0"]["paired_under"] == ["fit", "paper"]
+    assert "that it fits" in info["objects"]["jar_0"]["note"]  # under paper, jar_0 fits no jar episode
 
 
 def test_tables_mean_and_spread_over_seeds():

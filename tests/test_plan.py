@@ -228,3 +228,40 @@ def test_an_ablation_variant_is_the_swap_with_its_renderer_and_rescale():
     assert (
         jobs.method_folder("swap_raycast_fit", "e0", "can_1", 0) == "results/ablation/swap_raycast_fit/e0/can_1/0"
     )
+
+
+def test_a_variant_with_another_rescale_is_paired_by_its_own_grasp_checks():
+    """The grasp checks depend on the rescale mode, so swap_raycast_fit (fit) augments the pairs chosen under fit,
+    and the swap, the baselines and the paper-rescale variants those chosen under section swap's mode."""
+    cfg = config(
+        swap={"rescale_mode": "paper"},
+        baselines={"methods": ["mimicgen", "edit2d", "swap_raycast_fit", "swap_raycast_paper"]},
+        failure_driven={"seeds": [0]},
+    )
+    assert jobs.pairing_rescale_compat(cfg) == {
+        "fit": ["results/compat/rescale_fit/e0.json", "results/compat/rescale_fit/e1.json"]
+    }
+    pairs = [
+        {"episode": "e0", "target": "jar_0", "rescale_modes": ["fit", "paper"]},
+        {"episode": "e1", "target": "can_1", "rescale_modes": ["fit"]},  # too wide for e1's grasp at true size
+    ]
+    jobs_of = lambda m: [(e, t) for _, e, t, _ in jobs.hard_method_jobs(cfg, pairs, m)]  # noqa: E731
+    assert jobs_of("swap_raycast_fit") == [("e0", "jar_0"), ("e1", "can_1")]
+    for m in ("pose6daug", "swap_raycast_paper", "edit2d"):
+        assert jobs_of(m) == [("e0", "jar_0")], m
+    assert {(e, t) for _, e, t, _ in jobs.hard_method_jobs(cfg, pairs, "mimicgen")} == {("e0", "jar_0")}
+    # a pair without rescale_modes is every mode's
+    assert jobs_of("swap_raycast_fit")[:1] == [
+        (e, t) for _, e, t, _ in jobs.hard_method_jobs(cfg, [{"episode": "e0", "target": "jar_0"}], "pose6daug")
+    ]
+    q = jobs.quality_outputs(config(**{"quality": {"hard_seeds": 1}}, swap={"rescale_mode": "paper", "targets": []},
+                                    baselines={"methods": ["swap_raycast_fit"]}), pairs)  # fmt: skip
+    assert sorted(q) == [
+        "results/quality/pose6daug/e0/jar_0/0.json",
+        "results/quality/swap_raycast_fit/e0/jar_0/0.json",
+        "results/quality/swap_raycast_fit/e1/can_1/0.json",
+    ]
+    # with section swap under fit, fit needs no reports of its own; paper does, for swap_raycast_paper
+    fit = config(swap={"rescale_mode": "fit"}, baselines={"methods": ["swap_raycast_fit", "swap_raycast_paper"]})
+    assert list(jobs.pairing_rescale_compat(fit)) == ["paper"]
+    assert jobs.pairing_rescale_compat(config()) == {}

@@ -231,3 +231,16 @@ def test_snakemake_report_shows_tables_plots_contact_sheets_and_videos(workflow_
                  "contact_sheet.png",
                  "preview.mp4", "object_library.png"):  # fmt: skip
         assert name in html, name
+
+
+def test_bench_hard_pairs_the_fit_variant_by_its_own_grasp_checks(tmp_path):
+    """bench_hard rescales the paper's way, and its swap_raycast_fit variant fits targets to the grasp: the dry run
+    plans every source episode's compatibility under both, before the pairing."""
+    from tests.conftest import REPO
+
+    n = len(yaml.safe_load((REPO / "workflow" / "presets" / "bench_hard.yaml").read_text())["episodes"])
+    counts = job_counts(
+        (out := run_snakemake(tmp_path, "-n", "--config", "preset=bench_hard")).stdout + out.stderr
+    )
+    assert (counts["compat"], counts["compat_rescale"], counts["hard_objects"]) == (n, n, 1)
+    assert "results/compat/rescale_fit/ep019.json" in out.stdout + out.stderr

@@ -169,7 +169,7 @@ def quality_outputs(config: dict, pairs: list[dict] | None = None) -> list[str]:
     todo = list(method_jobs(config))
     if q["hard_seeds"] and pairs:
         for m in enabled_methods(config):
-            for p in pairs:
+            for p in method_pairs(config, pairs, m):
                 seeds = method_seeds(config, m, True)[: q["hard_seeds"]]
                 todo += [(m.name, p["episode"], p["target"], s) for s in seeds]
     return list(dict.fromkeys(paths.QUALITY.format(method=m, ep=e, target=t, seed=s) for m, e, t, s in todo))
@@ -181,10 +181,28 @@ def shared_stages(method: str, ep: str) -> list[str]:
     return [stages[stage].format(ep=ep) for stage in get_method(method).shared]
 
 
+def rescale_mode(config: dict, method: Method) -> str:
+    """The rescale mode a method's grasp checks use, and so its failure-driven pairs: an ablation variant's own,
+    else section swap's (the baselines are paired as the swap is)."""
+    return dict(method.swap).get("rescale_mode", config["swap"]["rescale_mode"])
+
+
+def method_pairs(config: dict, pairs: list[dict], method: Method) -> list[dict]:
+    """The failure-driven pairs a method augments: those paired under its rescale mode (``rescale_modes``, from
+    hard_objects; a pair without it is every mode's)."""
+    mode = rescale_mode(config, method)
+    return [p for p in pairs if mode in p.get("rescale_modes", [mode])]
+
+
 def hard_method_jobs(config: dict, pairs: list[dict], method: str) -> list[tuple[str, str, str, int]]:
-    """(method, episode, target, seed-or-attempt) of the failure-driven pairs (``pairs`` from hard_objects)."""
+    """(method, episode, target, seed-or-attempt) of the failure-driven pairs (``pairs`` from hard_objects) that
+    the method augments (:func:`method_pairs`)."""
     m = get_method(method)
-    return [(m.name, p["episode"], p["target"], s) for p in pairs for s in method_seeds(config, m, True)]
+    return [
+        (m.name, p["episode"], p["target"], s)
+        for p in method_pairs(config, pairs, m)
+        for s in method_seeds(config, m, True)
+    ]
 
 
 # --- datasets --------------------------------------------------------------------------------------------------
@@ -350,6 +368,14 @@ def pairing_compat_outputs(config: dict) -> list[str]:
     """The compatibility reports the failure-driven pairing reads: those of the episodes it pairs from (the
     expert's)."""
     return [paths.COMPAT.format(ep=e) for e in scene_episodes(config)]
+
+
+def pairing_rescale_compat(config: dict) -> dict[str, list[str]]:
+    """The compatibility reports the pairing reads under the rescale modes other than section swap's that an
+    enabled method uses (an ablation variant's, rule ``compat_rescale``): mode -> the reports."""
+    own = config["swap"]["rescale_mode"]
+    modes = sorted({rescale_mode(config, m) for m in enabled_methods(config)} - {own})
+    return {k: [paths.COMPAT_RESCALE.format(rescale=k, ep=e) for e in scene_episodes(config)] for k in modes}
 
 
 def base_rollout_outputs(config: dict) -> list[str]:

@@ -37,6 +37,7 @@ EPISODE = f"{RESULTS}/episodes/{{ep}}"  # what every source kind's rule writes
 POSES = f"{RESULTS}/poses/{{ep}}"
 PLATES = f"{RESULTS}/plates/{{ep}}"
 COMPAT = f"{RESULTS}/compat/{{ep}}.json"
+COMPAT_RESCALE = f"{RESULTS}/compat/rescale_{{rescale}}/{{ep}}.json"  # under another rescale mode than swap's
 AUGMENTED_ROOT = f"{RESULTS}/augmented/{{ep}}"
 BATCH = f"{AUGMENTED_ROOT}/batch_{{batch}}.json"
 ABLATION = f"{RESULTS}/ablation/{{variant}}/{{ep}}/{{target}}/{{seed}}"  # the variants' Method.output

@@ -8,7 +8,11 @@ reported as undoable and is not hard.  ``never_solved`` (Table 1's failure objec
 base policy never solved.  Each hard object is paired with the source episodes of its category (``pairing:
 category``; an object whose category no source episode has falls back to every source episode, and says so), or
 with every source episode (``pairing: any``); ``per_object`` > 0 keeps the first that many.  With the episodes'
-compatibility reports (``--compat``), a hard object is paired only with episodes whose grasp it fits.
+compatibility reports (``--compat``), a hard object is paired only with episodes whose grasp it fits.  The grasp
+checks depend on the rescale mode (``swap.rescale_mode``): ``--compat`` holds the reports under section swap's,
+``--rescale-compat`` those under the other modes that a method (an ablation variant) uses; each mode's pairs are
+chosen alike, and ``pairs`` lists them all once, each with the ``rescale_modes`` it is paired under (a method takes
+the pairs of its own mode: ``pose6daug.plan.jobs.hard_method_jobs``).
 
     python -m pose6daug.report.hard_objects --rollouts results/rollouts/base/0/rs_can/0.parquet ... \\
         --pool '["rs_can", ...]' --threshold 0.3 --episodes '{"ep000": "can"}' --seen '["rs_can"]' \\
@@ -88,6 +92,23 @@ def pair_sources(
     return pairs, notes
 
 
+def merge_pairs(by_mode: dict[str, list[dict]], hard: list[str], episodes: list[str]) -> list[dict]:
+    """Every rescale mode's pairs as one list, each pair once with the modes it is paired under (``rescale_modes``),
+    ordered by hard object, then episode: a mode's pairs, taken from it, keep the order :func:`pair_sources` gave
+    them."""
+    merged: dict[tuple[str, str], dict] = {}
+    for mode, pairs in by_mode.items():
+        for p in pairs:
+            merged.setdefault((p["episode"], p["target"]), {**p, "rescale_modes": []})["rescale_modes"].append(
+                mode
+            )
+    return sorted(merged.values(), key=lambda p: (hard.index(p["target"]), episodes.index(p["episode"])))
+
+
+def _fits(reports: list[str]) -> dict[str, set[str]]:
+    return {r["episode"]: set(r["fitting"]) for r in (read_json(p) for p in reports)}
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     add_rollouts_argument(ap, "the base policy's ")
@@ -100,6 +121,12 @@ def main(argv=None) -> int:
     ap.add_argument("--pairing", default="category")
     ap.add_argument("--per-object", type=int, default=0)
     ap.add_argument("--compat", nargs="*", help="the episodes' compatibility reports (rule compat's)")
+    ap.add_argument(
+        "--rescale-mode", default="paper", help="the rescale mode of --compat's reports (section swap's)"
+    )
+    ap.add_argument(
+        "--rescale-compat", default="{}", help="JSON: another rescale mode -> the episodes' reports under it"
+    )
     ap.add_argument("--expert-rollouts", nargs="*", default=[], help="the scripted expert's rollouts of the pool")
     ap.add_argument("--out", required=True)
     args = ap.parse_args(argv)
@@ -125,12 +152,21 @@ def main(argv=None) -> int:
     # Table 1's failure set: the objects the base policy never solved in these rollouts (and the expert can do)
     never_solved = [o for o in pool if rates[o] <= 0 and o not in undoable]
     categories = json.loads(args.categories)
-    fits = None
-    if args.compat is not None:
-        fits = {r["episode"]: set(r["fitting"]) for r in (read_json(p) for p in args.compat)}
-    pairs, notes = pair_sources(
-        list(hard), categories, json.loads(args.episodes), args.pairing, args.per_object, fits
-    )
+    episodes = json.loads(args.episodes)
+    if args.compat is None:
+        pairs, notes = pair_sources(list(hard), categories, episodes, args.pairing, args.per_object)
+        mode_notes = {}
+    else:
+        fits = {args.rescale_mode: _fits(args.compat)} | {
+            mode: _fits(reports) for mode, reports in json.loads(args.rescale_compat).items()
+        }
+        chosen = {
+            m: pair_sources(list(hard), categories, episodes, args.pairing, args.per_object, f)
+            for m, f in fits.items()
+        }
+        pairs = merge_pairs({m: p for m, (p, _) in chosen.items()}, list(hard), list(episodes))
+        notes = chosen[args.rescale_mode][1]
+        mode_notes = {m: n for m, (_, n) in chosen.items() if m != args.rescale_mode}
     objects = {
         o: {
             "success": rates[o],
@@ -141,6 +177,16 @@ def main(argv=None) -> int:
             "reasons": hard.get(o, []),
             **({"expert_success": expert[o], "doable": o not in undoable} if expert else {}),
             **({"note": notes[o]} if o in notes else {}),
+            **({"rescale_notes": r} if (r := {m: n[o] for m, n in mode_notes.items() if o in n}) else {}),
+            **(
+                {
+                    "paired_under": sorted(
+                        {m for p in pairs if p["target"] == o for m in p.get("rescale_modes", [])}
+                    )
+                }
+                if o in hard and args.compat is not None
+                else {}
+            ),
         }
         for o in pool
     }

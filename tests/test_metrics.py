@@ -186,7 +186,9 @@ def test_each_rescale_mode_is_paired_by_its_own_reports(tmp_path):
     ]
     can = info["objects"]["can_1"]
     assert (
-        "fits no source episode" in can["note"] and can["paired_under"] == ["fit"] and "rescale_notes" not in can
+        can["note"].endswith("not augmented (rescale_mode paper)")
+        and can["paired_under"] == ["fit"]
+        and "rescale_notes" not in can
     )
     assert info["objects"]["jar_0"]["paired_under"] == ["fit", "paper"]
     assert "that it fits" in info["objects"]["jar_0"]["note"]  # under paper, jar_0 fits no jar episode

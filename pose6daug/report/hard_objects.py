@@ -166,6 +166,8 @@ def main(argv=None) -> int:
         }
         pairs = merge_pairs({m: p for m, (p, _) in chosen.items()}, list(hard), list(episodes))
         notes = chosen[args.rescale_mode][1]
+        if len(fits) > 1:  # the other modes' pairs are not the swap's: say under which mode a note holds
+            notes = {o: f"{n} (rescale_mode {args.rescale_mode})" for o, n in notes.items()}
         mode_notes = {m: n for m, (_, n) in chosen.items() if m != args.rescale_mode}
     objects = {
         o: {

@@ -76,7 +76,7 @@ evaluation:
     arms:
       base: the base policy, not fine-tuned
       base_ft: "the control: fine-tuned on its own original episodes"
-      swap_raycast_fit: "the swap before this issue: ray caster, fit-to-grasp rescale"
+      swap_raycast_fit: "the earlier default: ray caster, fit-to-grasp rescale"
       swap_raycast_paper: "ray caster, the paper's rescale"
       swap: "MuJoCo renderer, the paper's rescale (pose6daug)"
       swap_simulator: "appearance ceiling: the simulator's render of the swapped scene, the paper's rescale"

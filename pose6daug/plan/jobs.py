@@ -188,8 +188,7 @@ def rescale_mode(config: dict, method: Method) -> str:
 
 
 def method_pairs(config: dict, pairs: list[dict], method: Method) -> list[dict]:
-    """The failure-driven pairs a method augments: those paired under its rescale mode (``rescale_modes``, from
-    hard_objects; a pair without it is every mode's)."""
+    """The failure-driven pairs paired under a method's rescale mode (``rescale_modes``; without it: every mode's)."""
     mode = rescale_mode(config, method)
     return [p for p in pairs if mode in p.get("rescale_modes", [mode])]
 
@@ -197,12 +196,8 @@ def method_pairs(config: dict, pairs: list[dict], method: Method) -> list[dict]:
 def hard_method_jobs(config: dict, pairs: list[dict], method: str) -> list[tuple[str, str, str, int]]:
     """(method, episode, target, seed-or-attempt) of the failure-driven pairs (``pairs`` from hard_objects) that
     the method augments (:func:`method_pairs`)."""
-    m = get_method(method)
-    return [
-        (m.name, p["episode"], p["target"], s)
-        for p in method_pairs(config, pairs, m)
-        for s in method_seeds(config, m, True)
-    ]
+    m, seeds = get_method(method), method_seeds(config, get_method(method), True)
+    return [(m.name, p["episode"], p["target"], s) for p in method_pairs(config, pairs, m) for s in seeds]
 
 
 # --- datasets --------------------------------------------------------------------------------------------------

@@ -194,9 +194,9 @@ def method_pairs(config: dict, pairs: list[dict], method: Method) -> list[dict]:
 
 
 def hard_method_jobs(config: dict, pairs: list[dict], method: str) -> list[tuple[str, str, str, int]]:
-    """(method, episode, target, seed-or-attempt) of the failure-driven pairs (``pairs`` from hard_objects) that
-    the method augments (:func:`method_pairs`)."""
-    m, seeds = get_method(method), method_seeds(config, get_method(method), True)
+    """(method, episode, target, seed-or-attempt) of the failure-driven pairs the method augments (``pairs``)."""
+    m = get_method(method)
+    seeds = method_seeds(config, m, True)
     return [(m.name, p["episode"], p["target"], s) for p in method_pairs(config, pairs, m) for s in seeds]
 
 

@@ -169,6 +169,9 @@ def main(argv=None) -> int:
         if len(fits) > 1:  # the other modes' pairs are not the swap's: say under which mode a note holds
             notes = {o: f"{n} (rescale_mode {args.rescale_mode})" for o, n in notes.items()}
         mode_notes = {m: n for m, (_, n) in chosen.items() if m != args.rescale_mode}
+    # per hard object, the rescale modes it has pairs under (with compatibility reports)
+    modes_of = lambda o: sorted({m for p in pairs if p["target"] == o for m in p.get("rescale_modes", [])})  # noqa: E731
+    paired_under = {o: modes_of(o) for o in hard} if args.compat is not None else {}
     objects = {
         o: {
             "success": rates[o],
@@ -180,15 +183,7 @@ def main(argv=None) -> int:
             **({"expert_success": expert[o], "doable": o not in undoable} if expert else {}),
             **({"note": notes[o]} if o in notes else {}),
             **({"rescale_notes": r} if (r := {m: n[o] for m, n in mode_notes.items() if o in n}) else {}),
-            **(
-                {
-                    "paired_under": sorted(
-                        {m for p in pairs if p["target"] == o for m in p.get("rescale_modes", [])}
-                    )
-                }
-                if o in hard and args.compat is not None
-                else {}
-            ),
+            **({"paired_under": paired_under[o]} if o in paired_under else {}),
         }
         for o in pool
     }

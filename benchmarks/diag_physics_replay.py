@@ -7,7 +7,7 @@ target inserted at its initial pose (``pose6daug.quality.simulator.physics_repla
 swaps pass the swap's checks, how many replays succeed (the task's success rule), and the largest distance between
 where the target ends in physics and where the swap put it.
 
-    python benchmarks/diag_physics_replay.py --workdir diag --seeds 8 --out benchmarks/results/bench/physics_replay.json
+    python benchmarks/diag_physics_replay.py --workdir diag --seeds 8 --out benchmarks/results/bench_earlier/physics_replay.json
 
 The episodes, poses, plates and objects come from ``snakemake --config preset=bench`` in ``--workdir``.
 """

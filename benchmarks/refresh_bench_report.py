@@ -1,4 +1,4 @@
-"""Rewrite the committed bench report (benchmarks/results/bench/) with the current report code, from the counts its
+"""Rewrite the committed bench report (benchmarks/results/bench_earlier/) with the current report code, from the counts its
 tables hold: the rollouts themselves are not committed.
 
 What the current code computes differently from the code that wrote the tables, and how it is recomputed here:
@@ -11,7 +11,7 @@ What the current code computes differently from the code that wrote the tables, 
 Every other number is the committed one; ``policies.md`` and the plots are written again from the tables, and
 ``run.json`` records the refresh.
 
-    python benchmarks/refresh_bench_report.py [--dir benchmarks/results/bench]
+    python benchmarks/refresh_bench_report.py [--dir benchmarks/results/bench_earlier]
 """
 
 from __future__ import annotations
@@ -64,7 +64,7 @@ def hard_reasons(md: str, objects: list[str]) -> dict[str, str]:
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--dir", type=Path, default=REPO / "benchmarks" / "results" / "bench")
+    ap.add_argument("--dir", type=Path, default=REPO / "benchmarks" / "results" / "bench_earlier")
     args = ap.parse_args(argv)
     d = args.dir
     run = json.loads((d / "run.json").read_text())

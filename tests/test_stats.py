@@ -118,7 +118,7 @@ def test_paired_bootstrap_with_one_training_seed_is_the_plain_paired_bootstrap()
 
 
 def test_the_committed_bench_report_is_what_the_report_computes_from_its_counts(tmp_path):
-    """benchmarks/results/bench holds the current report's numbers: rewriting it from the counts its tables hold
+    """benchmarks/results/bench_earlier holds the current report's numbers: rewriting it from the counts its tables hold
     (benchmarks/refresh_bench_report.py) changes no table, and every average lies inside its interval."""
     import runpy
     import shutil
@@ -127,7 +127,7 @@ def test_the_committed_bench_report_is_what_the_report_computes_from_its_counts(
 
     main = runpy.run_path(str(REPO / "benchmarks" / "refresh_bench_report.py"))["main"]
 
-    bench = REPO / "benchmarks" / "results" / "bench"
+    bench = REPO / "benchmarks" / "results" / "bench_earlier"
     shutil.copytree(bench, tmp_path / "bench")
     assert main(["--dir", str(tmp_path / "bench")]) == 0
     for name in ("appendix_all_episodes.csv", "table1_failure_episodes.csv", "table2_hard_objects.csv",

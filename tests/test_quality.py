@@ -162,6 +162,13 @@ def test_the_quality_table_has_a_row_per_renderer_with_target_and_plate_apart_an
     assert set(table) == {"mujoco", "raycast"} and table["mujoco"]["valid"] == 2
     assert table["mujoco"]["psnr_target_db"] == 39.0 and table["raycast"]["psnr_plate_db"] == 30.0
     assert table["raycast"]["psnr_region_db_by_view"] == "left 16.0, wrist 16.0"
+    # a camera identical to the simulator's in every episode is named so, not dropped from the column
+    same = row("mujoco", float("inf"), float("inf"), 1.0)
+    same["fidelity"] = {
+        "left": {**same["fidelity"]["left"]},
+        "wrist": {**same["fidelity"]["wrist"], "psnr_region_db": 34.0},
+    }
+    assert write_report([same], tmp_path / "s")[0]["psnr_region_db_by_view"] == "left identical, wrist 34.0"
     md = (tmp_path / "q.md").read_text()
     assert "| pose6daug | e0 | can_1 | 3 | 3 | 1.00-1.20 | 1.00-1.00 |" in md
     assert "renderer" in pd.read_csv(tmp_path / "q.csv").columns

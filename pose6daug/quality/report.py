@@ -37,6 +37,16 @@ def _mean(vals):
     return float(np.mean(vals)) if vals else None
 
 
+def _view_psnr(camera: str, vals: list) -> str | None:
+    """One camera's region PSNR for the by-view column: the mean of its finite values; "identical" where every
+    frame measured is pixel for pixel the simulator's (infinite PSNR, which the means leave out)."""
+    vals = [v for v in vals if v is not None]
+    if not vals:
+        return None
+    mean = _mean(vals)
+    return f"{camera} {_fmt(mean, 1)}" if mean is not None else f"{camera} identical"
+
+
 def aggregate(rows: list[dict]) -> list[dict]:
     shared = _shared_cpu(rows)
     table = []
@@ -69,9 +79,7 @@ def aggregate(rows: list[dict]) -> list[dict]:
                 "cpu_s_per_valid_incl_shared": (cpu + shared.get(m, 0.0)) / len(ok) if ok else None,
                 "mask_iou": _mean([v["iou"] for v in views]),
                 "psnr_region_db": _mean([v["psnr_region_db"] for v in views]),
-                "psnr_region_db_by_view": ", ".join(
-                    f"{c} {_fmt(_mean(v), 1)}" for c, v in by_view.items() if _mean(v) is not None
-                )
+                "psnr_region_db_by_view": ", ".join(filter(None, (_view_psnr(c, v) for c, v in by_view.items())))
                 or None,
                 "psnr_target_db": _mean([v.get("psnr_target_db") for v in views]),
                 "psnr_plate_db": _mean([v.get("psnr_plate_db") for v in views]),
@@ -167,7 +175,9 @@ def write_report(rows: list[dict], out_prefix: Path) -> list[dict]:
         "projection, per frame) and depth (invalid written depth);",
         "physics (a MimicGen-style attempt that fails in physics).  The region is the source object's, the augmented",
         "and the simulated target's pixels; PSNR target: where both show the target; PSNR plate: where neither does",
-        "(the plate shows); by view: the region's PSNR per camera.  Renderer: what drew the swap's target (mujoco:",
+        "(the plate shows); by view: the region's PSNR per camera.  A PSNR's mean leaves out pixel-identical",
+        'measurements (infinite PSNR); by view, a camera identical in every one reads "identical".',
+        "Renderer: what drew the swap's target (mujoco:",
         "MuJoCo in the episode's model; raycast: open3d's ray caster).",
         f"The per-view 2D editing baseline stands in for VACE (a GPU video-editing model); {len(rows)} episodes.",
     ]

@@ -176,9 +176,8 @@ def write_report(rows: list[dict], out_prefix: Path) -> list[dict]:
         "physics (a MimicGen-style attempt that fails in physics).  The region is the source object's, the augmented",
         "and the simulated target's pixels; PSNR target: where both show the target; PSNR plate: where neither does",
         "(the plate shows); by view: the region's PSNR per camera.  A PSNR's mean leaves out pixel-identical",
-        'measurements (infinite PSNR); by view, a camera identical in every one reads "identical".',
-        "Renderer: what drew the swap's target (mujoco:",
-        "MuJoCo in the episode's model; raycast: open3d's ray caster).",
+        'measurements (infinite PSNR); by view, a camera identical in every one reads "identical".  Renderer: what',
+        "drew the swap's target (mujoco: MuJoCo in the episode's model; raycast: open3d's ray caster).",
         f"The per-view 2D editing baseline stands in for VACE (a GPU video-editing model); {len(rows)} episodes.",
     ]
     lines += scales_table(rows)

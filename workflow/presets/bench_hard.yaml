@@ -10,7 +10,8 @@
 # - Evaluation at fresh placements: the hard objects and two seen objects (what fine-tuning costs).
 # - The ablation's arms: the swap today (ray caster, fit-to-grasp rescale), the paper's rescale, the MuJoCo renderer
 #   with the paper's rescale (the default, pose6daug), the appearance ceiling (the simulator's render of the swapped
-#   scene), 2D editing and MimicGen-style. Outcome: benchmarks/results/bench_hard/.
+#   scene), 2D editing and MimicGen-style; exploratory, declared after the first run: the swap's episodes fine-tuned
+#   together with the original ones (swap_mix). Outcome: benchmarks/results/bench_hard/.
 objects:
   robosuite_assets: [bottle, can, cereal, lemon, milk, bread]
   procedural: {seed: 0, categories: [bottle, can, box, jar, cup, fruit], per_category: 4, ood_per_category: 1}
@@ -49,6 +50,7 @@ datasets:
   hard_raycast_fit: [hard_swap_raycast_fit]
   hard_raycast_paper: [hard_swap_raycast_paper]
   hard_simulator: [hard_swap_simulator_paper]
+  hard_swap_mix: [original, hard_pose6daug] # exploratory: the swap's episodes with the original ones
 training:
   policy: gr00t_flow
   params: {image_size: 64, d_model: 64, n_layers: 2, chunk: 16, steps: 8000, batch_size: 32, lr: 0.001, shift_px: 4}
@@ -64,6 +66,8 @@ training:
     swap_simulator: {dataset: hard_simulator, init: base, params: {steps: 400, lr: 0.00001, warmup_steps: 40}}
     edit2d: {dataset: hard_edit2d, init: base, params: {steps: 400, lr: 0.00001, warmup_steps: 40}}
     mimicgen: {dataset: hard_mimicgen, init: base, params: {steps: 400, lr: 0.00001, warmup_steps: 40}}
+    # exploratory, added after the first run: does keeping the original episodes in the mix stop the forgetting?
+    swap_mix: {dataset: hard_swap_mix, init: base, params: {steps: 400, lr: 0.00001, warmup_steps: 40}}
     expert: {kind: expert}
 evaluation:
   base_policy: base
@@ -82,6 +86,7 @@ evaluation:
       swap_simulator: "appearance ceiling: the simulator's render of the swapped scene, the paper's rescale"
       edit2d: per-view 2D editing
       mimicgen: "MimicGen-style: new trajectories executed in physics"
+      swap_mix: "exploratory: the swap's episodes with the original ones in the fine-tuning data"
   seeds: [0]
   params: {n: 8, horizon: 400, replan: 8, videos: 0}
   # declared before the run: Holm-adjusted as one family (comparisons.csv: p_holm); every other row is exploratory

@@ -10,20 +10,26 @@ workdir=$(mkdir -p "${2:-${preset}_run}" && cd "${2:-${preset}_run}" && pwd)
 cores=${3:-2}
 out="$repo/benchmarks/results/$preset"
 cmd=(snakemake -s "$repo/Snakefile" --directory "$workdir" --cores "$cores" --config "preset=$preset" --rerun-incomplete)
+# the tree the run starts from (the outcome copied below modifies tracked files, so it is measured now)
+commit=$(git -C "$repo" rev-parse HEAD)
+dirty=$([ -n "$(git -C "$repo" status --porcelain --untracked-files=no)" ] && echo true || echo false)
 start=$(date +%s.%N)
 "${cmd[@]}" 2>&1 | tee -a "$workdir/bench.log"
 end=$(date +%s.%N)
-echo "$start $end" >> "$workdir/invocations.txt"
+echo "$start $end $commit $dirty" >> "$workdir/invocations.txt"
+[ "$(git -C "$repo" rev-parse HEAD)" = "$commit" ] || { echo "error: $repo moved from $commit during the run" >&2; exit 1; }
 mkdir -p "$out"
 cp "$workdir"/results/report/*.csv "$workdir"/results/report/*.md "$workdir"/results/report/*.png "$out"/
 [ -f "$workdir/results/hard/targets.json" ] && cp "$workdir/results/hard/targets.json" "$out"/
-python - "$workdir" "$out" "$repo" "${cmd[*]}" <<'PY'
-import json, platform, subprocess, sys
+python - "$workdir" "$out" "${cmd[*]}" <<'PY'
+import json, platform, sys
 from pathlib import Path
 import pandas as pd
 
-workdir, out, repo, cmd = Path(sys.argv[1]), Path(sys.argv[2]), Path(sys.argv[3]), sys.argv[4]
-spans = [tuple(map(float, line.split())) for line in (workdir / "invocations.txt").read_text().splitlines()]
+workdir, out, cmd = Path(sys.argv[1]), Path(sys.argv[2]), sys.argv[3]
+# one line per invocation: start, end, and (from this script's later versions) the commit and whether it was dirty
+lines = [line.split() for line in (workdir / "invocations.txt").read_text().splitlines()]
+spans = [(float(f[0]), float(f[1])) for f in lines]
 bench = [pd.read_csv(p, sep="\t") for p in (workdir / "results" / "benchmarks").rglob("*.tsv")]
 jobs = pd.concat(bench, ignore_index=True) if bench else pd.DataFrame({"cpu_time": [], "s": []})
 by_rule = {}
@@ -34,13 +40,13 @@ for p in (workdir / "results" / "benchmarks").rglob("*.tsv"):
     r["jobs"] += 1
     r["cpu_seconds"] += float(t["cpu_time"].sum())
     r["wall_seconds"] += float(t["s"].sum())
-git = lambda *a: subprocess.run(["git", "-C", str(repo), *a], capture_output=True, text=True).stdout.strip()
 cpu = Path("/proc/cpuinfo").read_text() if Path("/proc/cpuinfo").exists() else ""
 model = next((line.split(":", 1)[1].strip() for line in cpu.splitlines() if line.startswith("model name")), "")
 record = {
     "command": cmd,
-    "commit": git("rev-parse", "HEAD"),
-    "dirty": bool(git("status", "--porcelain", "--untracked-files=no")),
+    "commit": lines[-1][2],
+    "dirty": lines[-1][3] == "true",
+    "invocation_commits": [{"commit": f[2], "dirty": f[3] == "true"} if len(f) > 2 else None for f in lines],
     "machine": {"cpu": model, "cores": len([l for l in cpu.splitlines() if l.startswith("processor")]),
                 "platform": platform.platform(), "python": platform.python_version()},
     "invocations": len(spans),

@@ -170,8 +170,11 @@ def main(argv=None) -> int:
             notes = {o: f"{n} (rescale_mode {args.rescale_mode})" for o, n in notes.items()}
         mode_notes = {m: n for m, (_, n) in chosen.items() if m != args.rescale_mode}
     # per hard object, the rescale modes it has pairs under (with compatibility reports)
-    modes_of = lambda o: sorted({m for p in pairs if p["target"] == o for m in p.get("rescale_modes", [])})  # noqa: E731
-    paired_under = {o: modes_of(o) for o in hard} if args.compat is not None else {}
+    paired_under = (
+        {o: sorted({m for p in pairs if p["target"] == o for m in p.get("rescale_modes", [])}) for o in hard}
+        if args.compat is not None
+        else {}
+    )
     objects = {
         o: {
             "success": rates[o],

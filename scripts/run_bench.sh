@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # A bench preset, measured: run (or resume) `snakemake --config preset=<preset>` in its own working directory, then
-# copy its report to benchmarks/results/<preset>/ with run.json (command, commit, machine, wall and CPU time).
+# copy its report to benchmarks/results/<preset>/ with run.json (command, commit, machine, wall and CPU time of the
+# preset's own jobs).
 #   scripts/run_bench.sh [preset (default: bench)] [workdir (default: <preset>_run)] [cores (default: 2)]
 # Interrupted? Run the same command again: finished jobs are kept, each invocation's wall time is added up.
 set -euo pipefail
@@ -21,6 +22,8 @@ echo "$start $end $commit $dirty" >> "$workdir/invocations.txt"
 mkdir -p "$out"
 cp "$workdir"/results/report/*.csv "$workdir"/results/report/*.md "$workdir"/results/report/*.png "$out"/
 [ -f "$workdir/results/hard/targets.json" ] && cp "$workdir/results/hard/targets.json" "$out"/
+# the preset's own jobs (a working directory seeded from another preset's holds that preset's jobs too)
+"${cmd[@]}" -n --forceall | sed -n 's/^ *benchmark: //p' | sort -u > "$workdir/dag_benchmarks.txt"
 python - "$workdir" "$out" "${cmd[*]}" <<'PY'
 import json, platform, sys
 from pathlib import Path
@@ -30,10 +33,12 @@ workdir, out, cmd = Path(sys.argv[1]), Path(sys.argv[2]), sys.argv[3]
 # one line per invocation: start, end, and (from this script's later versions) the commit and whether it was dirty
 lines = [line.split() for line in (workdir / "invocations.txt").read_text().splitlines()]
 spans = [(float(f[0]), float(f[1])) for f in lines]
-bench = [pd.read_csv(p, sep="\t") for p in (workdir / "results" / "benchmarks").rglob("*.tsv")]
+dag = [workdir / line for line in (workdir / "dag_benchmarks.txt").read_text().split()]
+done = [p for p in dag if p.exists()]
+bench = [pd.read_csv(p, sep="\t") for p in done]
 jobs = pd.concat(bench, ignore_index=True) if bench else pd.DataFrame({"cpu_time": [], "s": []})
 by_rule = {}
-for p in (workdir / "results" / "benchmarks").rglob("*.tsv"):
+for p in done:
     rule = p.relative_to(workdir / "results" / "benchmarks").parts[0].removesuffix(".tsv")
     t = pd.read_csv(p, sep="\t")
     r = by_rule.setdefault(rule, {"jobs": 0, "cpu_seconds": 0.0, "wall_seconds": 0.0})
@@ -52,6 +57,8 @@ record = {
     "invocations": len(spans),
     "wall_seconds": sum(e - s for s, e in spans),
     "jobs": len(jobs),
+    "jobs_in_dag": len(dag),
+    "jobs_outside_dag": sum(1 for _ in (workdir / "results" / "benchmarks").rglob("*.tsv")) - len(done),
     "cpu_seconds_jobs": float(jobs["cpu_time"].sum()),
     "by_rule": dict(sorted(by_rule.items())),
 }

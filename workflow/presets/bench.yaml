@@ -21,15 +21,16 @@ scene:
     robot_visual: lowpoly
 render: {width: 128, height: 128, cameras: [left, right, wrist], shadows: true, reflections: false}
 swap:
-  targets: [can_1] # the augmentation-quality comparison, on one episode
+  targets: [] # no quality comparison on a fixed pair: the hard pairs' quality is measured (quality.hard_seeds)
   episodes: [ep000]
   seeds: [0]
   renderer: mujoco
   rescale_mode: paper # the paper's: up only when too short for the grasp, else the target's true size
 baselines:
-  methods: [mimicgen, edit2d]
+  # swap_raycast_paper: the ray caster on the same pairs, for the quality table only (no policy is trained on it)
+  methods: [mimicgen, edit2d, swap_raycast_paper]
   mimicgen: {attempts: 32}
-quality: {frame_stride: 8}
+quality: {frame_stride: 8, hard_seeds: 2} # the hard pairs measured for both renderers: 2 seeds (attempts) each
 failure_driven:
   include_unseen: false
   pairing: category

@@ -58,7 +58,7 @@ def plot_hard(t2: pd.DataFrame, path: Path) -> None:
     pols = [c[: -len("_mean")] for c in t2.columns if c.endswith("_mean") and not c.startswith("recovery_")]
     x = np.arange(len(t2))
     w = 0.8 / max(1, len(pols))
-    fig, ax = plt.subplots(figsize=(max(4, 0.9 * len(t2) + 2), 3), dpi=120)
+    fig, ax = plt.subplots(figsize=(max(4, 0.18 * len(t2) * len(pols) + 3.5), 3.2), dpi=120)
     if not len(t2):
         ax.text(0.5, 0.5, "no hard objects", ha="center", va="center", transform=ax.transAxes)
         t2 = pd.DataFrame({"object_id": []})
@@ -69,7 +69,7 @@ def plot_hard(t2: pd.DataFrame, path: Path) -> None:
     ax.set_ylim(0, 1)
     ax.set_ylabel("success rate (95% CI)")
     ax.set_title("Table 2: success on the hard objects")
-    if pols:
-        ax.legend(frameon=False, ncols=len(pols), loc="upper left")
+    if pols:  # beside the axes, one policy a line: every label shows and no bar is hidden
+        ax.legend(frameon=False, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     fig.tight_layout()
     _save_figure(fig, path)

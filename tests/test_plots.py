@@ -26,4 +26,6 @@ def test_hard_plot_legend_names_every_policy_inside_the_figure(monkeypatch, tmp_
     assert [t.get_text() for t in texts] == pols
     for t in texts:
         box = t.get_window_extent(renderer)
-        assert frame.x0 <= box.x0 and box.x1 <= frame.x1 and frame.y0 <= box.y0 and box.y1 <= frame.y1, t.get_text()
+        assert frame.x0 <= box.x0 and box.x1 <= frame.x1 and frame.y0 <= box.y0 and box.y1 <= frame.y1, (
+            t.get_text()
+        )

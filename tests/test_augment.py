@@ -1,4 +1,9 @@
-"""The swap: identity swap reproduces the recording, rigid coupling, support, grasp compatibility, determinism."""
+"""The swap: identity swap reproduces the recording, rigid coupling, support, grasp compatibility, physics,
+determinism."""
+
+import dataclasses
+import json
+import shutil
 
 import cv2
 import numpy as np
@@ -67,6 +72,9 @@ def test_a_target_wider_than_the_grasp_is_rescaled_or_rejected():
 def test_identity_swap_reproduces_the_recorded_frames(identity_swap):
     res, aug, src, wd = identity_swap
     assert res["qc"]["pass"], res["qc"]
+    # the recorded actions carry the object itself into the cabinet again, where the swap puts it at the end
+    physics = res["qc"]["physics"]
+    assert physics["run"] and physics["success"] and physics["final_position_error_m"] < 0.02, physics
     for c in src.cameras:
         a, s = aug.frames[c].seg == LABEL_OBJECT, src.frames[c].seg == LABEL_OBJECT
         inter, union = (a & s).sum((1, 2)), (a | s).sum((1, 2))
@@ -78,6 +86,28 @@ def test_identity_swap_reproduces_the_recorded_frames(identity_swap):
         kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (7, 7))
         dilated = np.stack([cv2.dilate(m.astype(np.uint8), kernel) for m in s]).astype(bool)
         np.testing.assert_array_equal(aug.frames[c].rgb[~dilated], src.frames[c].rgb[~dilated])
+
+
+@pytest.mark.slow
+def test_a_target_the_recorded_motion_cannot_carry_is_rejected_by_physics(workflow_run, tmp_path):
+    """The source object itself, 40 kg and slippery: every geometric check passes (same shape, same pose), and only
+    the physics replay can tell that the recorded grasp would not lift it."""
+    wd = workflow_run["dir"] / "results"
+    heavy = tmp_path / "objects" / "box_0"
+    shutil.copytree(wd / "objects" / "box_0", heavy)
+    info = json.loads((heavy / "info.json").read_text())
+    info["physics"]["mass_kg"], info["physics"]["friction"] = 40.0, [0.05, 0.005, 0.0001]
+    (heavy / "info.json").write_text(json.dumps(info))
+    params = SwapParams(pose_source="sim", rotation_deg=0.0, shift_m=0.0, flip_prob=0.0, rescale=False)
+    args = (wd / "episodes" / "t000", wd / "poses" / "t000", wd / "plates" / "t000", heavy, 0)
+    qc = augment_episode(*args, params, tmp_path / "aug")["qc"]
+    assert not qc["pass"] and qc["rejected_by"] == ["physics"], qc["reasons"]
+    assert qc["reasons"][0].startswith("physics: ") and "outside the cabinet" in qc["reasons"][0]
+    assert qc["physics"]["run"] and not qc["physics"]["object_in_cabinet"]
+    assert json.loads((tmp_path / "aug" / "qc.json").read_text())["rejected_by"] == ["physics"]
+    # with the check off, nothing else notices
+    off = augment_episode(*args, dataclasses.replace(params, physics_check=False), tmp_path / "off")["qc"]
+    assert off["pass"] and off["physics"] == {"run": False, "why": "swap.physics_check is off"}
 
 
 @pytest.mark.slow

@@ -164,6 +164,9 @@ class SwapParams(Settings):
     max_pad_gap_m: float = 0.006  # either finger pad's distance to the target at grasp onset
     max_target_lost_to_plate: float = 0.01  # share of the target's interior pixels a filled plate hole may hide
     min_label_iou: float = 0.5  # the source object's labels against its projection, in every view and frame
+    # the recorded actions replayed open loop with the target in the source's place must put it in the cabinet
+    # (episodes of the project's scene; about 9 CPU s each)
+    physics_check: bool = True
     # mujoco: the target drawn by MuJoCo in the episode's model (its lights, shadows, the robot restored where the
     # source hid it; pose6daug.swap.mjrender); raycast: open3d's ray caster (any episode, a folder's too)
     renderer: str = "mujoco"

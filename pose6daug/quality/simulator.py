@@ -1,5 +1,6 @@
 """MuJoCo's reference for an augmented episode: the scene re-rendered with the target at the episode's target pose
-and the robot at the recorded state, and a physics replay of the source actions with the target inserted."""
+and the robot at the recorded state, and a physics replay of the source actions with the target inserted
+(``pose6daug.sim.replay``)."""
 
 from __future__ import annotations
 
@@ -7,11 +8,11 @@ from pathlib import Path
 
 import numpy as np
 
-from pose6daug.core.settings import SceneParams
 from pose6daug.objects import load_object
-from pose6daug.objects.library import entry_from_mesh, load_mesh_file
+from pose6daug.objects.library import load_mesh_file
+from pose6daug.sim import replay
 from pose6daug.sim.render import MultiCameraRenderer
-from pose6daug.sim.scene import CAMERAS, make_env
+from pose6daug.sim.scene import CAMERAS
 
 
 # --- simulator reference and replay ----------------------------------------------------------------------------
@@ -20,11 +21,7 @@ def target_env(ep, ep_dir: Path, target_dir: Path, workdir: Path):
     target as rendered)."""
 
     mesh = load_mesh_file(ep_dir / "object_mesh.glb")
-    base = load_object(target_dir)
-    entry_from_mesh(mesh, base, "quality_target", workdir / "target")
-    env = make_env(workdir / "target", seed=0, horizon=10**6, scene=SceneParams.from_dict(ep.meta.get("scene")))
-    env.reset()
-    return env, mesh
+    return replay.target_env(ep.meta, mesh, load_object(target_dir), workdir), mesh
 
 
 def simulator_reference(env, ep, frames):
@@ -50,16 +47,4 @@ def simulator_reference(env, ep, frames):
 
 def physics_replay(env, ep) -> dict:
     """Insert the target at the episode's initial pose, replay the recorded actions open loop."""
-    states = ep.vectors("sim_state")
-    actions = ep.vectors("action")
-    T_world_obj = ep.matrices("T_world_obj")
-    env.sim.set_state_from_flattened(states[0])
-    env.set_object_pose(T_world_obj[0])
-    for a in actions:
-        env.step(a)
-    final = env.T_world_obj()
-    return {
-        "success": env.is_success(),
-        "object_in_cabinet": bool(env.object_in_cabinet()),
-        "final_position_error_m": float(np.linalg.norm(final[:3, 3] - T_world_obj[-1][:3, 3])),
-    }
+    return replay.physics_replay(env, ep.vectors("sim_state"), ep.vectors("action"), ep.matrices("T_world_obj"))

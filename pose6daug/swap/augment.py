@@ -9,6 +9,8 @@
 3. Grasp compatibility at grasp onset: the target's width across the finger-closing axis at fingertip height against
    the source's (the gap the fingers closed to); a horizontal rescale within bounds, or rejection with a reason.
    Gripper-object penetration over the whole trajectory, with the finger pads posed by the recorded robot state.
+   Physics: the recorded actions replayed open loop with the target in the source's place must still put it in the
+   cabinet (episodes of the project's scene).
 4. Render the target in every camera (``pose6daug.swap.raycast``) and composite over the plate: the target shows where
    it is nearer than the plate (whose robot pixels keep their depth), so the robot stays on top where it is in front.
 
@@ -23,13 +25,16 @@ from __future__ import annotations
 
 import os
 
-if __name__ == "__main__":  # a job that steps no controller: robosuite's numba functions need no compiling first
-    os.environ.setdefault("NUMBA_DISABLE_JIT", "1")  # (pose6daug.sim.jit), which costs a scene build and a step
+if (
+    __name__ == "__main__"
+):  # robosuite's numba functions run uncompiled: the physics check's few hundred steps cost
+    os.environ.setdefault("NUMBA_DISABLE_JIT", "1")  # less so than a compile, which must precede any GL context
 
 import argparse
 import json
 import logging
 import sys
+import tempfile
 import time
 from dataclasses import asdict
 from pathlib import Path
@@ -41,6 +46,7 @@ from pose6daug.core.contract import LABEL_OBJECT, CameraFrames
 from pose6daug.core.geometry import pixel_box, transform_points
 from pose6daug.core.io_utils import atomic, folder_fingerprint, read_json, write_job, write_json
 from pose6daug.core.settings import SwapParams
+from pose6daug.sim.replay import physics_replay, replayable, target_env
 from pose6daug.swap.composite import composite, lost_to_plate
 from pose6daug.swap.mjrender import MODEL_FILE, ModelRenderer, render_composite_mujoco, render_simulator
 from pose6daug.swap.plan import grasp_checks, load_plates, plan_target
@@ -91,8 +97,8 @@ def render_composite(renderer, K, T_cam_world, T_world_tgt, corners, plate: dict
 
 
 def rejected_by(reasons: list[str]) -> list[str]:
-    """The QC checks that the reasons name (height, width, penetration, pads, pose, plate, labels, depth): each
-    reason begins with its check, ``"<check>: ..."``."""
+    """The QC checks that the reasons name (height, width, penetration, pads, pose, physics, plate, labels,
+    depth): each reason begins with its check, ``"<check>: ..."``."""
     return sorted({r.split(":", 1)[0] for r in reasons})
 
 
@@ -110,6 +116,33 @@ def label_qc(plates_dir, min_iou: float) -> dict:
                 f"labels: the source object's labels match its projection with IoU {out['min_iou']:.2f} in view "
                 f"{view!r} at frame {out['frame']} (bound {min_iou:g})"
             )
+    return out
+
+
+def physics_check(ep_dir, ep, mesh, target, T_world_tgt, params: SwapParams, reasons: list[str]) -> dict:
+    """The recorded actions replayed open loop with the target in the source's place (``pose6daug.sim.replay``),
+    for an episode of the project's scene whose source succeeded: a reason when the target does not end in the
+    cabinet (the motion that carried the source does not carry it).  Not run when it is off, when the episode
+    cannot be replayed (imported with its own model, or no success to reproduce), or when an earlier check has
+    already rejected the swap."""
+    if not params.physics_check:
+        return {"run": False, "why": "swap.physics_check is off"}
+    if not replayable(ep_dir, ep.meta):
+        return {"run": False, "why": "not an episode of the project's scene whose source succeeded"}
+    if reasons:
+        return {"run": False, "why": f"already rejected by {', '.join(rejected_by(reasons))}"}
+    with tempfile.TemporaryDirectory() as tmp:
+        env = target_env(ep.meta, mesh, target, Path(tmp))
+        try:
+            out = {"run": True} | physics_replay(env, ep.vectors("sim_state"), ep.vectors("action"), T_world_tgt)
+        finally:
+            env.close()
+    if not out["success"]:
+        out["reason"] = (
+            f"physics: the recorded actions, replayed with the target in the source's place, leave it "
+            f"{100 * out['final_position_error_m']:.1f} cm from its final pose in the swap, "
+            f"{'inside' if out['object_in_cabinet'] else 'outside'} the cabinet (the source episode succeeds)"
+        )
     return out
 
 
@@ -142,6 +175,9 @@ def augment_episode(ep_dir, poses_dir, plates_dir, target_dir, seed: int, params
     support0 = min((s["z"] for s in supports), key=lambda z: abs(z - lowest0), default=lowest0)
 
     tgt_tm = trimesh.Trimesh(vertices, faces, visual=plan.visual, process=False)
+    physics = physics_check(ep_dir, ep, tgt_tm, target, T_world_tgt, params, reasons)
+    if physics.get("reason"):
+        reasons.append(physics["reason"])
     model_xml = Path(plates_dir) / MODEL_FILE  # the episode's model, written by the plates stage
     renderer = params.renderer if model_xml.exists() else "raycast"
     if params.renderer == "simulator" and renderer != "simulator":
@@ -219,6 +255,7 @@ def augment_episode(ep_dir, poses_dir, plates_dir, target_dir, seed: int, params
         "target_lost_to_plate": lost,
         "source_labels": labels,
         "depth_invalid_pixels": invalid,
+        "physics": physics,
         "renderer": renderer,
     }
     augment = {

@@ -315,6 +315,13 @@ properties:
         description: >-
           QC bound: the least IoU, in any view and frame, of the source object's labels against its mesh projected
           at its recorded pose (plates.json: labels); labels that miss the object leave it in the plate.
+      physics_check:
+        type: boolean
+        default: true
+        description: >-
+          QC: replay the recorded actions open loop in physics with the target in the source's place, and reject
+          the swap when it does not end in the cabinet (episodes of the project's scene whose source succeeded;
+          imported episodes have no physics of the project's to replay in). About 9 CPU s per swap.
       preview: {type: boolean, default: true, description: "Write preview.mp4 of each augmented episode (original and augmented views side by side; about 0.3 CPU s each)."}
   baselines:
     type: object

@@ -44,7 +44,7 @@ def main(argv=None) -> int:
     rows = []
     for method, ep, target, seed, folder in swap_folders(results):
         a = load_episode(folder, frames=False)
-        if not replayable(results / "episodes" / ep, load_episode(results / "episodes" / ep, frames=False).meta):
+        if not replayable(results / "episodes" / ep, load_episode(results / "episodes" / ep, frames=False)):
             continue
         t0 = time.process_time()
         with tempfile.TemporaryDirectory() as tmp:

@@ -356,6 +356,9 @@ def test_a_folder_written_to_the_contract_imports_and_swaps_through_the_workflow
         == "raycast"
     )
     assert not (run_dir / "results" / "plates" / "lab0" / "model.xml").exists()
+    # nor any states to replay: the physics check says why it did not run
+    qc = json.loads((run_dir / "results" / "augmented" / "lab0" / "rs_can" / "0" / "qc.json").read_text())
+    assert qc["physics"]["run"] is False and "recorded states and actions" in qc["physics"]["why"]
 
 
 @pytest.mark.parametrize(

@@ -1,8 +1,11 @@
 """Job granularity (swap.per_job): batch jobs write exactly what single jobs write, resume after a crash, and plan
 as fewer jobs while any single augmented episode stays a target."""
 
+import dataclasses
 import json
 import os
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -25,7 +28,19 @@ def test_batch_job_writes_what_the_single_job_writes_and_resumes(workflow_run, t
     inputs = (wd / "episodes" / "t000", wd / "poses" / "t000", wd / "plates" / "t000", wd / "objects")
     jobs = [("rs_can", 0), ("rs_can", 1)]
     out, manifest = tmp_path / "aug", tmp_path / "batch_0.json"
-    rec = augment_batch(*inputs, jobs, params, out, manifest)
+
+    def batch_job(params):
+        """The batch job as the workflow runs it, in a process of its own like the single job's: the physics
+        check's replay steps robosuite's numba functions, uncompiled in a job's process and compiled in this one,
+        and their floats differ in the last digits."""
+        names = ("--episode", "--poses", "--plates", "--objects")
+        args = [a for name, v in zip(names, inputs, strict=True) for a in (name, str(v))]
+        args += ["--jobs", json.dumps(jobs), "--out-root", str(out), "--manifest", str(manifest)]
+        args += ["--params", json.dumps(dataclasses.asdict(params))]
+        subprocess.run([sys.executable, "-m", "pose6daug.swap.augment", *args], check=True, capture_output=True)
+        return json.loads(manifest.read_text())
+
+    rec = batch_job(params)
     assert [(r["target"], r["seed"], r["reused"]) for r in rec["episodes"]] == [
         ("rs_can", 0, False),
         ("rs_can", 1, False),
@@ -43,12 +58,12 @@ def test_batch_job_writes_what_the_single_job_writes_and_resumes(workflow_run, t
     shutil.rmtree(out / "rs_can" / "1")
     manifest.unlink()
     stamp = (out / "rs_can" / "0" / "augment.json").stat().st_mtime_ns
-    rec = augment_batch(*inputs, jobs, params, out, manifest)
+    rec = batch_job(params)
     assert [r["reused"] for r in rec["episodes"]] == [True, False]
     assert (out / "rs_can" / "0" / "augment.json").stat().st_mtime_ns == stamp
     # other settings: nothing is reused
     other = SwapParams.from_dict({**params.__dict__, "shift_m": 0.0})
-    rec = augment_batch(*inputs, jobs, other, out, manifest)
+    rec = batch_job(other)
     assert [r["reused"] for r in rec["episodes"]] == [False, False]
 
 

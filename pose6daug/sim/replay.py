@@ -13,12 +13,13 @@ from pose6daug.objects.library import entry_from_mesh
 from pose6daug.sim.scene import make_env
 
 
-def replayable(ep_dir, meta: dict) -> bool:
-    """An episode of the project's scene (not imported with a model of its own) whose source succeeded: its
-    replay says something about the object put in its place."""
-    return (
-        bool(meta.get("scene")) and bool(meta.get("success")) and not (Path(ep_dir) / "source_model.xml").exists()
-    )
+def replayable(ep_dir, ep) -> bool:
+    """An episode of the project's scene (not imported with a model of its own) whose source succeeded, with the
+    simulator states and actions to replay (a folder's episode may have neither): its replay says something about
+    the object put in its place."""
+    recorded = {"sim_state", "action"} <= set(ep.trajectory.columns)
+    own_model = (Path(ep_dir) / "source_model.xml").exists()
+    return recorded and bool(ep.meta.get("scene")) and bool(ep.meta.get("success")) and not own_model
 
 
 def target_env(meta: dict, mesh, base, workdir: Path):

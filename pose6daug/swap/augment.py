@@ -127,8 +127,11 @@ def physics_check(ep_dir, ep, mesh, target, T_world_tgt, params: SwapParams, rea
     already rejected the swap."""
     if not params.physics_check:
         return {"run": False, "why": "swap.physics_check is off"}
-    if not replayable(ep_dir, ep.meta):
-        return {"run": False, "why": "not an episode of the project's scene whose source succeeded"}
+    if not replayable(ep_dir, ep):
+        return {
+            "run": False,
+            "why": "no recorded states and actions of a successful episode of the project's scene",
+        }
     if reasons:
         return {"run": False, "why": f"already rejected by {', '.join(rejected_by(reasons))}"}
     with tempfile.TemporaryDirectory() as tmp:

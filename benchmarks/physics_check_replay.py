@@ -41,11 +41,15 @@ def main(argv=None) -> int:
     ap.add_argument("--out", default=None)
     args = ap.parse_args(argv)
     results = Path(args.workdir).resolve() / "results"
-    rows = []
+    rows, sources = [], {}
     for method, ep, target, seed, folder in swap_folders(results):
-        a = load_episode(folder, frames=False)
-        if not replayable(results / "episodes" / ep, load_episode(results / "episodes" / ep, frames=False)):
+        if ep not in sources:
+            sources[ep] = replayable(
+                results / "episodes" / ep, load_episode(results / "episodes" / ep, frames=False)
+            )
+        if not sources[ep]:
             continue
+        a = load_episode(folder, frames=False)
         t0 = time.process_time()
         with tempfile.TemporaryDirectory() as tmp:
             env, _ = target_env(a, folder, results / "objects" / target, Path(tmp))

@@ -25,10 +25,10 @@ from __future__ import annotations
 
 import os
 
-if (
-    __name__ == "__main__"
-):  # robosuite's numba functions run uncompiled: the physics check's few hundred steps cost
-    os.environ.setdefault("NUMBA_DISABLE_JIT", "1")  # less so than a compile, which must precede any GL context
+# a job runs robosuite's numba functions (the physics check's replay) uncompiled: a compile must precede any GL
+# context (pose6daug.sim.jit), and a batch job renders one episode before it replays the next
+if __name__ == "__main__":
+    os.environ.setdefault("NUMBA_DISABLE_JIT", "1")
 
 import argparse
 import json

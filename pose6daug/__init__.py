@@ -21,6 +21,7 @@ from pose6daug.core import runtime as _runtime
 __version__ = "0.1.0"
 
 # No network at run time: Hugging Face libraries (lerobot, datasets) read local files only, and nothing is logged
-# to a remote service.  The OpenGL backend is chosen where rendering happens (pose6daug.sim, the object library's
-# drop test), not here.
+# to a remote service.  robosuite gets the project's macro settings and a quiet logger before anything imports it.
+# The OpenGL backend is chosen where rendering happens (pose6daug.sim, the object library's drop test), not here.
 _runtime.offline()
+_runtime.robosuite_settings()

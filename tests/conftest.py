@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import os
 import shutil
 import subprocess
@@ -38,13 +39,21 @@ def write_config(workdir: Path, config: dict) -> Path:
 
 
 @pytest.fixture(scope="session")
-def workflow_run(tmp_path_factory):
-    """The test config run end to end through Snakemake: returns the working directory."""
-    workdir = tmp_path_factory.mktemp("workflow")
-    write_config(workdir, TEST_CONFIG)
-    dry = run_snakemake(workdir, "-n")
-    run_snakemake(workdir)
-    return {"dir": workdir, "dry_run": dry.stdout + dry.stderr}
+def workflow_run(tmp_path_factory, worker_id):
+    """The test config run end to end through Snakemake: returns the working directory.  Under pytest-xdist
+    (``make test`` runs two workers) the first worker to ask runs it, in the folder all workers share, and the others
+    wait for it and read it; no test writes into it (they copy it)."""
+    from filelock import FileLock
+
+    shared = tmp_path_factory.getbasetemp() if worker_id == "master" else tmp_path_factory.getbasetemp().parent
+    workdir, done = shared / "workflow_run", shared / "workflow_run.json"
+    with FileLock(shared / "workflow_run.lock"):
+        if not done.exists():
+            write_config(workdir, TEST_CONFIG)
+            dry = run_snakemake(workdir, "-n")
+            run_snakemake(workdir)
+            done.write_text(json.dumps({"dry_run": dry.stdout + dry.stderr}))
+    return {"dir": workdir, "dry_run": json.loads(done.read_text())["dry_run"]}
 
 
 @pytest.fixture(scope="session")

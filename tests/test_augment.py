@@ -259,6 +259,7 @@ def test_keep_going_finishes_the_other_swaps(workflow_run, tmp_path):
     (work / "results" / "objects" / "rs_can" / "mesh.glb").write_bytes(b"not a mesh")
     cfg = yaml.safe_load(yaml.safe_dump(TEST_CONFIG))
     cfg["swap"]["targets"] = ["rs_can", "box_0"]
+    cfg["swap"].update(rotation_deg=0.0, shift_m=0.0, flip_prob=0.0)  # box_0 into its own episode: it fits
     (work / "config.yaml").write_text(yaml.safe_dump(cfg))
     targets = [f"results/augmented/t000/{t}/0" for t in cfg["swap"]["targets"]]
     out = run_snakemake(work, "--keep-going", *targets, check=False)
@@ -268,6 +269,7 @@ def test_keep_going_finishes_the_other_swaps(workflow_run, tmp_path):
     assert not (work / "results" / "augmented" / "t000" / "rs_can" / "0").exists()
     ok = load_episode(work / "results" / "augmented" / "t000" / "box_0" / "0")
     assert ok.meta["object_id"] == "box_0" and (ok.frames["left"].seg == LABEL_OBJECT).any()
+    assert json.loads((work / "results" / "augmented" / "t000" / "box_0" / "0" / "qc.json").read_text())["pass"]
 
 
 def test_penetration_measures_fingers_inside_a_too_wide_target(expert_rollout, object_dir):

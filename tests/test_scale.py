@@ -30,9 +30,7 @@ def test_batch_job_writes_what_the_single_job_writes_and_resumes(workflow_run, t
     out, manifest = tmp_path / "aug", tmp_path / "batch_0.json"
 
     def batch_job(params):
-        """The batch job as the workflow runs it, in a process of its own like the single job's: the physics
-        check's replay steps robosuite's numba functions, uncompiled in a job's process and compiled in this one,
-        and their floats differ in the last digits."""
+        """The batch job as the workflow runs it, in a process of its own like the single job's."""
         names = ("--episode", "--poses", "--plates", "--objects")
         args = [a for name, v in zip(names, inputs, strict=True) for a in (name, str(v))]
         args += ["--jobs", json.dumps(jobs), "--out-root", str(out), "--manifest", str(manifest)]

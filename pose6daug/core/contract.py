@@ -264,26 +264,33 @@ def load_episode(ep_dir: str | os.PathLike, frames: bool = True, meta: dict | No
             _fail(cams_path, f"T_cam_world_{c} must be ({T}, 4, 4) for {T} frames, got {T_cam_world[c].shape}")
         check_rigid(T_cam_world[c], f"{cams_path}: T_cam_world_{c}")
     gripper = _load_gripper(ep_dir / GRIPPER_FILE, T) if (ep_dir / GRIPPER_FILE).exists() else None
-    out = {}
-    if frames:
-        H, W = meta["image_size"]
-        for c in meta["cameras"]:
-            p = ep_dir / "frames" / f"{c}.npz"
-            if not p.exists():
-                _fail(p, f"frames of camera {c!r} not found")
-            z = load_npz(p, ("rgb", "depth", "seg"))
-            f = CameraFrames(z["rgb"], z["depth"], z["seg"])
-            for name, arr, shape, dtype in (
-                ("rgb", f.rgb, (T, H, W, 3), np.uint8),
-                ("depth", f.depth_m, (T, H, W), np.float32),
-                ("seg", f.seg, (T, H, W), np.uint8),
-            ):
-                if arr.shape != shape:
-                    _fail(p, f"array {name!r} must have shape {shape} ({T} frames of {H}x{W}), got {arr.shape}")
-                if arr.dtype != dtype:
-                    _fail(p, f"array {name!r} must be {np.dtype(dtype).name}, got {arr.dtype}")
-            out[c] = f
+    out = load_frames(ep_dir, meta, T) if frames else {}
     return Episode(ep_dir, meta, K, T_cam_world, out, traj, gripper)
+
+
+def load_frames(ep_dir: str | os.PathLike, meta: dict, T: int) -> dict[str, CameraFrames]:
+    """The frames of every camera of an episode folder (``meta``: its ``meta.json``; ``T``: its frame count),
+    validated: what :func:`load_episode` adds to an episode loaded with ``frames=False``."""
+    ep_dir = Path(ep_dir)
+    H, W = meta["image_size"]
+    out = {}
+    for c in meta["cameras"]:
+        p = ep_dir / "frames" / f"{c}.npz"
+        if not p.exists():
+            _fail(p, f"frames of camera {c!r} not found")
+        z = load_npz(p, ("rgb", "depth", "seg"))
+        f = CameraFrames(z["rgb"], z["depth"], z["seg"])
+        for name, arr, shape, dtype in (
+            ("rgb", f.rgb, (T, H, W, 3), np.uint8),
+            ("depth", f.depth_m, (T, H, W), np.float32),
+            ("seg", f.seg, (T, H, W), np.uint8),
+        ):
+            if arr.shape != shape:
+                _fail(p, f"array {name!r} must have shape {shape} ({T} frames of {H}x{W}), got {arr.shape}")
+            if arr.dtype != dtype:
+                _fail(p, f"array {name!r} must be {np.dtype(dtype).name}, got {arr.dtype}")
+        out[c] = f
+    return out
 
 
 def _load_gripper(path: Path, T: int) -> dict:

@@ -9,10 +9,14 @@ jitted functions before any OpenGL context exists, is :mod:`pose6daug.sim.jit`.
 
 from __future__ import annotations
 
+import importlib.util
+import logging
 import os
 import socket
 import subprocess
 import sys
+import types
+from pathlib import Path
 
 # A real render, not only a context: on some Mesa set-ups an EGL context is made but every image comes out black.
 _EGL_PROBE = (
@@ -53,3 +57,27 @@ def offline() -> None:
     """Keep Hugging Face libraries and wandb off the network (a value the user set wins)."""
     for key, value in (("HF_HUB_OFFLINE", "1"), ("HF_DATASETS_OFFLINE", "1"), ("WANDB_MODE", "disabled")):
         os.environ.setdefault(key, value)
+
+
+# robosuite's settings for the project, as its private macro file would hold them (``robosuite.macros_private``):
+# no console handler of robosuite's own, so that its records reach a job's log once, through the job's logging
+ROBOSUITE_MACROS = {"CONSOLE_LOGGING_LEVEL": None, "FILE_LOGGING_LEVEL": None}
+# what ``import robosuite`` says of optional packages the project does not use (robosuite_models' robots, the mink
+# whole-body IK for humanoids)
+ROBOSUITE_OPTIONAL = ("Could not import robosuite_models", "Could not load the mink-based whole-body IK")
+
+
+def robosuite_settings() -> None:
+    """robosuite's macro settings and logger, before robosuite is first imported: the project's private macros
+    (unless the installed robosuite has a ``macros_private.py`` of its own, which wins), its logger at WARNING,
+    without its notices of optional packages.  robosuite's real warnings (a joint limit reached, a controller
+    config) still reach the log."""
+    if "robosuite" in sys.modules or (spec := importlib.util.find_spec("robosuite")) is None:
+        return
+    if not any((Path(p) / "macros_private.py").exists() for p in spec.submodule_search_locations or ()):
+        macros = types.ModuleType("robosuite.macros_private")
+        macros.__dict__.update(ROBOSUITE_MACROS)
+        sys.modules[macros.__name__] = macros
+    logger = logging.getLogger("robosuite_logs")
+    logger.setLevel(logging.WARNING)
+    logger.addFilter(lambda record: not str(record.msg).startswith(ROBOSUITE_OPTIONAL))

@@ -65,6 +65,13 @@ def method_cost(aug_dir: Path) -> tuple[bool, float]:
     return rec["valid"], float(rec["cpu_seconds"])
 
 
+def recorded_physics(aug_dir: Path) -> dict | None:
+    """The physics check the method ran on this episode (the swap's ``qc.json: physics``), when it ran."""
+    qc = read_json(aug_dir / "qc.json") if (aug_dir / "qc.json").exists() else {}
+    physics = qc.get("physics") or {}
+    return physics if physics.get("run") else None
+
+
 def evaluate(aug_dir, source_dir, target_dir, method: str, params: QualityParams) -> dict:
     m = get_method(method)
     aug_dir, source_dir, target_dir = Path(aug_dir), Path(source_dir), Path(target_dir)
@@ -87,6 +94,15 @@ def evaluate(aug_dir, source_dir, target_dir, method: str, params: QualityParams
             env, mesh = None, load_mesh_file(aug_dir / "object_mesh.glb")
         else:
             env, mesh = target_env(ep, aug_dir, target_dir, Path(tmp))
+        # the replay before any render: its compiled controller must not be compiled once a GL context exists
+        if m.simulated:
+            replay = {"success": True, "by_construction": True}  # it was executed in physics
+        elif imported:
+            replay = None  # the target is not inserted into another project's physics
+        elif (checked := recorded_physics(aug_dir)) is not None:
+            replay = checked  # the swap's own physics check: the same replay, not run twice
+        else:
+            replay = physics_replay(env, ep) if params.physics_replay else None
         if m.simulated:  # the episode is the simulator's render
             ref = {c: (ep.frames[c].rgb[frames], None, ep.frames[c].seg[frames]) for c in ep.cameras}
         elif imported:
@@ -102,12 +118,6 @@ def evaluate(aug_dir, source_dir, target_dir, method: str, params: QualityParams
                 np.asarray(mesh.faces),
                 np.arange(ep.n_frames),
             )
-        if m.simulated:
-            replay = {"success": True, "by_construction": True}  # it was executed in physics
-        elif imported:
-            replay = None  # the target is not inserted into another project's physics
-        else:
-            replay = physics_replay(env, ep) if params.physics_replay else None
         if env is not None:
             env.close()
 

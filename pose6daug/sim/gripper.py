@@ -130,16 +130,17 @@ def pad_gaps(pads_world: np.ndarray, T_world_obj: np.ndarray, vertices, faces) -
     ``pads_world (P, 3)`` holds the left pad's points, then the right pad's (:func:`pad_points`),
     the object is the mesh at ``T_world_obj``.  At grasp onset both are within a few millimetres: a pad far from
     the object holds something else (a wrong object body, a target too narrow for the grasp)."""
-    import open3d as o3d
     from scipy.spatial import ConvexHull
+    from trimesh.triangles import closest_point
 
-    vertices, faces = np.asarray(vertices, np.float32), np.asarray(faces, np.uint32)
+    vertices, faces = np.asarray(vertices, float), np.asarray(faces)
     p = transform_points(inv_T(T_world_obj), np.asarray(pads_world, float))
     hull = ConvexHull(vertices[np.unique(faces)])
     inside = (p @ hull.equations[:, :3].T + hull.equations[:, 3]).max(1) <= 0  # as MuJoCo collides the mesh
-    scene = o3d.t.geometry.RaycastingScene()
-    scene.add_triangles(o3d.core.Tensor(vertices), o3d.core.Tensor(faces))
-    dist = scene.compute_distance(o3d.core.Tensor(p.astype(np.float32))).numpy()
+    # each point's distance to the surface: to its nearest point on every triangle (trimesh, vectorised)
+    tri, n = vertices[faces], len(faces)
+    nearest = closest_point(np.tile(tri, (len(p), 1, 1)), np.repeat(p, n, 0))
+    dist = np.linalg.norm(nearest - np.repeat(p, n, 0), axis=1).reshape(len(p), n).min(1)
     dist = np.where(inside, 0.0, dist)
     half = len(p) // 2
     return float(dist[:half].min()), float(dist[half:].min())

@@ -1,16 +1,18 @@
 """An episode's recorded actions replayed open loop in physics with another object in the source's place: whether
-the recorded motion still carries that object into the cabinet.  The swap's ``physics`` check and the quality
-stage's replay (DESIGN.md section 4)."""
+the recorded motion still carries that object into the cabinet.  The swap's ``physics`` check, whose verdict the
+quality stage reads (DESIGN.md section 4).
+
+The recorded actions are replayed open loop through the episode's controller, as ``env.step`` would, so the arm
+yields to the object as the recorded one would have (a target the fingers land on pushes the compliant arm off its
+path, and the carry goes wrong from there).  MuJoCo is stepped directly, with robosuite's operational-space torque
+compiled (:mod:`pose6daug.sim.osc`): about 1 CPU s for an episode, where ``env.step`` took 6-9.
+"""
 
 from __future__ import annotations
 
 from pathlib import Path
 
 import numpy as np
-
-from pose6daug.core.settings import SceneParams
-from pose6daug.objects.library import entry_from_mesh
-from pose6daug.sim.scene import make_env
 
 
 def replayable(ep_dir, ep) -> bool:
@@ -25,6 +27,10 @@ def replayable(ep_dir, ep) -> bool:
 def target_env(meta: dict, mesh, base, workdir: Path):
     """The episode's Counter-to-Cabinet scene (``meta``: its ``meta.json``) whose object is ``mesh``, a textured
     trimesh in the target's body frame, with the physics of the library object ``base`` scaled to it."""
+    from pose6daug.core.settings import SceneParams
+    from pose6daug.objects.library import entry_from_mesh
+    from pose6daug.sim.scene import make_env  # robosuite: imported where a swap replays, not where it is rejected
+
     entry_from_mesh(mesh, base, "replay_target", Path(workdir) / "target")
     env = make_env(
         Path(workdir) / "target",
@@ -38,15 +44,39 @@ def target_env(meta: dict, mesh, base, workdir: Path):
 
 
 def physics_replay(env, states: np.ndarray, actions: np.ndarray, T_world_obj: np.ndarray) -> dict:
-    """From the recorded first state with the object at ``T_world_obj[0]``, step the recorded actions; the outcome
-    and how far the object ends from ``T_world_obj[-1]``."""
+    """From the recorded first state (``states (T, 1 + nq + nv)``, MuJoCo's flattened ``time, qpos, qvel``) with the
+    object at ``T_world_obj[0]``, step the recorded ``actions (T, A)`` as ``env.step`` would; the outcome and how
+    far the object ends from ``T_world_obj[-1]``."""
+    from pose6daug.sim.osc import CompiledArm
+
     env.sim.set_state_from_flattened(states[0])
     env.set_object_pose(T_world_obj[0])
-    for a in actions:
-        env.step(a)
+    if CompiledArm.supported(env):
+        step_compiled(env, actions)
+    else:  # another controller: robosuite's own step
+        for a in actions:
+            env.step(a)
     final = env.T_world_obj()
     return {
         "success": bool(env.is_success()),
         "object_in_cabinet": bool(env.object_in_cabinet()),
         "final_position_error_m": float(np.linalg.norm(final[:3, 3] - T_world_obj[-1][:3, 3])),
     }
+
+
+def step_compiled(env, actions: np.ndarray) -> None:
+    """``env.step(a)`` for each of ``actions``, as far as the physics goes (no observables, rewards or counters),
+    with the arm's torque from :func:`pose6daug.sim.osc.osc_torques` at every physics step."""
+    import mujoco
+
+    from pose6daug.sim.osc import CompiledArm
+
+    arm, m, d = CompiledArm(env), env.sim.model._model, env.sim.data._data
+    substeps = int(round(env.control_timestep / env.model_timestep))
+    for a in np.asarray(actions, np.float64):
+        for k in range(substeps):
+            mujoco.mj_step1(m, d)
+            if k == 0:
+                arm.command(a)
+            arm.torques()
+            mujoco.mj_step2(m, d)

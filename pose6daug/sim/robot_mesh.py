@@ -14,9 +14,11 @@ that miss at once write the same bytes and never read a partial file.
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import importlib.metadata
 import os
+import re
 import struct
 from pathlib import Path
 
@@ -54,7 +56,9 @@ def source_faces(path: str | Path) -> int:
         if data[:5].lower() == b"solid" and b"facet" in data[:1000]:
             return data.count(b"facet normal")
         return struct.unpack_from("<I", data, 80)[0]
-    return sum(len(line.split()) - 3 for line in data.splitlines() if line.startswith(b"f "))
+    # a face line "f v1 v2 ... vn" is n - 2 triangles: its tokens less 3, summed in C over the joined lines
+    lines = re.findall(rb"(?m)^f[ \t][^\r\n]*", data)
+    return len(b" ".join(lines).split()) - 3 * len(lines)
 
 
 def face_budget(counts: dict[str, int], total: int) -> dict[str, int]:
@@ -84,6 +88,7 @@ def _decimate(src: Path, faces: int) -> tuple[np.ndarray, np.ndarray]:
     return np.asarray(mesh.vertices), np.asarray(mesh.triangles)
 
 
+@functools.cache
 def _open3d_version() -> str:
     for dist in ("open3d-cpu", "open3d"):  # the project pins open3d-cpu
         try:

@@ -251,6 +251,9 @@ def make_env(
 ) -> CounterToCabinet:
     """A camera-less Counter-to-Cabinet environment with robosuite's default Panda OSC_POSE controller."""
     controller = load_composite_controller_config(controller="BASIC", robot="Panda")
+    # the Panda's one arm (its gripper with it): the BASIC config's other parts (left, torso, head, base, legs)
+    # would each be dropped with a warning at every build
+    controller["body_parts"] = {"right": controller["body_parts"]["right"]}
     return robosuite.make(
         "CounterToCabinet",
         robots="Panda",

@@ -9,12 +9,15 @@
 3. Grasp compatibility at grasp onset: the target's width across the finger-closing axis at fingertip height against
    the source's (the gap the fingers closed to); a horizontal rescale within bounds, or rejection with a reason.
    Gripper-object penetration over the whole trajectory, with the finger pads posed by the recorded robot state.
-   Physics: the recorded actions replayed open loop with the target in the source's place must still put it in the
-   cabinet (episodes of the project's scene).
-4. Render the target in every camera (``pose6daug.swap.raycast``) and composite over the plate: the target shows where
+   Physics: the recorded actions replayed open loop with the target in the source's place (``pose6daug.sim.replay``)
+   must still put it in the cabinet (episodes of the project's scene).
+4. Render the target in every camera (MuJoCo in the episode's model, ``pose6daug.swap.mjrender``; without one,
+   ``pose6daug.swap.raycast``) and composite over the plate: the target shows where
    it is nearer than the plate (whose robot pixels keep their depth), so the robot stays on top where it is in front.
 
-Rejected swaps are written too, with ``qc.json`` saying ``"pass": false`` and why.
+Steps 1-3 run before anything is rendered, on the episode without its frames: a swap they reject is written as its
+verdict alone (``augment.json``, ``qc.json`` saying ``"pass": false`` and why, ``job.json``); one rejected by a check
+of the render (``plate``, ``labels``, ``depth``) is written whole.
 
     python -m pose6daug.swap.augment --episode results/episodes/ep000 --poses results/poses/ep000 \
         --plates results/plates/ep000 --target results/objects/jar_3 --seed 0 --params '{...}' \
@@ -23,14 +26,8 @@ Rejected swaps are written too, with ``qc.json`` saying ``"pass": false`` and wh
 
 from __future__ import annotations
 
-import os
-
-# a job runs robosuite's numba functions (the physics check's replay) uncompiled: a compile must precede any GL
-# context (pose6daug.sim.jit), and a batch job renders one episode before it replays the next
-if __name__ == "__main__":
-    os.environ.setdefault("NUMBA_DISABLE_JIT", "1")
-
 import argparse
+import dataclasses
 import json
 import logging
 import sys
@@ -42,11 +39,11 @@ from pathlib import Path
 import numpy as np
 
 from pose6daug.core import cli
-from pose6daug.core.contract import LABEL_OBJECT, CameraFrames
+from pose6daug.core.contract import LABEL_OBJECT, CameraFrames, load_frames
 from pose6daug.core.geometry import pixel_box, transform_points
 from pose6daug.core.io_utils import atomic, folder_fingerprint, read_json, write_job, write_json
 from pose6daug.core.settings import SwapParams
-from pose6daug.sim.replay import physics_replay, replayable, target_env
+from pose6daug.sim.replay import physics_replay, replayable, target_env  # robosuite on first use
 from pose6daug.swap.composite import composite, lost_to_plate
 from pose6daug.swap.mjrender import MODEL_FILE, ModelRenderer, render_composite_mujoco, render_simulator
 from pose6daug.swap.plan import grasp_checks, load_plates, plan_target
@@ -155,19 +152,21 @@ def depth_invalid(depth: np.ndarray) -> int:
 
 
 def augment_episode(ep_dir, poses_dir, plates_dir, target_dir, seed: int, params: SwapParams, out_dir) -> dict:
+    """One augmented episode.  The grasp checks and the physics check run first, on the episode without its frames:
+    a swap they reject is written as its verdict alone (``augment.json``, ``qc.json``, ``job.json``), with nothing
+    rendered, loaded or built beyond them."""
     import trimesh
 
-    from pose6daug.core.runtime import configure_gl
-
-    configure_gl()  # before anything imports mujoco, which the MuJoCo renderer draws with
     t0 = time.process_time()
     inputs = input_fingerprints(ep_dir, poses_dir, plates_dir, target_dir)
-    plan = plan_target(ep_dir, poses_dir, target_dir, seed, params)
-    ep, target, grasp = plan.ep, plan.target, plan.grasp
-    onset, release, record = plan.onset, plan.release, plan.record
+    # the episode's model, written by the plates stage, is rendered in; without one, the ray caster
+    renderer = params.renderer if (Path(plates_dir) / MODEL_FILE).exists() else "raycast"
+    if params.renderer == "simulator" and renderer != "simulator":
+        raise ValueError(f"{plates_dir}: no {MODEL_FILE}; swap.renderer 'simulator' needs the episode's model")
+    plan = plan_target(ep_dir, poses_dir, target_dir, seed, params, frames=False)
+    ep, target, grasp, record = plan.ep, plan.target, plan.grasp, plan.record
     vertices, faces = plan.vertices, plan.faces
     T_world_tgt = plan.T_world_tgt  # the perturbation is baked into the target's vertices
-    plates = load_plates(plates_dir, ep)
 
     reasons, checks = grasp_checks(plan, params)
     record.pop("reasons")
@@ -176,15 +175,74 @@ def augment_episode(ep_dir, poses_dir, plates_dir, target_dir, seed: int, params
     # the episode's supports, or those the poses stage estimated from its depth
     supports = ep.meta.get("supports") or load_summary(poses_dir).get("supports", [])
     support0 = min((s["z"] for s in supports), key=lambda z: abs(z - lowest0), default=lowest0)
-
     tgt_tm = trimesh.Trimesh(vertices, faces, visual=plan.visual, process=False)
     physics = physics_check(ep_dir, ep, tgt_tm, target, T_world_tgt, params, reasons)
     if physics.get("reason"):
         reasons.append(physics["reason"])
-    model_xml = Path(plates_dir) / MODEL_FILE  # the episode's model, written by the plates stage
-    renderer = params.renderer if model_xml.exists() else "raycast"
-    if params.renderer == "simulator" and renderer != "simulator":
-        raise ValueError(f"{plates_dir}: no {MODEL_FILE}; swap.renderer 'simulator' needs the episode's model")
+    qc = {
+        "pass": False,
+        "reasons": reasons,
+        "rejected_by": [],
+        "grasp": {
+            "onset": plan.onset,
+            "release": plan.release,
+            "fingertip_height_m": float(grasp.fingertip_canon[2]),
+            "source_width_m": grasp.source_width_m,
+            "target_width_m": record["target_width_m"],
+            "finger_opening_m": grasp.opening_m,
+        },
+        "penetration_m": {
+            "max": float(pen.max()),
+            "mean": float(pen.mean()),
+            "frame_of_max": int(pen.argmax()),
+            "source_max": float(pen_src.max()),
+            "per_frame": pen.round(5).tolist(),
+        },
+        "pad_gap_m_at_onset": {"left": gaps[0], "right": gaps[1], "bound": params.max_pad_gap_m},
+        "pose": record["pose"],
+        "support_gap_m_at_t0": float(lowest0 - support0),
+        "physics": physics,
+        "renderer": renderer,
+    }
+    augment = {
+        "seed": seed,
+        "target": target.id,
+        "pose_source": record["pose"]["used"],
+        "renderer": renderer,
+        "params": asdict(params),
+        "perturbation": record,
+        "T_world_tgt_equals_T_world_obj_with_baked_mesh": True,
+        "inputs": inputs,
+    }
+    files = None
+    if not reasons:  # rendered only once nothing before rendering rejects it
+        files = render_checked(ep, plan, tgt_tm, seed, supports, plates_dir, params, qc)
+    qc["pass"], qc["rejected_by"] = not reasons, rejected_by(reasons)
+    augment["cpu_seconds"] = time.process_time() - t0  # before writing; job.json's figure includes it
+    with atomic(out_dir, folder=True) as tmp:
+        if files is not None:
+            write_augmented_files(tmp, *files, tgt_tm, preview=params.preview)
+        write_json(tmp / "augment.json", augment)
+        write_json(tmp / "qc.json", qc)
+        job = write_job(tmp, "pose6daug", qc["pass"], t0, reasons)
+    return {"qc": qc, "augment": augment, "job": job}
+
+
+def render_checked(ep, plan, tgt_tm, seed: int, supports, plates_dir, params: SwapParams, qc: dict):
+    """The target rendered into every view and composited over the plates, and the checks that need the render
+    (``plate``, ``labels``, ``depth``): their measures go into ``qc``, their reasons into ``qc["reasons"]``.
+    Returns what :func:`write_augmented_files` writes: ``(episode with its frames, meta, frames, trajectory)``."""
+    from pose6daug.core.runtime import configure_gl
+    from pose6daug.sim import jit
+
+    configure_gl()  # before anything imports mujoco, which the MuJoCo renderer draws with
+    # nothing of the swap compiles numba code once it renders: the physics check, which does, runs before the first
+    # render of its process (this episode's, or of a batch's first episode that renders: all of one source alike)
+    jit.mark_jit_warm()
+    reasons, T_world_tgt, vertices = qc["reasons"], plan.T_world_tgt, plan.vertices
+    ep = dataclasses.replace(ep, frames=load_frames(ep.dir, ep.meta, ep.n_frames))
+    plates = load_plates(plates_dir, ep)
+    model_xml, renderer = Path(plates_dir) / MODEL_FILE, qc["renderer"]
     frames, lost, counts = {}, {}, {}
     if renderer in ("mujoco", "simulator"):
         mr = ModelRenderer(ep, model_xml.read_text(), tgt_tm, shadows=params.shadows)
@@ -227,57 +285,14 @@ def augment_episode(ep_dir, poses_dir, plates_dir, target_dir, seed: int, params
     invalid = {c: depth_invalid(frames[c].depth_m) for c in ep.cameras}
     if any(invalid.values()):
         reasons.append(f"depth: pixels of invalid depth (not finite and > 0) in the written frames: {invalid}")
+    qc.update(target_lost_to_plate=lost, source_labels=labels, depth_invalid_pixels=invalid)
 
     traj = ep.trajectory.copy()
     traj["T_world_obj"] = list(T_world_tgt)
-    meta = augmented_meta(ep, target, vertices, seed, "pose6daug")
+    meta = augmented_meta(ep, plan.target, vertices, seed, "pose6daug")
     if supports:
         meta["supports"] = supports
-    qc = {
-        "pass": not reasons,
-        "reasons": reasons,
-        "rejected_by": rejected_by(reasons),
-        "grasp": {
-            "onset": onset,
-            "release": release,
-            "fingertip_height_m": float(grasp.fingertip_canon[2]),
-            "source_width_m": grasp.source_width_m,
-            "target_width_m": record["target_width_m"],
-            "finger_opening_m": grasp.opening_m,
-        },
-        "penetration_m": {
-            "max": float(pen.max()),
-            "mean": float(pen.mean()),
-            "frame_of_max": int(pen.argmax()),
-            "source_max": float(pen_src.max()),
-            "per_frame": pen.round(5).tolist(),
-        },
-        "pad_gap_m_at_onset": {"left": gaps[0], "right": gaps[1], "bound": params.max_pad_gap_m},
-        "pose": record["pose"],
-        "support_gap_m_at_t0": float(lowest0 - support0),
-        "target_lost_to_plate": lost,
-        "source_labels": labels,
-        "depth_invalid_pixels": invalid,
-        "physics": physics,
-        "renderer": renderer,
-    }
-    augment = {
-        "seed": seed,
-        "target": target.id,
-        "pose_source": record["pose"]["used"],
-        "renderer": renderer,
-        "params": asdict(params),
-        "perturbation": record,
-        "T_world_tgt_equals_T_world_obj_with_baked_mesh": True,
-        "inputs": inputs,
-        "cpu_seconds": time.process_time() - t0,  # before writing; job.json's figure includes it
-    }
-    with atomic(out_dir, folder=True) as tmp:
-        write_augmented_files(tmp, ep, meta, frames, traj, tgt_tm, preview=params.preview)
-        write_json(tmp / "augment.json", augment)
-        write_json(tmp / "qc.json", qc)
-        job = write_job(tmp, "pose6daug", qc["pass"], t0, reasons)
-    return {"qc": qc, "augment": augment, "job": job}
+    return ep, meta, frames, traj
 
 
 def augment_batch(

@@ -8,7 +8,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from pose6daug.core.geometry import inv_T, transform_points
+from pose6daug.core.geometry import inv_T
 from pose6daug.core.settings import SwapParams
 from pose6daug.swap.perturb import approach_xy, draw_perturbation, perturbation_rotation, reseat
 
@@ -137,9 +137,14 @@ def penetration_depths(pads_world: np.ndarray, T_world_tgt, vertices, faces, fra
     hull = ConvexHull(np.asarray(vertices, float)[np.unique(faces)])
     normals, offsets = hull.equations[:, :3], hull.equations[:, 3]  # unit outward normals: n . p + d <= 0 inside
     frames = np.asarray(frames)
-    depths = np.zeros(len(frames))
-    for k, f in enumerate(frames):
-        p_tgt = transform_points(inv_T(T_world_tgt[f]), pads_world[f])
+    T = np.asarray(T_world_tgt, float)[frames]
+    # every frame's pad points in the target's frame at once: p_tgt = R^T (p_world - t)
+    p_tgt = np.einsum("fji,fpj->fpi", T[:, :3, :3], np.asarray(pads_world, float)[frames] - T[:, None, :3, 3])
+    points = p_tgt.reshape(-1, 3)
+    depth = np.zeros(len(points))
+    box_lo, box_hi = hull.min_bound, hull.max_bound
+    near = np.flatnonzero(np.all((points >= box_lo) & (points <= box_hi), axis=1))  # only these can be inside
+    for chunk in np.array_split(near, max(1, len(near) // 4096)):
         # inside a convex polytope, a point's depth is its distance to the nearest facet plane
-        depths[k] = max(0.0, -(p_tgt @ normals.T + offsets).max(1).min())
-    return depths
+        depth[chunk] = np.maximum(0.0, -(points[chunk] @ normals.T + offsets).max(1))
+    return depth.reshape(len(frames), -1).max(1)

@@ -1,0 +1,70 @@
+"""The physics check's replay: its compiled controller gives robosuite's own torques, and its steps are robosuite's
+``env.step`` as far as the physics goes."""
+
+import numpy as np
+import pytest
+
+from pose6daug.sim.osc import CompiledArm
+from pose6daug.sim.replay import physics_replay, step_compiled
+from pose6daug.sim.scene import make_env
+
+
+def _random_actions(env, n: int, seed: int = 0) -> np.ndarray:
+    rng = np.random.default_rng(seed)
+    actions = rng.uniform(-1, 1, (n, env.action_dim))
+    actions[:, -1] = np.where(np.arange(n) < n // 2, -1.0, 1.0)  # open, then close
+    return actions
+
+
+def test_compiled_torques_are_robosuites_own():
+    import mujoco
+
+    env = make_env(None, seed=1)
+    env.reset()
+    arm, rs = CompiledArm(env), env.robots[0].part_controllers["right"]
+    m, d = env.sim.model._model, env.sim.data._data
+    for a in _random_actions(env, 12):
+        for k in range(5):
+            mujoco.mj_step1(m, d)
+            if k == 0:
+                arm.command(a)
+            arm.torques()
+            ours = d.ctrl[arm.actuators].copy()
+            rs.new_update = True
+            theirs = np.clip(rs.run_controller(), arm.lo, arm.hi)
+            np.testing.assert_allclose(ours, theirs, rtol=1e-9, atol=1e-9)
+            mujoco.mj_step2(m, d)
+    env.close()
+
+
+@pytest.mark.parametrize("seed", [2, 3])
+def test_compiled_steps_are_env_steps(seed):
+    """The same actions from the same state, through ``env.step`` and through the compiled loop, reach the same
+    joint positions, to the rounding that 750 physics steps of full-scale random commands grow (a controller term
+    left out or a gain wrong is off by centimetres)."""
+    envs = [make_env(None, seed=seed) for _ in range(2)]
+    for e in envs:
+        e.reset()
+    actions = _random_actions(envs[0], 30, seed)
+    for a in actions:
+        envs[0].step(a)
+    step_compiled(envs[1], actions)
+    q0, q1 = (e.sim.data.qpos.copy() for e in envs)
+    assert np.abs(q0 - q1).max() < 1e-5, np.abs(q0 - q1).max()
+    for e in envs:
+        e.close()
+
+
+def test_a_foreign_controller_is_replayed_through_env_step(monkeypatch):
+    """An environment whose controller the kernel does not implement (here, declared so) replays through robosuite's
+    own ``env.step``: the same outcome."""
+    outcomes = []
+    for supported in (True, False):
+        env = make_env(None, seed=4)
+        env.reset()
+        states, T0 = np.array([env.sim.get_state().flatten()] * 20), env.T_world_obj()
+        actions = _random_actions(env, 20)
+        monkeypatch.setattr(CompiledArm, "supported", staticmethod(lambda env, s=supported: s))
+        outcomes.append(physics_replay(env, states, actions, np.array([T0] * 20)))
+        env.close()
+    assert outcomes[0]["final_position_error_m"] == pytest.approx(outcomes[1]["final_position_error_m"], abs=1e-6)

@@ -58,3 +58,27 @@ def test_the_expert_policy_record_trains_nothing(tmp_path):
         text=True,
     )
     assert proc.returncode == 2 and "needs --dataset and --repo-id" in proc.stderr
+
+
+@pytest.mark.parametrize("policy", ["expert", "base"])
+def test_rollouts_through_the_compiled_controller_are_env_steps(policy, expert_report, workflow_run, object_dir,
+                                                               tmp_path, monkeypatch):  # fmt: skip
+    """The same rollouts (the expert's, and the test preset's trained policy, which sees rendered views) stepped
+    through robosuite's ``env.step`` and through the compiled controller end alike: success, steps, why they
+    stopped, and where the object ends (to rounding)."""
+    from pose6daug.core.settings import RolloutParams
+    from pose6daug.learn import rollout
+
+    root = expert_report[1].parent if policy == "expert" else workflow_run["dir"] / "results"
+    params = RolloutParams.from_dict({"n": 2, "horizon": 300, "videos": 0, "width": 64, "height": 64})
+    compiled = rollout.run_rollouts(
+        root / "policies" / policy / "0", object_dir, 3, params, tmp_path / "a.parquet"
+    )
+    monkeypatch.setattr(rollout, "env_step", lambda env: env.step)
+    stepped = rollout.run_rollouts(root / "policies" / policy / "0", object_dir, 3, params, tmp_path / "b.parquet")
+    cols = ["success", "steps", "stop", "grasped", "lifted", "reached_cabinet"]
+    pd.testing.assert_frame_equal(compiled[cols], stepped[cols])
+    end = [(a, b) for a, b in zip(compiled["final_object_xyz"], stepped["final_object_xyz"], strict=True)]
+    assert max(abs(x - y) for a, b in end for x, y in zip(a, b, strict=True)) < 1e-5
+    if policy == "expert":
+        assert compiled["success"].all()

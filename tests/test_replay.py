@@ -4,8 +4,8 @@
 import numpy as np
 import pytest
 
-from pose6daug.sim.osc import CompiledArm
-from pose6daug.sim.replay import physics_replay, step_compiled
+from pose6daug.sim.osc import CompiledArm, env_step
+from pose6daug.sim.replay import physics_replay
 from pose6daug.sim.scene import make_env
 
 
@@ -46,9 +46,10 @@ def test_compiled_steps_are_env_steps(seed):
     for e in envs:
         e.reset()
     actions = _random_actions(envs[0], 30, seed)
+    step = env_step(envs[1])
     for a in actions:
         envs[0].step(a)
-    step_compiled(envs[1], actions)
+        step(a)
     q0, q1 = (e.sim.data.qpos.copy() for e in envs)
     assert np.abs(q0 - q1).max() < 1e-5, np.abs(q0 - q1).max()
     for e in envs:

@@ -10,7 +10,8 @@ RoboCasa rule (the object's bounding box inside the cabinet interior, the grippe
 step; a rollout stops at success or at the horizon, and records how far it got (:class:`TaskProgress`: grasped,
 lifted, reached the cabinet).  With ``early_stop``, a rollout also stops once the object can no longer reach the
 cabinet (it fell off the counter or was knocked over: ``stop`` says why a rollout ended).  Only RGB is rendered (no
-depth read-back, no segmentation pass), with one renderer for all rollouts of the job.
+depth read-back, no segmentation pass), with one renderer for all rollouts of the job.  The scene steps as
+``env.step`` does, with robosuite's operational-space torque compiled (:func:`pose6daug.sim.osc.env_step`).
 
     python -m pose6daug.learn.rollout --policy results/policies/swap/0 --object results/objects/jar_3 --seed 0 \\
         --params '{"n": 2, "horizon": 400}' --out results/rollouts/swap/0/jar_3/0.parquet
@@ -34,6 +35,7 @@ from pose6daug.core.video import write_preview
 from pose6daug.learn.policies.registry import load_runner
 from pose6daug.objects import load_object
 from pose6daug.sim.episode import observed_state
+from pose6daug.sim.osc import env_step
 from pose6daug.sim.render import MultiCameraRenderer
 from pose6daug.sim.scene import CAMERAS, make_env
 
@@ -94,7 +96,7 @@ def run_rollouts(policy_dir, object_dir, seed: int, params: RolloutParams, out_p
         control_freq=params.fps,
     )
     env.reset()
-    env.step(np.zeros(env.action_dim))  # warms the controllers' jitted code before a GL context exists
+    env_step(env)(np.zeros(env.action_dim))  # compiles the controllers' jitted code before a GL context exists
     rows, videos = [], []
     cams = {c: CAMERAS[c] for c in runner.cameras}
     with MultiCameraRenderer(
@@ -109,6 +111,7 @@ def run_rollouts(policy_dir, object_dir, seed: int, params: RolloutParams, out_p
             t0 = time.process_time()
             env.reseed_placement(rollout_seed(seed, k))
             env.reset()
+            step = env_step(env)  # robosuite's controllers are new at every reset
             runner.reset(env)
             progress = TaskProgress(env)
             frames, success, t, chunk, stop = [], False, 0, [], "horizon"
@@ -118,7 +121,7 @@ def run_rollouts(policy_dir, object_dir, seed: int, params: RolloutParams, out_p
                     chunk = list(runner.act(views, state))
                     if k < params.videos and views and t % params.replan == 0:
                         frames.append(views)
-                env.step(runner.env_action(chunk.pop(0), env))
+                step(runner.env_action(chunk.pop(0), env))
                 t += 1
                 progress.update(env)
                 if env.is_success():

@@ -145,3 +145,26 @@ class CompiledArm:
             self.kp, self.kd, self.goal_pos, self.goal_ori, d.site_xpos[self.site], d.site_xmat[self.site], jac,
             base_jac, self._M, d.qpos, d.qvel, d.qfrc_bias, self.qpos, self.qvel, self.q_init, self.lo, self.hi,
         )  # fmt: skip
+
+
+def env_step(env):
+    """A function ``step(action)`` that advances ``env`` as ``env.step(action)`` does, as far as the physics goes, with
+    the arm's torque from :func:`osc_torques` at every physics step where :meth:`CompiledArm.supported` (else
+    ``env.step`` itself).  It keeps no observables, rewards or robosuite's step counters.  robosuite makes new
+    controllers at every ``env.reset()``: make a new one after each."""
+    import mujoco
+
+    if not CompiledArm.supported(env):
+        return env.step
+    arm, m, d = CompiledArm(env), env.sim.model._model, env.sim.data._data
+    substeps = int(round(env.control_timestep / env.model_timestep))
+
+    def step(action) -> None:
+        for k in range(substeps):
+            mujoco.mj_step1(m, d)
+            if k == 0:
+                arm.command(np.asarray(action, np.float64))
+            arm.torques()
+            mujoco.mj_step2(m, d)
+
+    return step

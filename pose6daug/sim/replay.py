@@ -45,38 +45,20 @@ def target_env(meta: dict, mesh, base, workdir: Path):
 
 def physics_replay(env, states: np.ndarray, actions: np.ndarray, T_world_obj: np.ndarray) -> dict:
     """From the recorded first state (``states (T, 1 + nq + nv)``, MuJoCo's flattened ``time, qpos, qvel``) with the
-    object at ``T_world_obj[0]``, step the recorded ``actions (T, A)`` as ``env.step`` would; the outcome and how
-    far the object ends from ``T_world_obj[-1]``."""
-    from pose6daug.sim.osc import CompiledArm
+    object at ``T_world_obj[0]``, step the recorded ``actions (T, A)`` as ``env.step`` would
+    (:func:`pose6daug.sim.osc.env_step`); the outcome and how far the object ends from ``T_world_obj[-1]``."""
+    from pose6daug.sim import jit
+    from pose6daug.sim.osc import env_step
 
     env.sim.set_state_from_flattened(states[0])
     env.set_object_pose(T_world_obj[0])
-    if CompiledArm.supported(env):
-        step_compiled(env, actions)
-    else:  # another controller: robosuite's own step
-        for a in actions:
-            env.step(a)
+    step = env_step(env)
+    for a in actions:
+        step(a)
+    jit.mark_jit_warm()  # robosuite's jitted functions have run in this process
     final = env.T_world_obj()
     return {
         "success": bool(env.is_success()),
         "object_in_cabinet": bool(env.object_in_cabinet()),
         "final_position_error_m": float(np.linalg.norm(final[:3, 3] - T_world_obj[-1][:3, 3])),
     }
-
-
-def step_compiled(env, actions: np.ndarray) -> None:
-    """``env.step(a)`` for each of ``actions``, as far as the physics goes (no observables, rewards or counters),
-    with the arm's torque from :func:`pose6daug.sim.osc.osc_torques` at every physics step."""
-    import mujoco
-
-    from pose6daug.sim.osc import CompiledArm
-
-    arm, m, d = CompiledArm(env), env.sim.model._model, env.sim.data._data
-    substeps = int(round(env.control_timestep / env.model_timestep))
-    for a in np.asarray(actions, np.float64):
-        for k in range(substeps):
-            mujoco.mj_step1(m, d)
-            if k == 0:
-                arm.command(a)
-            arm.torques()
-            mujoco.mj_step2(m, d)

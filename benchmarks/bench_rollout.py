@@ -14,26 +14,15 @@ core-hour.  ``--env-step`` steps through robosuite's own ``env.step`` instead of
 from __future__ import annotations
 
 import argparse
-import functools
 import json
 import os
 import tempfile
 import time
 from pathlib import Path
 
+from bench_swap import _timed  # beside this script
+
 os.environ.setdefault("OMP_NUM_THREADS", "1")
-
-
-def _timed(acc: dict, label: str, f):
-    @functools.wraps(f)
-    def run(*a, **k):
-        t0 = time.process_time()
-        try:
-            return f(*a, **k)
-        finally:
-            acc[label] = acc.get(label, 0.0) + time.process_time() - t0
-
-    return run
 
 
 def main() -> None:
@@ -48,7 +37,9 @@ def main() -> None:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--n", type=int, default=2)
     ap.add_argument("--horizon", type=int, default=400)
-    ap.add_argument("--env-step", action="store_true", help="step through robosuite's env.step (the figure before)")
+    ap.add_argument(
+        "--env-step", action="store_true", help="step through robosuite's env.step (the figure before)"
+    )
     args = ap.parse_args()
     acc: dict = {}
     compiled = rollout.env_step

@@ -22,12 +22,10 @@ setup: system $(STAMP)
 system:
 	@bash scripts/setup_system.sh
 
-# The environment from uv.lock, then the physics check's compiled controller (pose6daug.sim.osc) goes into numba's cache, once, not in the first jobs.
 $(STAMP): pyproject.toml uv.lock
 	@test -n "$(PYTHON312)" || { echo "error: Python 3.12 not found (install python3.12 or set PYTHON312=/path/to/python3.12)"; exit 1; }
 	command -v uv >/dev/null 2>&1 || python3 -m pip install --quiet "uv==0.13.14"
 	uv sync --frozen --extra test --python "$(PYTHON312)"
-	python -c "from pose6daug.sim import osc; osc.warm()"
 	touch $(STAMP)
 
 # PRESET=test|paper runs workflow/presets/<preset>.yaml instead of config.yaml.

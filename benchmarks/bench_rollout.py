@@ -7,8 +7,7 @@ Runs ``run_rollouts`` (the rule ``rollout``'s job) with the given settings over 
 ``evaluation.params`` and prints, per rollout, the CPU seconds of stepping the scene (physics and the arm's
 controller), rendering the policy's views and building its state (``observe``), the policy's inference
 (``runner.act``), and the job's set-up and writing (environment, renderer, parquet and videos), with rollouts per
-core-hour.  ``--env-step`` steps through robosuite's own ``env.step`` instead of the compiled controller
-(``pose6daug.sim.osc.env_step``): the figure before it, and a check that the outcomes are the same.
+core-hour.  ``--env-step`` steps through robosuite's own ``env.step`` instead of ``pose6daug.sim.osc.env_step``: the figure before it, and a check that the outcomes are the same.
 """
 
 from __future__ import annotations
@@ -42,8 +41,8 @@ def main() -> None:
     )
     args = ap.parse_args()
     acc: dict = {}
-    compiled = rollout.env_step
-    rollout.env_step = (lambda env: env.step) if args.env_step else compiled
+    lean = rollout.env_step
+    rollout.env_step = (lambda env: env.step) if args.env_step else lean
     make_step = rollout.env_step
     rollout.env_step = lambda env: _timed(acc, "step (physics, controller)", make_step(env))
     rollout.observe = _timed(acc, "observe (render, state)", rollout.observe)
@@ -62,7 +61,7 @@ def main() -> None:
         total = time.process_time() - t0
     steps = int(df["steps"].sum())
     print(f"{args.policy} on {Path(args.object).name}: {args.n} rollouts, {steps} steps, "
-          f"{'env.step' if args.env_step else 'compiled controller'}; {len(os.sched_getaffinity(0))} core(s)")  # fmt: skip
+          f"{'env.step' if args.env_step else 'sim.osc.env_step'}; {len(os.sched_getaffinity(0))} core(s)")  # fmt: skip
     for k, v in acc.items():
         print(f"    {k:28s} {v / args.n:6.2f} s per rollout ({1000 * v / max(steps, 1):5.2f} ms per step)")
     print(f"    {'set-up, writing, other':28s} {(total - sum(acc.values())) / args.n:6.2f} s per rollout")

@@ -109,3 +109,14 @@ def identity_swap(workflow_run, tmp_path_factory):
 
 def copy_tree(src: Path, dst: Path) -> None:
     shutil.copytree(src, dst, dirs_exist_ok=True)
+
+
+# Files that take minutes, longest first (from `pytest --durations`): under pytest-xdist (`make test`) each goes to
+# a worker as soon as one is free, so they run beside the short ones instead of leaving one worker alone at the end
+# (test_slurm mostly waits on the scheduler it starts).
+LONG_FIRST = ("test_augment.py", "test_import.py", "test_slurm.py", "test_faults.py", "test_scale.py")
+
+
+def pytest_collection_modifyitems(config, items):
+    rank = {name: i for i, name in enumerate(LONG_FIRST)}
+    items.sort(key=lambda item: rank.get(item.path.name, len(rank)))  # stable: every file keeps its own order

@@ -61,11 +61,11 @@ def test_the_expert_policy_record_trains_nothing(tmp_path):
 
 
 @pytest.mark.parametrize("policy", ["expert", "base"])
-def test_rollouts_through_the_compiled_controller_are_env_steps(policy, expert_report, workflow_run, object_dir,
+def test_rollouts_through_the_lean_step_are_env_steps(policy, expert_report, workflow_run, object_dir,
                                                                tmp_path, monkeypatch):  # fmt: skip
     """The same rollouts (the expert's, and the test preset's trained policy, which sees rendered views) stepped
-    through robosuite's ``env.step`` and through the compiled controller end alike: success, steps, why they
-    stopped, and where the object ends (to rounding)."""
+    through robosuite's ``env.step`` and through :func:`pose6daug.sim.osc.env_step` are the same rollouts: success,
+    steps, why they stopped, how far they got and where the object ends, exactly."""
     from pose6daug.core.settings import RolloutParams
     from pose6daug.learn import rollout
 
@@ -76,9 +76,7 @@ def test_rollouts_through_the_compiled_controller_are_env_steps(policy, expert_r
     )
     monkeypatch.setattr(rollout, "env_step", lambda env: env.step)
     stepped = rollout.run_rollouts(root / "policies" / policy / "0", object_dir, 3, params, tmp_path / "b.parquet")
-    cols = ["success", "steps", "stop", "grasped", "lifted", "reached_cabinet"]
-    pd.testing.assert_frame_equal(compiled[cols], stepped[cols])
-    end = [(a, b) for a, b in zip(compiled["final_object_xyz"], stepped["final_object_xyz"], strict=True)]
-    assert max(abs(x - y) for a, b in end for x, y in zip(a, b, strict=True)) < 1e-5
+    cols = ["success", "steps", "stop", "grasped", "lifted", "reached_cabinet", "max_lift_m", "final_object_xyz"]
+    pd.testing.assert_frame_equal(compiled[cols], stepped[cols], check_exact=True)
     if policy == "expert":
         assert compiled["success"].all()

@@ -1,10 +1,10 @@
-"""The physics check's replay: its compiled controller gives robosuite's own torques, and its steps are robosuite's
-``env.step`` as far as the physics goes."""
+"""The physics check's replay and the rollouts step the scene with :func:`pose6daug.sim.osc.env_step`: its controller
+gives robosuite's own torques bit for bit, and its steps are robosuite's ``env.step`` as far as the physics goes."""
 
 import numpy as np
 import pytest
 
-from pose6daug.sim.osc import CompiledArm, env_step
+from pose6daug.sim.osc import LeanArm, env_step
 from pose6daug.sim.replay import physics_replay
 from pose6daug.sim.scene import make_env
 
@@ -16,12 +16,12 @@ def _random_actions(env, n: int, seed: int = 0) -> np.ndarray:
     return actions
 
 
-def test_compiled_torques_are_robosuites_own():
+def test_lean_torques_are_robosuites_own():
     import mujoco
 
     env = make_env(None, seed=1)
     env.reset()
-    arm, rs = CompiledArm(env), env.robots[0].part_controllers["right"]
+    arm, rs = LeanArm(env), env.robots[0].part_controllers["right"]
     m, d = env.sim.model._model, env.sim.data._data
     for a in _random_actions(env, 12):
         for k in range(5):
@@ -30,18 +30,16 @@ def test_compiled_torques_are_robosuites_own():
                 arm.command(a)
             arm.torques()
             ours = d.ctrl[arm.actuators].copy()
-            rs.new_update = True
-            theirs = np.clip(rs.run_controller(), arm.lo, arm.hi)
-            np.testing.assert_allclose(ours, theirs, rtol=1e-9, atol=1e-9)
+            theirs = np.clip(rs.run_controller(), arm.lo, arm.hi)  # as env.step runs it, after the goal
+            np.testing.assert_array_equal(ours, theirs)
             mujoco.mj_step2(m, d)
     env.close()
 
 
 @pytest.mark.parametrize("seed", [2, 3])
-def test_compiled_steps_are_env_steps(seed):
-    """The same actions from the same state, through ``env.step`` and through the compiled loop, reach the same
-    joint positions, to the rounding that 750 physics steps of full-scale random commands grow (a controller term
-    left out or a gain wrong is off by centimetres)."""
+def test_lean_steps_are_env_steps(seed):
+    """The same actions from the same state, through ``env.step`` and through :func:`env_step`, reach the same
+    state, bit for bit."""
     envs = [make_env(None, seed=seed) for _ in range(2)]
     for e in envs:
         e.reset()
@@ -50,8 +48,7 @@ def test_compiled_steps_are_env_steps(seed):
     for a in actions:
         envs[0].step(a)
         step(a)
-    q0, q1 = (e.sim.data.qpos.copy() for e in envs)
-    assert np.abs(q0 - q1).max() < 1e-5, np.abs(q0 - q1).max()
+    np.testing.assert_array_equal(envs[0].sim.get_state().flatten(), envs[1].sim.get_state().flatten())
     for e in envs:
         e.close()
 
@@ -65,7 +62,7 @@ def test_a_foreign_controller_is_replayed_through_env_step(monkeypatch):
         env.reset()
         states, T0 = np.array([env.sim.get_state().flatten()] * 20), env.T_world_obj()
         actions = _random_actions(env, 20)
-        monkeypatch.setattr(CompiledArm, "supported", staticmethod(lambda env, s=supported: s))
+        monkeypatch.setattr(LeanArm, "supported", staticmethod(lambda env, s=supported: s))
         outcomes.append(physics_replay(env, states, actions, np.array([T0] * 20)))
         env.close()
     assert outcomes[0]["final_position_error_m"] == pytest.approx(outcomes[1]["final_position_error_m"], abs=1e-6)

@@ -26,6 +26,8 @@ def run(main: Callable[[Sequence[str] | None], int | None], argv: Sequence[str] 
     """Run ``main(argv)`` with the package's logging; its return value (None: 0) is the exit status, bad input's
     is 2 with the message on stderr."""
     logging.basicConfig(level=logging.INFO, format=LOG_FORMAT)
+    # PyOpenGL's own warnings, not its note that its optional accelerator is absent
+    logging.getLogger("OpenGL").setLevel(logging.WARNING)
     try:
         return int(main(argv) or 0)
     except BAD_INPUT as e:

@@ -11,7 +11,7 @@ step; a rollout stops at success or at the horizon, and records how far it got (
 lifted, reached the cabinet).  With ``early_stop``, a rollout also stops once the object can no longer reach the
 cabinet (it fell off the counter or was knocked over: ``stop`` says why a rollout ended).  Only RGB is rendered (no
 depth read-back, no segmentation pass), with one renderer for all rollouts of the job.  The scene steps as
-``env.step`` does, with robosuite's operational-space torque compiled (:func:`pose6daug.sim.osc.env_step`).
+``env.step`` does, bit for bit, without robosuite's per-step overhead (:func:`pose6daug.sim.osc.env_step`).
 
     python -m pose6daug.learn.rollout --policy results/policies/swap/0 --object results/objects/jar_3 --seed 0 \\
         --params '{"n": 2, "horizon": 400}' --out results/rollouts/swap/0/jar_3/0.parquet

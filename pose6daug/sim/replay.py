@@ -5,7 +5,8 @@ quality stage reads (DESIGN.md section 4).
 The recorded actions are replayed open loop through the episode's controller, as ``env.step`` would, so the arm
 yields to the object as the recorded one would have (a target the fingers land on pushes the compliant arm off its
 path, and the carry goes wrong from there).  MuJoCo is stepped directly, with robosuite's operational-space torque
-compiled (:mod:`pose6daug.sim.osc`): about 1 CPU s for an episode, where ``env.step`` took 6-9.
+computed without robosuite's per-step overhead (:mod:`pose6daug.sim.osc`, the same floats as ``env.step``): about 1
+CPU s for an episode, where ``env.step`` took 6-9.
 """
 
 from __future__ import annotations

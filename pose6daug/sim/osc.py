@@ -26,6 +26,7 @@ class LeanArm:
         from robosuite.utils.control_utils import nullspace_torques, opspace_matrices, orientation_error
 
         self._opspace, self._ori_error, self._nullspace = opspace_matrices, orientation_error, nullspace_torques
+        self._jac_site, self._full_m = mujoco.mj_jacSite, mujoco.mj_fullM  # bound once: called every physics step
         self.m, self.d = env.sim.model._model, env.sim.data._data
         self.robot = robot = env.robots[0]
         self.arm = arm = robot.part_controllers["right"]
@@ -87,16 +88,14 @@ class LeanArm:
     def _state(self):
         """What robosuite's ``Controller.update`` reads: the site's pose, velocity and Jacobians at the arm's
         joints, the arm's mass matrix and joints; the controller's own copy where it would not read anew."""
-        import mujoco
-
         arm = self.arm
         if self._stale:
             self._stale = False
             return (arm.ref_pos, arm.ref_ori_mat, arm.ref_pos_vel, arm.ref_ori_vel, arm.J_pos, arm.J_ori,
                     arm.J_full, arm.mass_matrix, arm.joint_pos, arm.joint_vel)  # fmt: skip
         m, d, v, jacp, jacr = self.m, self.d, self.qvel, self._jacp, self._jacr
-        mujoco.mj_jacSite(m, d, jacp, jacr, self.site)
-        mujoco.mj_fullM(m, self._M, d.qM)
+        self._jac_site(m, d, jacp, jacr, self.site)
+        self._full_m(m, self._M, d.qM)
         J_pos, J_ori = (
             np.ascontiguousarray(jacp[:, v]),
             np.ascontiguousarray(jacr[:, v]),
@@ -108,11 +107,9 @@ class LeanArm:
     def torques(self) -> None:
         """The arm's actuators for the coming physics step: robosuite's ``run_controller``, operation for
         operation, from the state after the step's first half."""
-        import mujoco
-
         m, d, arm, v, cjacp, cjacr = self.m, self.d, self.arm, self.qvel, self._cjacp, self._cjacr
         ref_pos, ref_ori, ref_vp, ref_vr, J_pos, J_ori, J_full, M, q, qd = self._state()
-        mujoco.mj_jacSite(m, d, cjacp, cjacr, self.center)
+        self._jac_site(m, d, cjacp, cjacr, self.center)
         ori_error = self._ori_error(self.goal_ori, ref_ori)
         position_error = self.goal_pos - ref_pos
         vel_pos_error = -(ref_vp - np.dot(cjacp, d.qvel))

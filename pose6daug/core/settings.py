@@ -150,6 +150,10 @@ class SwapParams(Settings):
     rotation_deg: float = 180.0  # yaw drawn uniformly in [-rotation_deg, rotation_deg]
     flip_prob: float = 0.0
     shift_m: float = 0.02  # along the horizontal part of the approach axis, uniformly in [-shift_m, shift_m]
+    # feasible: drawn among the poses that pass the grasp checks for the pair (pose6daug.swap.feasible); uniform:
+    # drawn over the ranges, and rejected when the checks fail
+    perturbation: str = "feasible"
+    pose_grid: tuple[int, int] = (24, 5)  # feasible: the candidate cells, [yaw, shift]
     rescale: bool = True
     # paper: up only, when it is too short for the grasp, and its true width (wider than the gap: rejected);
     # fit: the target's height into the band above the fingertips and its width to the finger gap, both ways
@@ -194,6 +198,20 @@ class SwapParams(Settings):
             "renderer",
             "must be 'mujoco', 'raycast' or 'simulator'",
             self.renderer,
+        )
+        check_setting(
+            self.perturbation in ("feasible", "uniform"),
+            self.SECTION,
+            "perturbation",
+            "must be 'feasible' or 'uniform'",
+            self.perturbation,
+        )
+        check_setting(
+            len(self.pose_grid) == 2 and min(self.pose_grid) >= 1,
+            self.SECTION,
+            "pose_grid",
+            "needs [yaw cells, shift cells], each at least 1",
+            list(self.pose_grid),
         )
         check_setting(
             self.on_pose_error in ("sim", "reject"),

@@ -34,7 +34,7 @@ def swap_params(config: dict, method: str = "pose6daug") -> dict:
 
 
 def mimicgen_params(config: dict) -> dict:
-    """The MimicGen-style settings with the swap's perturbation ranges (both draw the same perturbation)."""
+    """The MimicGen-style settings with the swap's perturbation ranges (the same ranges; the swap's default draw keeps to the poses its grasp checks pass)."""
     p = {k: v for k, v in config["baselines"]["mimicgen"].items() if k != "attempts"}
     return p | {k: config["swap"][k] for k in ("rotation_deg", "flip_prob", "shift_m")}
 

@@ -130,18 +130,27 @@ def pad_gaps(pads_world: np.ndarray, T_world_obj: np.ndarray, vertices, faces) -
     ``pads_world (P, 3)`` holds the left pad's points, then the right pad's (:func:`pad_points`),
     the object is the mesh at ``T_world_obj``.  At grasp onset both are within a few millimetres: a pad far from
     the object holds something else (a wrong object body, a target too narrow for the grasp)."""
-    from scipy.spatial import ConvexHull
+    from scipy.spatial import ConvexHull, cKDTree
     from trimesh.triangles import closest_point
 
     vertices, faces = np.asarray(vertices, float), np.asarray(faces)
     p = transform_points(inv_T(T_world_obj), np.asarray(pads_world, float))
     hull = ConvexHull(vertices[np.unique(faces)])
     inside = (p @ hull.equations[:, :3].T + hull.equations[:, 3]).max(1) <= 0  # as MuJoCo collides the mesh
-    # each point's distance to the surface: to its nearest point on every triangle (trimesh, vectorised)
-    tri, n = vertices[faces], len(faces)
-    nearest = closest_point(np.tile(tri, (len(p), 1, 1)), np.repeat(p, n, 0))
-    dist = np.linalg.norm(nearest - np.repeat(p, n, 0), axis=1).reshape(len(p), n).min(1)
-    dist = np.where(inside, 0.0, dist)
+    # each point's distance to the surface: to its nearest point on the triangles that can hold one nearer than
+    # its nearest vertex (their centroids within that distance plus the largest centroid-to-corner radius;
+    # trimesh's closest point, vectorised over those pairs)
+    tri = vertices[faces]
+    centroid = tri.mean(1)
+    radius = float(np.linalg.norm(tri - centroid[:, None], axis=2).max())
+    bound = cKDTree(vertices[np.unique(faces)]).query(p)[0]
+    near = cKDTree(centroid).query_ball_point(p, bound + radius + 1e-12)
+    point = np.repeat(np.arange(len(p)), [len(n) for n in near])
+    face = np.concatenate([np.asarray(n, int) for n in near])
+    dist_pair = np.linalg.norm(closest_point(tri[face], p[point]) - p[point], axis=1)
+    dist = np.full(len(p), np.inf)
+    np.minimum.at(dist, point, dist_pair)
+    dist = np.where(inside, 0.0, np.minimum(dist, bound))
     half = len(p) // 2
     return float(dist[:half].min()), float(dist[half:].min())
 

@@ -1,7 +1,9 @@
 """Which library targets fit which episode's grasp (rule ``compat``): every target planned against the episode
 (``pose6daug.swap.plan``) and put through the swap's grasp checks (height, width, penetration, pads at grasp
 onset, pose), with no rendering, for each perturbation seed.  A target *fits* when some seed passes them all; the
-report says which scales it would need, and why each seed fails.
+report says which scales it would need, and why each seed fails.  With grasp-aware perturbations
+(``swap.perturbation: feasible``, the default), each seed's pose is drawn among the pair's feasible poses, which
+the report records per pair (``feasible``, ``feasible_poses``); a pair with none is reported as such.
 
 It costs a fraction of a second per (target, seed), so a user learns before any plate or swap runs that a library
 is too wide for a gripper that closed to 4 cm, and the failure-driven pairing (``pose6daug.report.hard_objects``)
@@ -20,27 +22,33 @@ import logging
 import sys
 from pathlib import Path
 
+import numpy as np
+
 from pose6daug.core import cli
 from pose6daug.core.io_utils import atomic_write_text
 from pose6daug.core.settings import SwapParams
+from pose6daug.swap import feasible
 from pose6daug.swap.augment import rejected_by
-from pose6daug.swap.plan import grasp_checks, plan_target
+from pose6daug.swap.plan import grasp_checks, load_pair, plan_target
 
 log = logging.getLogger("pose6daug.swap.compat")
 
 
 def target_fit(ep_dir, poses_dir, target_dir, seeds: list[int], params: SwapParams) -> dict:
-    """One target against one episode: per seed the scales the swap would apply and the reasons it would reject,
-    and whether any seed fits."""
+    """One target against one episode: per seed the pose the swap would draw, the scales it would apply and the
+    reasons it would reject, and whether any seed fits; with ``swap.perturbation: feasible``, the pair's feasible
+    set (``feasible_poses``: the screened candidate cells that pass, ``[yaw_deg, flip, shift_m]``)."""
+    pair = load_pair(ep_dir, poses_dir, target_dir, params, frames=False)
     per_seed = []
     for seed in seeds:
-        plan = plan_target(ep_dir, poses_dir, target_dir, seed, params, frames=False)
+        plan = plan_target(ep_dir, poses_dir, target_dir, seed, params, pair=pair)
         reasons, checks = grasp_checks(plan, params)
         rec = plan.record
         per_seed.append(
             {
                 "seed": int(seed),
                 "fits": not reasons,
+                "pose": {k: rec[k] for k in ("yaw_rad", "flip", "shift_m")},
                 "scale_z": rec["scale_z"],
                 "scale_xy": rec["scale_xy"],
                 "target_width_m": rec["target_width_m"],
@@ -51,7 +59,16 @@ def target_fit(ep_dir, poses_dir, target_dir, seeds: list[int], params: SwapPara
                 "reasons": reasons,
             }
         )
-    return {"fits": any(s["fits"] for s in per_seed), "seeds": per_seed}
+    out = {"fits": any(s["fits"] for s in per_seed), "seeds": per_seed}
+    if pair.screened is not None:
+        grid, candidates, _ = pair.screened
+        out["feasible"] = feasible.summary(grid, candidates)
+        out["feasible_poses"] = [
+            [round(float(np.rad2deg(c["yaw_rad"])), 2), c["flip"], round(c["shift_m"], 4)]
+            for c in candidates
+            if c["feasible"]
+        ]
+    return out
 
 
 def compat_report(ep_dir, poses_dir, objects_root, targets: list[str], seeds: list[int], params: SwapParams):

@@ -62,9 +62,12 @@ def grasp_geometry(
     return GraspGeometry(tip, closing, a_xy, w, float(opening_m))
 
 
-def plan_swap(tgt_vertices, tgt_faces, grasp: GraspGeometry, params: SwapParams, rng) -> tuple[np.ndarray, dict]:
-    """Perturb and scale the target (canonical frame); returns its vertices and the record of what was done."""
-    yaw, flip, shift = draw_perturbation(rng, params, grasp.approach_xy)
+def plan_swap(
+    tgt_vertices, tgt_faces, grasp: GraspGeometry, params: SwapParams, rng=None, pose=None
+) -> tuple[np.ndarray, dict]:
+    """Perturb and scale the target (canonical frame); returns its vertices and the record of what was done.  The
+    perturbation is ``pose`` (``(yaw_rad, flip, shift_m)``), or drawn uniformly from ``rng``."""
+    yaw, flip, shift = pose if pose is not None else draw_perturbation(rng, params, grasp.approach_xy)
     v = reseat(tgt_vertices @ perturbation_rotation(yaw, flip).T)
     v[:, :2] -= (v[:, :2].max(0) + v[:, :2].min(0)) / 2  # footprint centred on the canonical origin
     v[:, :2] += shift * grasp.approach_xy

@@ -1,6 +1,8 @@
 """The seeded perturbation of the target in the source's canonical frame (DESIGN.md section 4, step 2): rotation
-about z, a flip, a shift along the horizontal part of the approach axis; always re-seated on z = 0.  The
-MimicGen-style baseline draws the same perturbation for the same (episode, target, seed)."""
+about z, a flip, a shift along the horizontal part of the approach axis; always re-seated on z = 0.  Drawn
+here uniformly over the ranges (``swap.perturbation: uniform``, and the MimicGen-style baseline's draw for the same
+(episode, target, seed)); by default the swap draws among the poses that pass its grasp checks instead
+(:mod:`pose6daug.swap.feasible`)."""
 
 from __future__ import annotations
 

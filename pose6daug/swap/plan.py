@@ -15,8 +15,9 @@ from pose6daug.core.settings import SwapParams
 from pose6daug.objects import load_object
 from pose6daug.objects.library import load_mesh_file
 from pose6daug.sim.gripper import pad_gaps
+from pose6daug.swap import feasible
 from pose6daug.swap.grasp import GraspGeometry, grasp_geometry, penetration_depths, plan_swap
-from pose6daug.swap.perturb import perturbation_rng
+from pose6daug.swap.perturb import draw_perturbation, perturbation_rng
 from pose6daug.swap.pose_files import load_gripper, load_optional, load_poses
 
 
@@ -36,12 +37,38 @@ class SwapPlan:
     record: dict
     src_mesh: object  # the source's mesh in its canonical frame (pose ``T_world_tgt``)
     pads_world: np.ndarray  # (T, P, 3) points on the finger pads
+    checks: tuple | None = None  # grasp_checks' result, where the plan was drawn by them
 
 
-def plan_target(ep_dir, poses_dir, target_dir, seed: int, params: SwapParams, frames: bool = True):
-    """Load a source episode and plan the target for ``seed`` (no simulator: the gripper geometry comes from
+@dataclass
+class PairInputs:
+    """What one (episode, target) pair's plans share, whatever the perturbation."""
+
+    ep: object
+    target: object
+    T_world_obj: np.ndarray  # (T, 4, 4) the source's canonical frame
+    onset: int
+    release: int
+    grasp: GraspGeometry
+    tgt_vertices: np.ndarray  # the target's canonical mesh, unperturbed
+    tgt_faces: np.ndarray
+    visual: object
+    src_mesh: object
+    pads_world: np.ndarray
+    pose: dict  # pose_check's record
+    screened: tuple | None = None  # feasible_poses', once computed
+
+    def source_penetration(self) -> np.ndarray:
+        """The pads' depth inside the source object over the trajectory (every 30th of it): what the penetration
+        bound is counted from."""
+        frames = np.arange(len(self.T_world_obj))
+        v, f = np.asarray(self.src_mesh.vertices), np.asarray(self.src_mesh.faces)
+        return penetration_depths(self.pads_world, self.T_world_obj, v, f, frames[:: max(1, len(frames) // 30)])
+
+
+def load_pair(ep_dir, poses_dir, target_dir, params: SwapParams, frames: bool = True) -> PairInputs:
+    """Load a source episode, its poses and the target (no simulator: the gripper geometry comes from
     ``results/poses``; ``frames=False``: without the episode's images, for checks before rendering)."""
-
     ep = load_episode(ep_dir, frames=frames)
     target = load_object(target_dir)
     T_world_obj, (onset, release) = load_poses(poses_dir, params.pose_source)
@@ -68,40 +95,80 @@ def plan_target(ep_dir, poses_dir, target_dir, seed: int, params: SwapParams, fr
         np.asarray(src_mesh.faces),
         ep.trajectory["gripper_opening_m"].iloc[onset],
     )
-    rng = perturbation_rng(seed, ep.meta["episode"], target.id)
-    vertices, record = plan_swap(np.asarray(tgt_mesh.vertices), np.asarray(tgt_mesh.faces), grasp, params, rng)
-    record["pose"] = pose
-    if pose["reason"]:
-        record["reasons"].append(pose["reason"])
-    plan = SwapPlan(
-        ep,
-        target,
-        T_world_obj,
-        onset,
-        release,
-        grasp,
-        vertices,
-        np.asarray(tgt_mesh.faces),
-        tgt_mesh.visual,
-        record,
-        src_mesh,
-        pads,
-    )
+    return PairInputs(ep, target, T_world_obj, onset, release, grasp, np.asarray(tgt_mesh.vertices),
+                      np.asarray(tgt_mesh.faces), tgt_mesh.visual, src_mesh, pads, pose)  # fmt: skip
+
+
+def plan_pose(pair: PairInputs, params: SwapParams, pose: tuple[float, bool, float]) -> SwapPlan:
+    """The plan of ``pair`` with the target perturbed by ``pose`` (``(yaw_rad, flip, shift_m)``)."""
+    vertices, record = plan_swap(pair.tgt_vertices, pair.tgt_faces, pair.grasp, params, pose=pose)
+    record["pose"] = pair.pose
+    if pair.pose["reason"]:
+        record["reasons"].append(pair.pose["reason"])
+    return SwapPlan(pair.ep, pair.target, pair.T_world_obj, pair.onset, pair.release, pair.grasp, vertices,
+                    pair.tgt_faces, pair.visual, record, pair.src_mesh, pair.pads_world)  # fmt: skip
+
+
+def feasible_poses(pair: PairInputs, params: SwapParams) -> tuple[feasible.PoseGrid, list[dict], np.ndarray]:
+    """The pair's candidate poses, screened (:mod:`pose6daug.swap.feasible`), and the source's penetration."""
+    grid = feasible.pose_grid(params, pair.grasp.approach_xy)
+    pen_src = pair.source_penetration()
+    return grid, feasible.screen(pair, params, grid, float(pen_src.max())), pen_src
+
+
+def plan_target(ep_dir, poses_dir, target_dir, seed: int, params: SwapParams, frames: bool = True, pair=None):
+    """The plan of the target for ``seed``: its perturbation drawn uniformly (``swap.perturbation: uniform``) or
+    among the poses that pass the grasp checks (``feasible``, :mod:`pose6daug.swap.feasible`: the plan comes with
+    its checks, ``plan.checks``).  ``record["draw"]`` says how it was drawn.  ``pair``: the loaded inputs
+    (:func:`load_pair`), with their screened poses, to plan several seeds from."""
+    pair = pair or load_pair(ep_dir, poses_dir, target_dir, params, frames=frames)
+    rng = perturbation_rng(seed, pair.ep.meta["episode"], pair.target.id)
+    if params.perturbation == "uniform":
+        plan = plan_pose(pair, params, draw_perturbation(rng, params, pair.grasp.approach_xy))
+        plan.record["draw"] = {"mode": "uniform"}
+        return plan
+    if pair.screened is None:
+        pair.screened = feasible_poses(pair, params)
+    grid, candidates, pen_src = pair.screened
+    record = {"mode": "feasible", **feasible.summary(grid, candidates)}
+    pool = [c for c in candidates if c["feasible"]]
+    while pool:
+        k, tries = feasible.draw(rng, params, grid, pool)
+        for p, where in zip(tries, ("within the cell", "within a quarter of the cell", "centre"), strict=True):
+            plan = plan_pose(pair, params, p)
+            plan.checks = grasp_checks(plan, params, pen_src)
+            if not plan.checks[0]:
+                plan.record["draw"] = {**record, "drawn": where, "cell": pool[k]}
+                return plan
+        pool.pop(k)  # its centre fails the full checks: the screen's bound at the pads let it through
+        record["failed_full_checks"] = record.get("failed_full_checks", 0) + 1
+    # no pose passes: the uniform draw's plan, rejected with its own reasons
+    plan = plan_pose(pair, params, draw_perturbation(rng, params, pair.grasp.approach_xy))
+    plan.record["draw"] = {**record, "drawn": "uniform: no candidate pose passes the grasp checks"}
+    plan.checks = grasp_checks(plan, params, pen_src)
+    if plan.checks[0]:
+        plan.checks[0].append(
+            f"{plan.checks[0][0].split(':', 1)[0]}: no perturbation fits ({record['feasible']} of "
+            f"{record['candidates']} candidate poses pass; rejected by {record['rejected_by']})"
+        )
     return plan
 
 
-def grasp_checks(plan: SwapPlan, params: SwapParams) -> tuple[list[str], dict]:
+def grasp_checks(plan: SwapPlan, params: SwapParams, pen_src=None) -> tuple[list[str], dict]:
     """The grasp's QC of a planned target, before any rendering: ``(reasons, measures)``.  The reasons are the
     plan's (height, width, pose) and: ``penetration``, the finger pads deeper inside the target than inside the
     source over the whole trajectory (descending around a too-wide target is caught as well as squeezing it), and
     ``pads``, either pad farther than ``max_pad_gap_m`` from the target at grasp onset (a target too narrow for
     the grasp)."""
+    if plan.checks is not None:
+        return plan.checks
     frames = np.arange(len(plan.T_world_tgt))
     pen = penetration_depths(plan.pads_world, plan.T_world_tgt, plan.vertices, plan.faces, frames)
-    src_v, src_f = np.asarray(plan.src_mesh.vertices), np.asarray(plan.src_mesh.faces)
-    pen_src = penetration_depths(
-        plan.pads_world, plan.T_world_tgt, src_v, src_f, frames[:: max(1, len(frames) // 30)]
-    )
+    if pen_src is None:
+        src_v, src_f = np.asarray(plan.src_mesh.vertices), np.asarray(plan.src_mesh.faces)
+        pen_src = penetration_depths(
+            plan.pads_world, plan.T_world_tgt, src_v, src_f, frames[:: max(1, len(frames) // 30)]
+        )
     gaps = pad_gaps(plan.pads_world[plan.onset], plan.T_world_tgt[plan.onset], plan.vertices, plan.faces)
     reasons = list(plan.record["reasons"])
     if pen.max() > params.max_penetration_m + pen_src.max():

@@ -231,6 +231,20 @@ properties:
         maximum: 0.1
         default: 0.02
         description: "Shift along the horizontal approach axis, drawn in [-x, x] m."
+      perturbation:
+        enum: [feasible, uniform]
+        default: feasible
+        description: >-
+          feasible: the yaw, flip and shift drawn among the poses that pass the grasp checks for the pair (a grid
+          of candidate cells, screened, the drawn pose checked in full; pose6daug.swap.feasible); uniform: drawn
+          over the ranges, and rejected when the checks fail.
+      pose_grid:
+        type: array
+        items: {type: integer, minimum: 1}
+        minItems: 2
+        maxItems: 2
+        default: [24, 5]
+        description: "feasible: the candidate cells, [yaw cells over the rotation range, shift cells over the shift range]."
       rescale: {type: boolean, default: true, description: Rescale the target to the grasp (vertical band, finger gap).}
       renderer:
         enum: [mujoco, raycast, simulator]

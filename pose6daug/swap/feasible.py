@@ -1,0 +1,179 @@
+"""Grasp-aware perturbations (``swap.perturbation: feasible``): the poses of a target that pass the grasp checks for
+one (episode, target) pair, and a seeded draw among them, in place of a uniform draw that the checks then reject.
+
+The candidates are a grid over the perturbation's ranges (``swap.pose_grid``): yaw cells over ``[-rotation_deg,
+rotation_deg]``, the flips ``flip_prob`` allows, and shift cells along the horizontal approach axis over ``[-shift_m,
+shift_m]``.  Each candidate is screened, at its cell's centre, by the checks a pose can fail:
+
+- height and width, exactly (:func:`pose6daug.swap.grasp.plan_swap`: they do not depend on the shift, so once per
+  yaw and flip);
+- penetration: the finger pads' deepest point inside the target's convex hull (what MuJoCo collides) over the whole
+  trajectory, as :func:`pose6daug.swap.grasp.penetration_depths` measures it, on the pads' distinct positions in the
+  object's frame (rounded to 0.1 mm: the carry, where the object rides in the hand, is a few positions);
+- pads: each pad's distance to the hull's planes at grasp onset, a lower bound of its distance to the surface.
+
+The screen can only pass what the full checks might fail (at the pads, by its bound), never the other way beyond
+its rounding, so every drawn pose is then put through the full grasp checks (:func:`pose6daug.swap.plan.grasp_checks`),
+and a cell whose centre fails them is dropped and the draw repeated.  The draw: a flip with probability
+``flip_prob`` (the other when none of that kind fits), a feasible cell uniformly, then a pose uniformly within the
+cell, kept when it passes, else the same offset a quarter as far from the centre, else the centre.  The same seed,
+pair and settings give the same pose.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+CHECKS = ("height", "width", "penetration", "pads")
+_ROUND_M = 1e-4  # the pads' positions are screened at this resolution
+
+
+@dataclass
+class PoseGrid:
+    yaws: np.ndarray  # cell centres (rad)
+    flips: list[bool]
+    shifts: np.ndarray  # cell centres (m)
+    yaw_step: float
+    shift_step: float
+
+    @property
+    def size(self) -> int:
+        return len(self.yaws) * len(self.flips) * len(self.shifts)
+
+    def record(self) -> dict:
+        return {"yaw_cells": len(self.yaws), "flips": self.flips, "shift_cells": len(self.shifts),
+                "yaw_step_deg": float(np.rad2deg(self.yaw_step)), "shift_step_m": self.shift_step}  # fmt: skip
+
+
+def pose_grid(params, approach_xy: np.ndarray) -> PoseGrid:
+    """The candidate cells of ``params`` (a :class:`SwapParams`; ``pose_grid`` = ``[yaw cells, shift cells]``), the
+    unperturbed pose among their centres: yaw centres evenly over the circle from -180 degrees (``rotation_deg``
+    180) or from ``-rotation_deg`` to ``rotation_deg``; shift centres from ``-shift_m`` to ``shift_m``."""
+    n_yaw, n_shift = params.pose_grid
+    rot = np.deg2rad(params.rotation_deg)
+    if rot <= 0 or n_yaw == 1:
+        yaws, yaw_step = np.zeros(1), 2 * rot
+    elif params.rotation_deg >= 180:
+        yaw_step = 2 * np.pi / n_yaw
+        yaws = -np.pi + np.arange(n_yaw) * yaw_step
+    else:
+        yaws = np.linspace(-rot, rot, n_yaw + 1 - n_yaw % 2)  # odd: 0 is a centre
+        yaw_step = float(yaws[1] - yaws[0])
+    flips = [False] if params.flip_prob <= 0 else [True] if params.flip_prob >= 1 else [False, True]
+    if params.shift_m > 0 and np.any(approach_xy) and n_shift > 1:
+        shifts = np.linspace(-params.shift_m, params.shift_m, n_shift + 1 - n_shift % 2)
+        shift_step = float(shifts[1] - shifts[0])
+    elif params.shift_m > 0 and np.any(approach_xy):
+        shifts, shift_step = np.zeros(1), 2 * params.shift_m
+    else:
+        shift_step, shifts = 0.0, np.zeros(1)
+    return PoseGrid(yaws, flips, shifts, float(yaw_step), float(shift_step))
+
+
+def pads_in_object_frame(pads_world: np.ndarray, T_world_obj: np.ndarray) -> np.ndarray:
+    """Every frame's pad points ``(T, P, 3)`` in the object's (canonical) frame."""
+    T = np.asarray(T_world_obj, float)
+    return np.einsum("fji,fpj->fpi", T[:, :3, :3], np.asarray(pads_world, float) - T[:, None, :3, 3])
+
+
+class _Hull:
+    """The target's convex hull, triangulated once; its facet planes for any affine image of the mesh (the
+    perturbation and the scales map the hull's triangles onto the image's hull)."""
+
+    def __init__(self, vertices, faces):
+        from scipy.spatial import ConvexHull
+
+        self.index = np.unique(faces)
+        self.simplices = ConvexHull(np.asarray(vertices, float)[self.index]).simplices
+
+    def planes(self, vertices: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Unit outward normals ``(F, 3)`` and offsets ``(F,)`` (``n . p + d <= 0`` inside) of the hull of
+        ``vertices``, the mesh's image."""
+        v = vertices[self.index]
+        a, b, c = (v[self.simplices[:, k]] for k in range(3))
+        n = np.cross(b - a, c - a)
+        n /= np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-18)
+        n *= np.where(np.einsum("fi,fi->f", n, v.mean(0) - a) > 0, -1.0, 1.0)[:, None]
+        return n, -np.einsum("fi,fi->f", n, a)
+
+
+def _deepest(points: np.ndarray, n: np.ndarray, d: np.ndarray, offset: np.ndarray) -> float:
+    """The deepest of ``points - offset`` inside the hull ``(n, d)`` (m, 0 when none is): its facets' subset first,
+    which leaves out most points outside."""
+    p = points - offset
+    sub = slice(None, None, max(1, len(n) // 64))
+    p = p[(p @ n[sub].T + d[sub]).max(1) <= 0]
+    if not len(p):
+        return 0.0
+    return max(0.0, -float((p @ n.T + d).max(1).min()))
+
+
+def screen(pair, params, grid: PoseGrid, source_penetration_m: float) -> list[dict]:
+    """Every candidate of ``grid`` for ``pair`` (:class:`pose6daug.swap.plan.PairInputs`), screened: ``yaw_rad``,
+    ``flip``, ``shift_m``, ``feasible`` and the checks it fails (``rejected_by``)."""
+    from pose6daug.swap.grasp import plan_swap
+
+    a = np.array([*pair.grasp.approach_xy, 0.0])
+    pads = pads_in_object_frame(pair.pads_world, pair.T_world_obj)
+    onset = pads[pair.onset]
+    points = np.unique(np.round(pads.reshape(-1, 3) / _ROUND_M), axis=0) * _ROUND_M
+    half = len(onset) // 2
+    pen_bound = params.max_penetration_m + source_penetration_m
+    hull = _Hull(pair.tgt_vertices, pair.tgt_faces)
+    out = []
+    for flip in grid.flips:
+        for yaw in grid.yaws:
+            v, rec = plan_swap(pair.tgt_vertices, pair.tgt_faces, pair.grasp, params, pose=(float(yaw), flip, 0.0))
+            fails = sorted({r.split(":", 1)[0] for r in rec["reasons"]})
+            if fails:
+                out += [_candidate(yaw, flip, s, fails) for s in grid.shifts]
+                continue
+            n, d = hull.planes(v)
+            reach = np.abs(grid.shifts).max() * np.abs(a)
+            near = points[np.all((points >= v.min(0) - reach) & (points <= v.max(0) + reach), axis=1)]
+            for s in grid.shifts:
+                pen = _deepest(near, n, d, s * a)
+                gap = np.maximum(0.0, ((onset - s * a) @ n.T + d).max(1))
+                fails = []
+                if pen > pen_bound:
+                    fails.append("penetration")
+                if max(gap[:half].min(), gap[half:].min()) > params.max_pad_gap_m:
+                    fails.append("pads")
+                out.append(_candidate(yaw, flip, s, fails))
+    return out
+
+
+def _candidate(yaw, flip, shift, fails) -> dict:
+    return {"yaw_rad": float(yaw), "flip": bool(flip), "shift_m": float(shift), "feasible": not fails,
+            "rejected_by": list(fails)}  # fmt: skip
+
+
+def summary(grid: PoseGrid, candidates: list[dict]) -> dict:
+    """What a pair's feasible set is: the grid, how many candidates pass, and how many each check rejects."""
+    return {
+        "grid": grid.record(),
+        "candidates": len(candidates),
+        "feasible": sum(c["feasible"] for c in candidates),
+        "rejected_by": {k: sum(k in c["rejected_by"] for c in candidates) for k in CHECKS},
+    }
+
+
+def draw(rng: np.random.Generator, params, grid: PoseGrid, pool: list[dict]) -> tuple[int, list[tuple]]:
+    """A seeded draw from the feasible candidates ``pool`` (non-empty): the index of its cell in ``pool`` and the
+    poses ``(yaw_rad, flip, shift_m)`` to try in order: one drawn within the cell, one within a quarter of it around
+    the centre (a narrow feasible region), the centre."""
+    want_flip = bool(rng.uniform() < params.flip_prob)
+    of_kind = [i for i, c in enumerate(pool) if c["flip"] == want_flip] or list(range(len(pool)))
+    k = of_kind[int(rng.integers(len(of_kind)))]
+    c = pool[k]
+    u_yaw, u_shift = rng.uniform(-0.5, 0.5, 2)
+    rot = np.deg2rad(params.rotation_deg)
+    tries = []
+    for f in (1.0, 0.25, 0.0):
+        yaw = c["yaw_rad"] + f * u_yaw * grid.yaw_step
+        yaw = yaw if params.rotation_deg >= 180 else float(np.clip(yaw, -rot, rot))
+        shift = float(np.clip(c["shift_m"] + f * u_shift * grid.shift_step, -params.shift_m, params.shift_m))
+        tries.append((float(yaw), c["flip"], shift))
+    return k, tries

@@ -85,7 +85,7 @@ def test_new_target_schedules_only_the_new_swap_jobs(workflow_run, tmp_path):
     extra.write_text(yaml.safe_dump(cfg))
     out = run_snakemake(workflow_run["dir"], "-n", "--configfile", str(extra))
     pairs = json.loads((workflow_run["dir"] / "results" / "hard" / "targets.json").read_text())["pairs"]
-    made = {"episode": "t000", "target": "box_0"} in pairs
+    made = any((p["episode"], p["target"]) == ("t000", "box_0") for p in pairs)
     assert job_counts(out.stdout + out.stderr) == {
         "augment": 3 - made,  # t000/box_0/0 exists if the failure-driven pairs made it
         "edit2d": 3,

@@ -77,7 +77,7 @@ def compat_report(ep_dir, poses_dir, objects_root, targets: list[str], seeds: li
     return {
         "episode": ep_dir.name,
         "seeds": [int(s) for s in seeds],
-        "fitting": [t for t, r in out.items() if r["fits"]],
+        "fitting": sorted(t for t, r in out.items() if r["fits"]),
         "targets": out,
     }
 

@@ -194,6 +194,43 @@ def test_each_rescale_mode_is_paired_by_its_own_reports(tmp_path):
     assert "that it fits" in info["objects"]["jar_0"]["note"]  # under paper, jar_0 fits no jar episode
 
 
+def test_the_objects_table_says_what_training_held_of_each_object_whatever_its_split(tmp_path):
+    """box_1 is of the library's id split (a shape family) yet no box is trained on; jar_3 is ood (another family)
+    of a trained category: targets.json and the report's objects table say so, beside the split."""
+    from pose6daug.report.tables import objects_table
+
+    pool = {"rs_can": ("can", "id"), "box_1": ("box", "id"), "jar_3": ("jar", "ood"), "can_1": ("can", "id")}
+    rows, files = [], []
+    for o, (cat, split) in pool.items():
+        (f := tmp_path / "base" / "0" / o / "100.parquet").parent.mkdir(parents=True)
+        r = {"seed": 100, "rollout": 0, "object_id": o, "object_category": cat, "object_split": split}
+        pd.DataFrame([{**r, "success": o == "rs_can", "progress": 0.0}]).to_parquet(f)
+        rows.append(r), files.append(str(f))
+    out = tmp_path / "targets.json"
+    hard_objects_main([
+        "--rollouts", *files, "--pool", json.dumps(list(pool)), "--threshold", "0.3", "--seen", '["rs_can"]',
+        "--categories", json.dumps({o: c for o, (c, _) in pool.items()}),
+        "--episodes", '{"e0": "can", "e1": "jar"}', "--out", str(out),
+    ])  # fmt: skip
+    info = json.loads(out.read_text())
+    assert info["trained_categories"] == ["can", "jar"]
+    table = objects_table(pd.DataFrame(rows), info).set_index("object_id")
+    assert table.loc["box_1", ["split", "training"]].tolist() == ["id", "unseen category"]
+    assert table.loc["jar_3", ["split", "training"]].tolist() == ["ood", "unseen, trained category"]
+    assert table.loc["rs_can", "training"] == "seen object" and not table.loc["rs_can", "hard"]
+    assert table.loc["box_1", "hard"] and table.loc["can_1", "training"] == "unseen, trained category"
+    # a targets.json from before it recorded the relation: derived from the seen pool objects' categories
+    old = {
+        **info,
+        "objects": {o: {k: v for k, v in d.items() if k != "training"} for o, d in info["objects"].items()},
+    }
+    del old["trained_categories"]
+    assert objects_table(pd.DataFrame(rows), old).loc[lambda t: t.object_id == "box_1", "training"].item() == (
+        "unseen category"
+    )
+    assert set(objects_table(pd.DataFrame(rows))["training"]) == {"-"}  # no failure-driven choice: not known
+
+
 def test_tables_mean_and_spread_over_seeds():
     rows = _outcomes("base", 0, BASE) + _outcomes("base", 1, BASE) + _outcomes("aug", 0, NEW)
     rows += _outcomes("aug", 1, {**NEW, "b": ("id", [0, 0, 0, 0])})  # seed 1: b does not turn over
@@ -288,9 +325,10 @@ def test_table2_intervals_and_paired_recovery():
     assert t2.loc["b", "base_n"] == 8 and t2.loc["all hard objects", "ft_n"] == 24
     assert (t2.loc["b", "ft_ci_lo"], t2.loc["b", "ft_ci_hi"]) == wilson(3, 8)
     assert (t2.loc["all hard objects", "base_ci_lo"], t2.loc["all hard objects", "base_ci_hi"]) == wilson(2, 24)
-    # b: ft succeeds on 3 of the 8 placements base fails; all hard objects: 3 on b, 1 on d per seed
-    assert t2.loc["b", "recovery_ft_n"] == 8 and t2.loc["b", "recovery_ft_p"] == pytest.approx(mcnemar_exact(3, 0))
-    assert t2.loc["all hard objects", "recovery_ft_p"] == pytest.approx(mcnemar_exact(5, 0))
+    # b: ft succeeds on 3 of the 8 paired rollouts base fails, at 2 of its 4 placements (both seeds share them):
+    # 2 placements one way, 2/2^2; all hard objects: b's 2 and d's second placement, 2/2^3
+    assert t2.loc["b", "recovery_ft_n"] == 8 and t2.loc["b", "recovery_ft_p"] == pytest.approx(2 / 2**2)
+    assert t2.loc["all hard objects", "recovery_ft_p"] == pytest.approx(2 / 2**3)
     assert t2.loc["c", "recovery_ft_p"] == 1.0
     for col in ("base", "ft", "recovery_ft"):
         lo, m, hi = (t2[f"{col}_{s}"].to_numpy() for s in ("ci_lo", "mean", "ci_hi"))
@@ -345,7 +383,8 @@ def test_the_report_writes_paired_comparisons(tmp_path):
     assert proc.returncode == 0, proc.stderr[-3000:]
     cmp = pd.read_csv(out / "comparisons.csv")
     assert list(cmp.columns) == ["a", "b", "scope", "n_pairs", "rate_a", "rate_b", "diff", "ci_lo", "ci_hi",
-                                 "seed_ci_lo", "seed_ci_hi", "train_seeds", "a_only", "b_only", "p_mcnemar"]  # fmt: skip
+                                 "seed_ci_lo", "seed_ci_hi", "train_seeds", "a_only", "b_only", "p_mcnemar",
+                                 "placements", "cluster_ci_lo", "cluster_ci_hi", "p_placement"]  # fmt: skip
     scopes = ["failure episodes", "object b", "all hard objects"]
     pairs = [("aug", "base"), ("aug", "mg"), ("ft", "base")]
     assert list(zip(cmp["a"], cmp["b"], cmp["scope"], strict=False)) == [

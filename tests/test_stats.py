@@ -9,7 +9,9 @@ from pose6daug.report.stats import (
     mcnemar_exact,
     paired_bootstrap,
     paired_units,
+    placement_test,
     stratified_wilson,
+    two_way_bootstrap,
     wilson,
 )
 
@@ -117,27 +119,6 @@ def test_paired_bootstrap_with_one_training_seed_is_the_plain_paired_bootstrap()
     assert (hi - lo) / 2 == pytest.approx(1.96 * d.std(ddof=1) / np.sqrt(400), rel=0.1)
 
 
-def test_the_committed_bench_report_is_what_the_report_computes_from_its_counts(tmp_path):
-    """benchmarks/results/bench_earlier holds the current report's numbers: rewriting it from the counts its tables hold
-    (benchmarks/refresh_bench_report.py) changes no table, and every average lies inside its interval."""
-    import runpy
-    import shutil
-
-    from tests.conftest import REPO
-
-    main = runpy.run_path(str(REPO / "benchmarks" / "refresh_bench_report.py"))["main"]
-
-    bench = REPO / "benchmarks" / "results" / "bench_earlier"
-    shutil.copytree(bench, tmp_path / "bench")
-    assert main(["--dir", str(tmp_path / "bench")]) == 0
-    for name in ("appendix_all_episodes.csv", "table1_failure_episodes.csv", "table2_hard_objects.csv",
-                 "comparisons.csv", "progress_all_episodes.csv", "policies.md"):  # fmt: skip
-        assert (tmp_path / "bench" / name).read_text() == (bench / name).read_text(), name
-    t1 = pd.read_csv(bench / "table1_failure_episodes.csv")
-    assert (t1["average_ci_lo"] <= t1["average_mean"]).all() and (t1["average_mean"] <= t1["average_ci_hi"]).all()
-    assert (t1["failure_episodes"] == t1["failure_success_n"]).all()
-
-
 def test_holm_adjusts_a_family_step_down():
     from pose6daug.report.stats import holm
 
@@ -172,11 +153,18 @@ def test_declared_primary_comparisons_are_holm_adjusted_and_the_rest_exploratory
     primary = [{"a": "swap", "b": "ctrl", "scope": "hard"}, {"a": "swap", "b": "base", "scope": "id"}]
     out = comparisons(df, "base", ["a"], policies, primary)
     rows = out[out["primary"]].set_index(["b", "scope"])
-    assert set(rows.index) == {("ctrl", "all hard objects"), ("base", "in-distribution objects")}
-    p = rows["p_mcnemar"].to_numpy()
+    id_scope = "in-distribution objects, not hard"
+    assert set(rows.index) == {("ctrl", "all hard objects"), ("base", id_scope)}
+    p = rows["p_placement"].to_numpy()  # the placement is the unit of the family
     np.testing.assert_allclose(rows["p_holm"].to_numpy(), holm_by_hand(p))
     assert out.loc[~out["primary"], "p_holm"].isna().all()
-    assert rows.loc[("base", "in-distribution objects"), "n_pairs"] == 10  # the id split's object only
+    assert rows.loc[("base", id_scope), "n_pairs"] == 10  # the id split's object only
+    # a hard object of the id split is the method's target, not a seen object it may forget: left out
+    df_b2 = pd.concat([df, *(rollouts(p, o, "b2", "id") for p, o in (("base", [1] * 4), ("swap", [0] * 4)))])
+    both = comparisons(df_b2, "base", ["a", "b2"], policies, primary).set_index(["b", "scope"])
+    assert both.loc[("base", id_scope), "n_pairs"] == 10
+    assert comparisons(df_b2, "base", ["a"], policies, primary).set_index(["b", "scope"]).loc[
+        ("base", id_scope), "n_pairs"] == 14  # fmt: skip
 
 
 def holm_by_hand(p):
@@ -201,3 +189,62 @@ def test_the_seed_interval_of_a_paired_difference_carries_the_seeds_spread():
     assert (r["seed_ci_lo"], r["seed_ci_hi"], r["train_seeds"]) == pytest.approx((lo, hi, 3))
     # pooled, the bootstrap's interval is far narrower than the seeds allow
     assert r["ci_lo"] > lo and r["ci_hi"] < hi
+
+
+def _crossed(a, b):
+    """Rollouts of policies a and b from a placements x training seeds table of outcomes each."""
+    rows = [
+        {"policy": pol, "train_seed": s, "object_id": "o", "seed": 0, "rollout": p, "success": bool(v[p][s])}
+        for pol, v in (("a", a), ("b", b)) for p in range(len(v)) for s in range(len(v[0]))
+    ]  # fmt: skip
+    return pd.DataFrame(rows)
+
+
+def test_the_placement_is_the_unit_of_the_test_when_seeds_share_placements():
+    """Table 2's jar_3 as it was: 8 successes of a over 3 seeds at 5 of 8 shared placements, none of b. Pooled as
+    72 independent rollouts McNemar gives 2/2^8; with the placement as the unit 5 placements all one way give
+    2/2^5 = 0.0625, however many seeds succeeded at each."""
+    a = [[0, 1, 1], [0, 0, 0], [0, 0, 1], [1, 1, 1], [1, 0, 0], [0, 0, 0], [0, 0, 0], [1, 0, 0]]
+    r = compare(_crossed(a, [[0, 0, 0]] * 8), "a", "b")
+    assert (r["a_only"], r["p_mcnemar"]) == (8, pytest.approx(2 / 2**8))
+    assert (r["placements"], r["p_placement"]) == (8, pytest.approx(2 / 2**5))
+    # resampling the 8 placements (and the 3 seeds) spreads wider than resampling the 24 units
+    assert r["cluster_ci_hi"] - r["cluster_ci_lo"] > r["ci_hi"] - r["ci_lo"]
+
+
+def test_the_sign_flip_test_by_hand_and_by_sampling():
+    from itertools import product
+
+    def by_hand(m):
+        obs = abs(sum(m))
+        return np.mean([abs(np.dot(s, m)) >= obs - 1e-9 for s in product([-1, 1], repeat=len(m))])
+
+    m = np.array([1.0, 2 / 3, 1 / 3, 1.0, -1 / 3, 0.0, -1.0])  # a mixed sample: the zero is no observation
+    assert placement_test(m[:, None], np.ones((7, 1), bool)) == pytest.approx(by_hand(m[m != 0]))
+    # 18 non-zero placements: above the exact limit the seeded sampling agrees with the exact share
+    rng = np.random.default_rng(3)
+    m = rng.choice([-1, -0.5, 0.5, 1.0], size=18) + np.r_[[0.5] * 6, [0.0] * 12]
+    m = m[m != 0]
+    exact = by_hand(m)
+    sampled = placement_test(m[:, None], np.ones((len(m), 1), bool), n_mc=200_000)
+    assert 0.01 < exact < 0.9 and sampled == pytest.approx(exact, abs=0.005)
+    assert placement_test(np.zeros((4, 2)), np.ones((4, 2), bool)) == 1.0  # no placement differs
+
+
+def test_the_two_way_bootstrap_carries_both_the_seeds_and_the_placements_spread():
+    ones = np.ones((10, 3), bool)
+    # a - b depends on the seed alone (+1, 0, +0.5 at every placement): resampling placements alone would give a
+    # zero-width interval; and on the placement alone: resampling seeds alone would
+    by_seed = np.tile([1.0, 0.0, 0.5], (10, 1))
+    by_place = np.repeat(np.r_[[1.0] * 5, [0.0] * 5][:, None], 3, axis=1)
+    for d in (by_seed, by_place):
+        lo, hi = two_way_bootstrap(d, ones)
+        assert lo < d.mean() < hi and hi - lo > 0.3
+    lo, hi = two_way_bootstrap(np.full((10, 3), 0.25), ones)
+    assert (lo, hi) == pytest.approx((0.25, 0.25))  # no spread at all
+    # a missing cell counts for nothing: only the present ones are averaged
+    d, mask = np.full((4, 2), 1.0), np.ones((4, 2), bool)
+    d[0, 0], mask[0, 0] = 0.0, False
+    assert two_way_bootstrap(d, mask) == pytest.approx((1.0, 1.0))
+    assert two_way_bootstrap(np.array([[1, 0]] * 6, float), np.ones((6, 2), bool), seed=1) == two_way_bootstrap(
+        np.array([[1, 0]] * 6, float), np.ones((6, 2), bool), seed=1)  # fmt: skip

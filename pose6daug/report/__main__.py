@@ -29,6 +29,7 @@ from pose6daug.report.tables import (
     appendix_table,
     comparisons,
     first_primary,
+    objects_table,
     per_object,
     progress_table,
     table1,
@@ -67,7 +68,7 @@ def _md(df: pd.DataFrame) -> str:
                 m, sd = float(r[f"{c}_mean"]), float(r[f"{c}_std"])
                 cell = _cell(m) + (f" ± {sd:.2f}" if np.isfinite(sd) else "")
             else:
-                cell = _cell(r[c], c in COUNTS or is_n[c], c in ("p_mcnemar", "p_holm") or c.endswith("_p"))
+                cell = _cell(r[c], c in COUNTS or is_n[c], c.startswith(("p_", "fo_p_")) or c.endswith("_p"))
             if f"{c}_ci_lo" in df.columns and np.isfinite(lo := float(r[f"{c}_ci_lo"])):
                 cell += f" [{lo:.2f}, {float(r[f'{c}_ci_hi']):.2f}]"
             cells.append(cell)
@@ -80,6 +81,14 @@ CI_NOTE = (
     "the rollouts of all training seeds behind the cell; the `n` after it counts those rollouts (for ID / OOD: "
     "the rollouts of the split's objects). The average is the mean of the ID and OOD rates: its interval is that "
     "mean's (a Wilson interval at the effective number of rollouts), its `n` both splits' rollouts."
+)
+
+
+SPLIT_NOTE = (
+    "ID and OOD are the object library's shape families (`split`): ID a family of the seen instances' kind, OOD "
+    "another family of a seen category. They do not say what the policy was trained on: `training` in the table "
+    "of the evaluated objects does (seen object, unseen object of a trained category, unseen category), and "
+    "a hard object, which a method's data may hold, counts in its split here."
 )
 
 
@@ -109,7 +118,7 @@ def main(argv=None) -> int:
     log.info("%d rollout tables, %d rollouts", len(paths), len(df))
     t1 = t2 = pd.DataFrame()
     hard: list[str] = []
-    cmp, why = pd.DataFrame(columns=COMPARISON_COLUMNS), None
+    cmp, why, info = pd.DataFrame(columns=COMPARISON_COLUMNS), None, None
     if base in policies:
         never = []
         if args.hard:
@@ -123,9 +132,8 @@ def main(argv=None) -> int:
         t1 = table1(df, base, policies, never)
         t2 = table2(df, base, hard, policies) if hard else pd.DataFrame()
         cmp = comparisons(df, base, hard, policies, json.loads(args.primary), never)
-    md = write_report(
-        Path(args.out_dir), len(df), base, policies, t1, t2, cmp, why, appendix_table(df), progress_table(df)
-    )
+    tables = {"appendix": appendix_table(df), "progress": progress_table(df), "objects": objects_table(df, info)}
+    md = write_report(Path(args.out_dir), len(df), base, policies, t1, t2, cmp, why, tables)
     write_ablation(
         Path(args.out_dir), df, json.loads(args.ablation), json.loads(args.seen_controls), hard, policies
     )
@@ -163,11 +171,12 @@ def write_report(
     t2: pd.DataFrame,
     cmp: pd.DataFrame,
     why: dict | None,
-    appendix: pd.DataFrame,
-    progress: pd.DataFrame,
+    tables: dict[str, pd.DataFrame],
 ) -> str:
     """The report's files from its tables (:mod:`pose6daug.report.tables`): the CSVs, ``policies.md`` and the
-    plots; ``why``: each hard object's reasons (None: no base policy, no Table 1 or 2).  Returns the markdown."""
+    plots; ``why``: each hard object's reasons (None: no base policy, no Table 1 or 2); ``tables``: the appendix,
+    task progress and objects tables.  Returns the markdown."""
+    appendix, progress = tables["appendix"], tables["progress"]
     md = [
         "# Policy success in Counter-to-Cabinet rollouts",
         "",
@@ -178,7 +187,11 @@ def write_report(
         primary = first_primary(policies, t1["policy"])
         diff = f"{primary} − policy"
         cols = {"diff_vs_primary": diff, "diff_ci_lo": f"{diff}_ci_lo", "diff_ci_hi": f"{diff}_ci_hi"}
-        t1_md = t1.rename(columns=cols) if primary else t1.drop(columns=[*cols, "p_mcnemar"], errors="ignore")
+        t1_md = (
+            t1.rename(columns=cols)
+            if primary
+            else t1.drop(columns=[*cols, "p_placement", "p_mcnemar"], errors="ignore")
+        )
         md += [
             "## Table 1: failure episodes, by method",
             "",
@@ -198,8 +211,9 @@ def write_report(
             f"least once (its interval and `n` are over those objects, per training seed). {CI_NOTE}"
             + (
                 f" `{diff}`: the success of `{primary}` (the first such policy trained on Pose6DAug data) "
-                f"minus the row's, on the paired failure episodes, [hierarchical-bootstrap 95% interval], and the "
-                f"exact McNemar `p_mcnemar`."
+                f"minus the row's, on the paired failure episodes, [two-way cluster bootstrap 95% interval over "
+                f"placements and training seeds], `p_placement` the sign-flip test over placements (the unit: the "
+                f"seeds share them) and `p_mcnemar` the exact McNemar test over rollouts pooled as if independent."
                 if primary
                 else ""
             ),
@@ -216,8 +230,8 @@ def write_report(
                 else ""
             )
             + f" and of each policy continued from another; `recovery_<policy>`: its success minus "
-            f"`{base}`'s, [hierarchical-bootstrap 95% interval] over the paired rollouts, `recovery_<policy>_p` "
-            f"the exact McNemar test, and its `n` the paired rollouts. {CI_NOTE}",
+            f"`{base}`'s, [two-way cluster bootstrap 95% interval over placements and training seeds], "
+            f"`recovery_<policy>_p` the sign-flip test over placements, and its `n` the paired rollouts. {CI_NOTE}",
             "",
             _md(t2) if len(t2) else "(no hard objects)",
             "",
@@ -243,10 +257,14 @@ def write_report(
             if "seed_ci_lo" in cmp.columns
             else ""
         )
-        + "`a_only` / `b_only`: pairs only `a` / only `b` succeeded on; `p_mcnemar`: exact McNemar test."
+        + "`a_only` / `b_only`: pairs only `a` / only `b` succeeded on; `p_mcnemar`: exact McNemar test over the "
+        "pairs as if independent. The placements are shared across training seeds, so the unit of the tests that "
+        "count is the placement: `placements` of them, `cluster_ci_lo` / `cluster_ci_hi` the two-way cluster "
+        "bootstrap 95% interval (placements and training seeds resampled), `p_placement` the sign-flip test over "
+        "the placements' mean differences (exact up to 16 non-zero placements)."
         + (
             " `primary`: a comparison declared before the run (evaluation.primary_comparisons); `p_holm`: the primary "
-            "comparisons' McNemar p-values Holm-adjusted as one family. Every other row is exploratory."
+            "comparisons' `p_placement` Holm-adjusted as one family. Every other row is exploratory."
             if "p_holm" in cmp.columns
             else ""
         ),
@@ -256,7 +274,8 @@ def write_report(
         else "(no comparisons)",
         "",
     ]
-    md += ["## Appendix: all episodes, ID / OOD", "", CI_NOTE, "", _md(appendix), ""]
+    md += ["## Appendix: all episodes, ID / OOD", "", SPLIT_NOTE + " " + CI_NOTE, "", _md(appendix), ""]
+    md += ["## The evaluated objects", "", SPLIT_NOTE, "", _md(tables["objects"]), ""]
     md += [
         "## Task progress: how far rollouts get",
         "",

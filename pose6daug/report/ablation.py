@@ -1,7 +1,8 @@
 """The ablation table (``evaluation.ablation``): in Table 2's setting (the same base checkpoints, placements and
 rollouts), each arm's success on the hard objects and on the seen controls, and its paired difference from the
-control arm (the base fine-tuned as long on its own episodes) with a hierarchical-bootstrap interval, a t-interval
-over training seeds and the exact McNemar p.  One table says which of rescaling, appearance and trajectory limits
+control arm (the base fine-tuned as long on its own episodes) with a two-way cluster bootstrap interval (placements
+and training seeds), a t-interval over training seeds and the sign-flip test over placements (the pooled McNemar p
+beside it in the CSV).  One table says which of rescaling, appearance and trajectory limits
 the swap."""
 
 from __future__ import annotations
@@ -12,7 +13,7 @@ import pandas as pd
 from pose6daug.report.stats import compare, wilson
 
 ABLATION_COLUMNS = ["arm", "data", "scope", "success", "ci_lo", "ci_hi", "n", "seed_std", "diff_vs_control",
-                    "diff_ci_lo", "diff_ci_hi", "seed_ci_lo", "seed_ci_hi", "p_mcnemar"]  # fmt: skip
+                    "diff_ci_lo", "diff_ci_hi", "seed_ci_lo", "seed_ci_hi", "p_placement", "p_mcnemar"]  # fmt: skip
 
 
 def ablation_table(
@@ -34,15 +35,16 @@ def ablation_table(
                 "arm": arm, "data": " + ".join(policies.get(arm, {}).get("sources") or []) or "-",
                 "scope": scope, "success": k / n if n else np.nan, "ci_lo": lo, "ci_hi": hi, "n": n,
                 "seed_std": float(per_seed.std()) if len(per_seed) > 1 else np.nan,
-                "diff_vs_control": c.get("diff", np.nan), "diff_ci_lo": c.get("ci_lo", np.nan),
-                "diff_ci_hi": c.get("ci_hi", np.nan), "seed_ci_lo": c.get("seed_ci_lo", np.nan),
-                "seed_ci_hi": c.get("seed_ci_hi", np.nan), "p_mcnemar": c.get("p_mcnemar", np.nan),
+                "diff_vs_control": c.get("diff", np.nan), "diff_ci_lo": c.get("cluster_ci_lo", np.nan),
+                "diff_ci_hi": c.get("cluster_ci_hi", np.nan), "seed_ci_lo": c.get("seed_ci_lo", np.nan),
+                "seed_ci_hi": c.get("seed_ci_hi", np.nan), "p_placement": c.get("p_placement", np.nan),
+                "p_mcnemar": c.get("p_mcnemar", np.nan),
             })  # fmt: skip
     return pd.DataFrame(rows, columns=ABLATION_COLUMNS)
 
 
 def _p(r) -> str:
-    return "n/a" if r is None or pd.isna(r["p_mcnemar"]) else f"{r['p_mcnemar']:.3g}"
+    return "n/a" if r is None or pd.isna(r["p_placement"]) else f"{r['p_placement']:.3g}"
 
 
 def ablation_markdown(table: pd.DataFrame, control: str, labels: dict[str, str]) -> str:
@@ -60,8 +62,8 @@ def ablation_markdown(table: pd.DataFrame, control: str, labels: dict[str, str])
         "",
         f"Table 2's setting: every arm is the base policy fine-tuned as `{control}` is (same steps and rate), on "
         "its own episodes; success [Wilson 95%] on the hard objects and on the seen controls at the evaluation's "
-        f"placements, and the paired difference from `{control}` [hierarchical-bootstrap 95%; t over training "
-        "seeds], exact McNemar p.",
+        f"placements, and the paired difference from `{control}` [two-way cluster bootstrap 95% over placements and "
+        "training seeds; t over training seeds], p: the sign-flip test over placements.",
         "",
         "| arm | what | hard objects | − control | seeds t | p | seen controls | − control | p |",
         "|---|---|---|---|---|---|---|---|---|",

@@ -109,6 +109,12 @@ def _fits(reports: list[str]) -> dict[str, set[str]]:
     return {r["episode"]: set(r["fitting"]) for r in (read_json(p) for p in reports)}
 
 
+def training_relation(seen: bool, category_trained: bool) -> str:
+    """What the policy's training data held of an object: the object itself, another object of its category, or
+    nothing of its category (the library's ``split`` says only which shape family it is)."""
+    return "seen object" if seen else "unseen, trained category" if category_trained else "unseen category"
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     add_rollouts_argument(ap, "the base policy's ")
@@ -175,12 +181,14 @@ def main(argv=None) -> int:
         if args.compat is not None
         else {}
     )
+    trained = sorted(set(episodes.values()))
     objects = {
         o: {
             "success": rates[o],
             "rollouts": int((df["object_id"] == o).sum()),
             "category": categories[o],
             "seen_in_training": o in seen,
+            "training": training_relation(o in seen, categories[o] in trained),
             "hard": o in hard,
             "reasons": hard.get(o, []),
             **({"expert_success": expert[o], "doable": o not in undoable} if expert else {}),
@@ -192,7 +200,8 @@ def main(argv=None) -> int:
     }
     write_json(
         Path(args.out),
-        {"policy": policy, "threshold": args.threshold, "pairing": args.pairing, "objects": objects,
+        {"policy": policy, "threshold": args.threshold, "pairing": args.pairing, "trained_categories": trained,
+         "objects": objects,
          "hard": list(hard), "never_solved": never_solved, "undoable": sorted(undoable),
          "rollout_seeds": sorted({int(s) for s in df["seed"]}),
          "pairs": pairs},

@@ -5,6 +5,12 @@ A *placement* is (object_id, seed, rollout): the job seed and the rollout index 
 state, and every policy is rolled out from the same placements.  A *paired unit* of two policies is a placement
 under one training seed, (train_seed, object_id, seed, rollout): policy A's training seed s and policy B's training
 seed s rolled out from that placement.
+
+The placements are shared across training seeds, so the units are crossed, not independent: a placement that is
+easy is easy under every seed, and a seed's policy is the same at every placement.  The primary test's unit is the
+placement (:func:`placement_test`: a sign-flip test of the per-placement differences, the seeds nested in them),
+and its interval resamples placements and seeds both (:func:`two_way_bootstrap`); the pooled McNemar test, which
+counts every unit as independent, stays beside them.
 """
 
 from __future__ import annotations
@@ -14,6 +20,7 @@ import pandas as pd
 from scipy.stats import binomtest
 
 PAIR_KEY = ["train_seed", "object_id", "seed", "rollout"]
+PLACEMENT_KEY = ["object_id", "seed", "rollout"]
 
 
 def wilson(k: float, n: float, z: float = 1.96) -> tuple[float, float]:
@@ -112,6 +119,57 @@ def seed_t_interval(a: np.ndarray, b: np.ndarray, groups: np.ndarray) -> tuple[f
     return float(per_seed.mean() - half), float(per_seed.mean() + half), k
 
 
+def placement_grid(u: pd.DataFrame) -> tuple[np.ndarray, np.ndarray]:
+    """``success_a - success_b`` of paired units (:func:`paired_units`) as a placements x training seeds matrix,
+    and the mask of the cells that hold a unit (a placement may lack a seed's rollout)."""
+    d = u.assign(d=u["success_a"].astype(float) - u["success_b"].astype(float))
+    wide = d.pivot_table(index=PLACEMENT_KEY, columns="train_seed", values="d", aggfunc="mean")
+    mask = wide.notna().to_numpy()
+    return np.where(mask, wide.to_numpy(), 0.0), mask
+
+
+def placement_test(diff: np.ndarray, mask: np.ndarray, n_mc: int = 100_000, seed: int = 0) -> float:
+    """Two-sided sign-flip (permutation) test of ``a`` against ``b`` with the placement as the unit: each
+    placement's mean of ``a - b`` over its training seeds is one observation, and under the null hypothesis (the
+    two policies exchangeable at every placement) its sign is a fair coin.  The p-value is the share of the
+    ``2^k`` sign patterns of the ``k`` non-zero placements whose sum is at least as far from 0 as the observed one:
+    exact for ``k <= 16``, else ``n_mc`` seeded random patterns (``(hits + 1) / (n_mc + 1)``).  5 placements all one
+    way give 2/32 = 0.0625, however many seeds succeeded there; 1 with no non-zero placement."""
+    counts = mask.sum(axis=1)
+    m = diff.sum(axis=1)[counts > 0] / counts[counts > 0]
+    m = m[np.abs(m) > 1e-12]
+    k, observed = len(m), abs(m.sum()) - 1e-9
+    if k == 0:
+        return 1.0
+    if k <= 16:
+        signs = 1 - 2 * ((np.arange(2**k)[:, None] >> np.arange(k)) & 1)
+        return float(np.mean(np.abs(signs @ m) >= observed))
+    rng, hits = np.random.default_rng(seed), 0
+    for start in range(0, n_mc, 10_000):
+        signs = rng.choice(np.array([-1.0, 1.0]), size=(min(10_000, n_mc - start), k))
+        hits += int((np.abs(signs @ m) >= observed).sum())
+    return float((hits + 1) / (n_mc + 1))
+
+
+def two_way_bootstrap(
+    diff: np.ndarray, mask: np.ndarray, n_boot: int = 2000, seed: int = 0
+) -> tuple[float, float]:
+    """Percentile 95% interval of the mean paired difference by a two-way cluster bootstrap: placements and
+    training seeds drawn with replacement independently, every unit of a drawn (placement, seed) cell counted as
+    often as both were drawn (the pigeonhole bootstrap of crossed designs).  With one training seed it is the
+    bootstrap over placements.  Deterministic for a given ``seed``; NaN for no units."""
+    if not mask.any():
+        return np.nan, np.nan
+    rng = np.random.default_rng(seed)
+    n_p, n_s = diff.shape
+    wp = rng.multinomial(n_p, np.full(n_p, 1 / n_p), size=n_boot).astype(float)
+    ws = rng.multinomial(n_s, np.full(n_s, 1 / n_s), size=n_boot).astype(float)
+    num = np.einsum("bp,ps,bs->b", wp, diff, ws)
+    den = np.einsum("bp,ps,bs->b", wp, mask.astype(float), ws)
+    lo, hi = np.percentile(num[den > 0] / den[den > 0], [2.5, 97.5])
+    return float(lo), float(hi)
+
+
 def paired_units(df: pd.DataFrame, a: str, b: str) -> pd.DataFrame:
     """The paired units of policies ``a`` and ``b`` (inner join of their rollouts on :data:`PAIR_KEY`), with their
     outcomes as ``success_a`` / ``success_b``."""
@@ -129,8 +187,10 @@ def compare(
     Returns ``n_pairs``, ``rate_a``, ``rate_b``, ``diff`` (rate_a - rate_b) with its hierarchical-bootstrap 95%
     interval ``ci_lo`` / ``ci_hi`` (:func:`paired_bootstrap`), its t-interval over training seeds ``seed_ci_lo`` /
     ``seed_ci_hi`` (:func:`seed_t_interval`, NaN with one seed) over ``train_seeds``, the discordant pairs ``a_only``
-    (a succeeded, b failed) and ``b_only``, and ``p_mcnemar`` (:func:`mcnemar_exact`; NaN when there are no
-    pairs)."""
+    (a succeeded, b failed) and ``b_only``, ``p_mcnemar`` (:func:`mcnemar_exact`, every unit counted as
+    independent; NaN when there are no pairs), and with the placement as the unit: ``placements``, the interval
+    ``cluster_ci_lo`` / ``cluster_ci_hi`` (:func:`two_way_bootstrap`) and ``p_placement`` (:func:`placement_test`;
+    NaN when there are no pairs)."""
     u = paired_units(df, a, b)
     if scope is not None:
         on = [c for c in PAIR_KEY if c in scope.columns]
@@ -139,6 +199,8 @@ def compare(
     a_only, b_only = int((sa & ~sb).sum()), int((sb & ~sa).sum())
     diff, lo, hi = paired_bootstrap(sa, sb, u["train_seed"].to_numpy(), n_boot, seed)
     t_lo, t_hi, n_seeds = seed_t_interval(sa, sb, u["train_seed"].to_numpy())
+    grid, mask = placement_grid(u)
+    c_lo, c_hi = two_way_bootstrap(grid, mask, n_boot, seed)
     return {
         "n_pairs": len(u),
         "rate_a": float(sa.mean()) if len(u) else np.nan,
@@ -152,4 +214,8 @@ def compare(
         "a_only": a_only,
         "b_only": b_only,
         "p_mcnemar": mcnemar_exact(a_only, b_only) if len(u) else np.nan,
+        "placements": len(grid),
+        "cluster_ci_lo": c_lo,
+        "cluster_ci_hi": c_hi,
+        "p_placement": placement_test(grid, mask, seed=seed) if len(u) else np.nan,
     }

@@ -210,14 +210,15 @@ def table1(
     intervals and counts as the module says; ``failure_episodes`` and ``failure_success_n``: the failure episodes
     of all training seeds).
 
-    ``diff_vs_primary`` (``diff_ci_lo``, ``diff_ci_hi``, ``p_mcnemar``): the first of :func:`primaries` in
-    Table 1 minus the row's policy on the failure episodes (:func:`pose6daug.report.stats.compare`);
-    NaN on the primary's own row, or with no primary.
+    ``diff_vs_primary`` (``diff_ci_lo``, ``diff_ci_hi``: the two-way cluster bootstrap over placements and training
+    seeds; ``p_placement``: the sign-flip test over placements; ``p_mcnemar``: the pooled McNemar test): the first
+    of :func:`primaries` in Table 1 minus the row's policy on the failure episodes
+    (:func:`pose6daug.report.stats.compare`); NaN on the primary's own row, or with no primary.
 
     ``failure_objects`` (the paper's failure set: the objects the base policy never solved in the selection
     rollouts, ``targets.json: never_solved``): ``failure_objects_success`` is every policy's success on all their
     evaluation rollouts (fresh placements), with ``fo_diff_vs_primary`` (``fo_diff_ci_lo``, ``fo_diff_ci_hi``,
-    ``fo_p_mcnemar``) as above; these columns come first, the per-rollout failure episodes after them."""
+    ``fo_p_placement``, ``fo_p_mcnemar``) as above; these columns come first, the per-rollout failure episodes after them."""
     obj = per_object(df)
     rows = failure_episodes(df, base_policy).merge(success_rates(obj), on=["policy", "train_seed"])
     turn = []
@@ -250,14 +251,15 @@ def table1(
     primary = first_primary(policies, rows["policy"])
     failed = base_failures(df, base_policy)
     cmp = [compare(df, primary, p, failed) if primary and p != primary else {} for p in out["policy"]]
-    for col, key in (("diff_vs_primary", "diff"), ("diff_ci_lo", "ci_lo"), ("diff_ci_hi", "ci_hi"),
-                     ("p_mcnemar", "p_mcnemar")):  # fmt: skip
+    for col, key in (("diff_vs_primary", "diff"), ("diff_ci_lo", "cluster_ci_lo"), ("diff_ci_hi", "cluster_ci_hi"),
+                     ("p_placement", "p_placement"), ("p_mcnemar", "p_mcnemar")):  # fmt: skip
         out[col] = [c.get(key, np.nan) for c in cmp]
     if fo:
         scope = pd.DataFrame({"object_id": fo})
         cmp = [compare(df, primary, p, scope) if primary and p != primary else {} for p in out["policy"]]
-        for col, key in (("fo_diff_vs_primary", "diff"), ("fo_diff_ci_lo", "ci_lo"), ("fo_diff_ci_hi", "ci_hi"),
-                         ("fo_seed_ci_lo", "seed_ci_lo"), ("fo_seed_ci_hi", "seed_ci_hi"),
+        for col, key in (("fo_diff_vs_primary", "diff"), ("fo_diff_ci_lo", "cluster_ci_lo"),
+                         ("fo_diff_ci_hi", "cluster_ci_hi"), ("fo_seed_ci_lo", "seed_ci_lo"),
+                         ("fo_seed_ci_hi", "seed_ci_hi"), ("fo_p_placement", "p_placement"),
                          ("fo_p_mcnemar", "p_mcnemar")):  # fmt: skip
             out[col] = [c.get(key, np.nan) for c in cmp]
     return out
@@ -268,7 +270,8 @@ def table2(df: pd.DataFrame, base_policy: str, hard: list[str], policies: dict[s
     another), and the per-object recovery (after - base); the last row averages over the hard objects.  Wilson
     intervals and counts as the module says (last row: the rollouts of all hard objects); each recovery also has
     ``recovery_<p>_ci_lo`` / ``_ci_hi`` / ``_p`` / ``_n``: the paired comparison of ``<p>`` against the base
-    policy on the object's (or all hard objects') paired units (:func:`pose6daug.report.stats.compare`).  Where the
+    policy on the object's (or all hard objects') paired units (:func:`pose6daug.report.stats.compare`): the
+    two-way cluster bootstrap interval, the sign-flip test over placements, the paired rollouts.  Where the
     scripted expert was rolled out (a policy of ``kind: expert``), its success stands next to the base's: the
     ceiling of each hard object (one the expert cannot do is hard for physics, not for the policy)."""
     obj = per_object(df)
@@ -297,18 +300,49 @@ def table2(df: pd.DataFrame, base_policy: str, hard: list[str], policies: dict[s
         cmp = [compare(df, p, base_policy, scope) for scope in scopes]
         at = out.columns.get_loc(f"recovery_{p}_std") + 1
         for k, (suffix, key) in enumerate(
-            (("ci_lo", "ci_lo"), ("ci_hi", "ci_hi"), ("p", "p_mcnemar"), ("n", "n_pairs"))
+            (("ci_lo", "cluster_ci_lo"), ("ci_hi", "cluster_ci_hi"), ("p", "p_placement"), ("n", "n_pairs"))
         ):
             out.insert(at + k, f"recovery_{p}_{suffix}", [c[key] for c in cmp])
     return out
 
 
+def objects_table(df: pd.DataFrame, targets: dict | None = None) -> pd.DataFrame:
+    """One row per evaluated object: its category, the library's ``split`` (its shape family: ``id`` a family of
+    the seen instances' kind, ``ood`` another family of a seen category; it does not say whether the category was
+    trained on), ``training`` (what the policy's training data held of it: ``seen object``, ``unseen, trained
+    category`` or ``unseen category``, from the failure-driven choice's ``targets.json``; ``-`` without it) and
+    ``hard``."""
+    objs = df.drop_duplicates("object_id").set_index("object_id")
+    info = (targets or {}).get("objects", {})
+    trained = (targets or {}).get("trained_categories")
+    if trained is None:  # a targets.json written before it said so: the categories of the seen pool objects
+        trained = {v["category"] for v in info.values() if v.get("seen_in_training")}
+
+    def training(o: str) -> str:
+        if o not in info:
+            return "-"
+        v = info[o]
+        if "training" in v:
+            return v["training"]
+        return "seen object" if v["seen_in_training"] else (
+            "unseen, trained category" if v["category"] in trained else "unseen category"
+        )  # fmt: skip
+
+    hard = set((targets or {}).get("hard", []))
+    return pd.DataFrame({
+        "object_id": objs.index, "category": objs["object_category"].to_numpy(),
+        "split": objs["object_split"].to_numpy(), "training": [training(o) for o in objs.index],
+        "hard": [o in hard for o in objs.index],
+    }).sort_values("object_id", ignore_index=True)  # fmt: skip
+
+
 COMPARISON_COLUMNS = ["a", "b", "scope", "n_pairs", "rate_a", "rate_b", "diff", "ci_lo", "ci_hi", "seed_ci_lo",
-                      "seed_ci_hi", "train_seeds", "a_only", "b_only", "p_mcnemar"]  # fmt: skip
+                      "seed_ci_hi", "train_seeds", "a_only", "b_only", "p_mcnemar", "placements", "cluster_ci_lo",
+                      "cluster_ci_hi", "p_placement"]  # fmt: skip
 
 
 PRIMARY_SCOPES = {"failure": "failure episodes", "failure_objects": "failure objects", "hard": "all hard objects",
-                  "id": "in-distribution objects"}  # fmt: skip
+                  "id": "in-distribution objects, not hard"}  # fmt: skip
 
 
 def comparisons(
@@ -322,9 +356,11 @@ def comparisons(
     out.
 
     ``primary``: the comparisons declared before the run (``evaluation.primary_comparisons``: ``{a, b, scope}``,
-    scope ``failure``, ``failure_objects``, ``hard`` or ``id``, the objects of the ``id`` split); they are added where missing, marked
-    ``primary``, and their McNemar p-values Holm-adjusted as one family (``p_holm``); every other row is
-    exploratory (``p_holm`` empty).  Without primaries the table has neither column."""
+    scope ``failure``, ``failure_objects``, ``hard`` or ``id``: the objects of the library's ``id`` split that are
+    not hard, so that a hard object the method trains on does not count as the seen objects it may forget); they
+    are added where missing, marked ``primary``, and their placement-level p-values (``p_placement``, the unit the
+    design makes independent) Holm-adjusted as one family (``p_holm``); every other row is exploratory (``p_holm``
+    empty).  Without primaries the table has neither column."""
     present = set(df["policy"])
     scopes = [("failure episodes", base_failures(df, base_policy))]
     if len(failure_objects):
@@ -345,7 +381,7 @@ def comparisons(
     named = dict(scopes)
     if "object_split" in df.columns:
         named[PRIMARY_SCOPES["id"]] = pd.DataFrame(
-            {"object_id": sorted(set(df.loc[df["object_split"] == "id", "object_id"]))}
+            {"object_id": sorted(set(df.loc[df["object_split"] == "id", "object_id"]) - set(hard))}
         )
     declared = set()
     for c in primary:
@@ -360,5 +396,5 @@ def comparisons(
     out = pd.DataFrame(rows, columns=COMPARISON_COLUMNS)
     out["primary"] = [(a, b, sc) in declared for a, b, sc in zip(out["a"], out["b"], out["scope"], strict=False)]
     out["p_holm"] = np.nan
-    out.loc[out["primary"], "p_holm"] = holm(out.loc[out["primary"], "p_mcnemar"].to_numpy())
+    out.loc[out["primary"], "p_holm"] = holm(out.loc[out["primary"], "p_placement"].to_numpy())
     return out

@@ -1,7 +1,9 @@
 # Preset 'paper': the paper's protocol, for a cluster (snakemake --config preset=paper --workflow-profile
-# workflow/profiles/slurm).  16 augmented episodes per (episode, hard object) pair, 32 MimicGen-style attempts per
-# pair, quality on every frame, 3 training seeds, 200 rollouts per (policy, seed): 20 on each of 10 objects, so 20
-# per hard object.
+# workflow/profiles/slurm).  Selection rollouts of the base and the expert at their own placements pick the hard
+# objects; 16 augmented episodes per (episode, hard object) pair, 32 MimicGen-style attempts per pair, quality on
+# every frame, 3 training seeds. Table 1: policies trained on the original plus a method's episodes; Table 2: the
+# base fine-tuned 1.5K steps at 1e-5 on a method's hard episodes alone, beside the control base_ft. 200 rollouts
+# per (policy, seed): 20 on each of 10 objects, so 20 per hard object.
 # Days of CPU time on one machine; sized for many parallel jobs.
 objects:
   robosuite_assets: [bottle, can, cereal, lemon, milk, bread]
@@ -20,6 +22,8 @@ failure_driven:
   pairing: category
   per_object: 0
   seeds: [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15]
+  selection_seeds: [100] # the selection's placements, disjoint from the evaluation's
+  expert_policy: expert
 datasets:
   original: [original]
   swap: [original, hard_pose6daug]
@@ -37,14 +41,25 @@ training:
     swap: {dataset: swap}
     mimicgen: {dataset: mimicgen}
     edit2d: {dataset: edit2d}
-    swap_ft: {dataset: swap_only, init: base}
-    mimicgen_ft: {dataset: mimicgen_only, init: base}
-    edit2d_ft: {dataset: edit2d_only, init: base}
+    # Table 2, as the paper: the base fine-tuned for 1.5K steps at 1e-5 on each method's hard episodes alone, beside
+    # the control base_ft (as long, as slow, on the original episodes)
+    swap_ft: {dataset: swap_only, init: base, params: {steps: 1500, lr: 0.00001, warmup_steps: 150}}
+    mimicgen_ft: {dataset: mimicgen_only, init: base, params: {steps: 1500, lr: 0.00001, warmup_steps: 150}}
+    edit2d_ft: {dataset: edit2d_only, init: base, params: {steps: 1500, lr: 0.00001, warmup_steps: 150}}
+    base_ft: {dataset: original, init: base, params: {steps: 1500, lr: 0.00001, warmup_steps: 150}}
+    expert: {kind: expert} # selection: which pool objects can be done at all; evaluation: the ceiling
 evaluation:
   base_policy: base
   objects: [rs_can, bottle_0, box_1, cup_0, can_2, jar_2, fruit_2, bottle_3, can_3, box_3] # seen, unseen ID, OOD
   seeds: [0, 1, 2, 3, 4, 5, 6, 7, 8, 9]  # 10 jobs x n = 20 rollouts per (policy, object)
   params: {n: 2, horizon: 600, replan: 8}
+  # declared before the run: Holm-adjusted as one family (comparisons.csv: p_holm, the placement the unit)
+  primary_comparisons:
+    - {a: swap, b: edit2d, scope: failure}
+    - {a: swap, b: mimicgen, scope: failure}
+    - {a: swap_ft, b: base_ft, scope: hard}
+    - {a: swap_ft, b: edit2d_ft, scope: hard}
+    - {a: swap_ft, b: mimicgen_ft, scope: hard}
 episodes:
   ep000: {object: rs_can, seed: 0}
   ep001: {object: bottle_0, seed: 1}

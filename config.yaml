@@ -56,12 +56,14 @@ quality:
   frame_stride: 8
 
 # Failure-driven target choice: the base policy's rollouts over evaluation.objects pick the hard objects, each
-# paired with one source episode of its category; the hard_* dataset sources augment for these pairs.
+# paired with the source episodes of its category that it fits (up to 2 here), its 2 augmented episodes spread
+# over them; the hard_* dataset sources augment for these pairs. The benchmark presets take 20 per hard object
+# from every fitting source.
 failure_driven:
   include_unseen: true
   pairing: category
-  per_object: 1
-  seeds: [0]
+  per_object: 2
+  episodes_per_object: 2
 
 datasets:
   original: [original]

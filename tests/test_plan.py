@@ -230,6 +230,33 @@ def test_an_ablation_variant_is_the_swap_with_its_renderer_and_rescale():
     )
 
 
+def test_episodes_per_object_spread_over_every_fitting_source():
+    """With failure_driven.episodes_per_object N a hard object's N episodes are spread over its pairs: one source
+    gives all N, three give ceil(N / 3) each; MimicGen-style's attempts count per object the same way; the quality
+    stage measures each pair's first seeds; compat plans seed 0 (grasp-aware draws fit at every seed or none)."""
+    cfg = config(failure_driven={"episodes_per_object": 16, "per_object": 0}, quality={"hard_seeds": 1},
+                 baselines={"methods": ["mimicgen"], "mimicgen": {"attempts": 4}})  # fmt: skip
+    pairs = [{"episode": e, "target": "jar_0"} for e in ("e0", "e1", "e2")] + [
+        {"episode": "e0", "target": "can_1"}
+    ]
+    made = jobs.hard_method_jobs(cfg, pairs, "pose6daug")
+    per = {(e, t): sorted(s for _, e2, t2, s in made if (e2, t2) == (e, t)) for _, e, t, _ in made}
+    assert per[("e0", "can_1")] == list(range(16))
+    assert all(per[(e, "jar_0")] == list(range(6)) for e in ("e0", "e1", "e2"))  # 18 >= 16, from 3 sources
+    attempts = [(e, t, s) for _, e, t, s in jobs.hard_method_jobs(cfg, pairs, "mimicgen")]
+    assert (
+        len([a for a in attempts if a[1] == "jar_0"]) == 6 and len([a for a in attempts if a[1] == "can_1"]) == 4
+    )
+    assert "results/quality/pose6daug/e2/jar_0/0.json" in jobs.quality_outputs(cfg, pairs)
+    assert "results/quality/pose6daug/e2/jar_0/1.json" not in jobs.quality_outputs(cfg, pairs)
+    assert jobs.compat_seeds(cfg) == [0]
+    uniform = config(failure_driven={"episodes_per_object": 3}, swap={"perturbation": "uniform"})
+    assert jobs.compat_seeds(uniform) == [0, 1, 2]  # a uniform draw fits seed by seed
+    assert len(jobs.hard_method_jobs(config(), pairs, "pose6daug")) == 4  # off: failure_driven.seeds per pair
+    with pytest.raises(ConfigError, match="failure_driven.episodes_per_object.*set one of them"):
+        config(failure_driven={"episodes_per_object": 4, "seeds": [0, 1]})
+
+
 def test_a_variant_with_another_rescale_is_paired_by_its_own_grasp_checks():
     """The grasp checks depend on the rescale mode, so swap_raycast_fit (fit) augments the pairs chosen under fit,
     and the swap, the baselines and the paper-rescale variants those chosen under section swap's mode."""

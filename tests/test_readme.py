@@ -68,7 +68,9 @@ def preset_row(cfg: dict) -> dict[str, str]:
         "source episodes per hard object": "all"
         if fd["per_object"] in (None, 0, "all")
         else str(fd["per_object"]),
-        "augmented episodes per hard pair": str(len(fd["seeds"])),
+        "augmented episodes per hard pair (or object)": f"{fd['episodes_per_object']} per object"
+        if fd["episodes_per_object"]
+        else str(len(fd["seeds"])),
         "MimicGen-style attempts per pair": str(cfg["baselines"]["mimicgen"]["attempts"]),
         "evaluation pool": f"{len(pool)}: {len(seen & set(pool))} seen, {len(unseen_id)} unseen ID, {len(ood)} OOD",
         "trained policies": f"{len(trained)}" + (" + expert" if len(trained) < len(policies) else ""),

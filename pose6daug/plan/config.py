@@ -262,6 +262,11 @@ def _check_references(config: dict, source: str) -> None:
                 break
             p = pols[p["init"]]
     fd = config["failure_driven"]
+    if fd["episodes_per_object"] and list(fd["seeds"]) != [0]:
+        raise ConfigError(
+            f"{source}: failure_driven.episodes_per_object: {fd['episodes_per_object']} episodes per hard object "
+            f"spread over its pairs, and failure_driven.seeds {fd['seeds']} per pair: set one of them"
+        )
     if shared := sorted(set(fd["selection_seeds"]) & set(ev["seeds"])):
         raise ConfigError(
             f"{source}: failure_driven.selection_seeds: seeds {shared} are evaluation.seeds too; the selection "

@@ -7,6 +7,7 @@ is tested without Snakemake (``tests/test_plan.py``).  Paths are relative to the
 from __future__ import annotations
 
 import json
+from collections import Counter
 from functools import cache
 
 from pose6daug.core.methods import METHODS, Method, get_method, source_method
@@ -169,9 +170,8 @@ def quality_outputs(config: dict, pairs: list[dict] | None = None) -> list[str]:
     todo = list(method_jobs(config))
     if q["hard_seeds"] and pairs:
         for m in enabled_methods(config):
-            for p in method_pairs(config, pairs, m):
-                seeds = method_seeds(config, m, True)[: q["hard_seeds"]]
-                todo += [(m.name, p["episode"], p["target"], s) for s in seeds]
+            for p, seeds in hard_pair_seeds(config, pairs, m):
+                todo += [(m.name, p["episode"], p["target"], s) for s in seeds[: q["hard_seeds"]]]
     return list(dict.fromkeys(paths.QUALITY.format(method=m, ep=e, target=t, seed=s) for m, e, t, s in todo))
 
 
@@ -193,11 +193,27 @@ def method_pairs(config: dict, pairs: list[dict], method: Method) -> list[dict]:
     return [p for p in pairs if mode in p.get("rescale_modes", [mode])]
 
 
+def hard_pair_seeds(config: dict, pairs: list[dict], method: Method) -> list[tuple[dict, list[int]]]:
+    """Each failure-driven pair the method augments, with its seeds (attempts, for MimicGen-style): with
+    ``failure_driven.episodes_per_object`` N, a hard object's n pairs get seeds 0 .. ceil(N / n) - 1 each (N over
+    its sources, every fitting one up to ``per_object``; MimicGen-style's ``baselines.mimicgen.attempts`` then
+    count per hard object too, spread the same way); else every pair ``failure_driven.seeds`` (or every attempt)."""
+    mine = method_pairs(config, pairs, method)
+    if not config["failure_driven"]["episodes_per_object"]:
+        return [(p, method_seeds(config, method, True)) for p in mine]
+    budget = len(method_seeds(config, method, True)) if method.seeds == "baselines.mimicgen.attempts" else (
+        config["failure_driven"]["episodes_per_object"]
+    )  # fmt: skip
+    n = Counter(p["target"] for p in mine)
+    return [(p, list(range(-(-budget // n[p["target"]])))) for p in mine]
+
+
 def hard_method_jobs(config: dict, pairs: list[dict], method: str) -> list[tuple[str, str, str, int]]:
     """(method, episode, target, seed-or-attempt) of the failure-driven pairs the method augments (``pairs``)."""
     m = get_method(method)
-    seeds = method_seeds(config, m, True)
-    return [(m.name, p["episode"], p["target"], s) for p in method_pairs(config, pairs, m) for s in seeds]
+    return [
+        (m.name, p["episode"], p["target"], s) for p, seeds in hard_pair_seeds(config, pairs, m) for s in seeds
+    ]
 
 
 # --- datasets --------------------------------------------------------------------------------------------------
@@ -355,8 +371,13 @@ def selection_seeds(config: dict) -> list[int]:
 
 def compat_seeds(config: dict) -> list[int]:
     """The perturbation seeds the compatibility report plans: the failure-driven pairs' (what the pairing reads; a
-    change of swap.seeds must not re-plan the pairs)."""
-    return sorted({int(s) for s in config["failure_driven"]["seeds"]})
+    change of swap.seeds must not re-plan the pairs); with ``episodes_per_object`` N, the seeds a pair may get
+    (0 .. N - 1), or with grasp-aware perturbations seed 0 alone: a pair with a feasible pose fits at every seed,
+    each drawing among them."""
+    fd = config["failure_driven"]
+    if not fd["episodes_per_object"]:
+        return sorted({int(s) for s in fd["seeds"]})
+    return [0] if config["swap"]["perturbation"] == "feasible" else list(range(fd["episodes_per_object"]))
 
 
 def pairing_compat_outputs(config: dict) -> list[str]:

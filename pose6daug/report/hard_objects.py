@@ -7,7 +7,8 @@ shows it.  With the scripted expert's rollouts (``--expert-rollouts``), an objec
 reported as undoable and is not hard.  ``never_solved`` (Table 1's failure objects) lists the doable objects the
 base policy never solved.  Each hard object is paired with the source episodes of its category (``pairing:
 category``; an object whose category no source episode has falls back to every source episode, and says so), or
-with every source episode (``pairing: any``); ``per_object`` > 0 keeps the first that many.  With the episodes'
+with every source episode (``pairing: any``); ``per_object`` > 0 keeps the first that many (how many episodes each
+pair gets is the plan's: ``pose6daug.plan.jobs.hard_pair_seeds``).  With the episodes'
 compatibility reports (``--compat``), a hard object is paired only with episodes whose grasp it fits.  The grasp
 checks depend on the rescale mode (``swap.rescale_mode``): ``--compat`` holds the reports under section swap's,
 ``--rescale-compat`` those under the other modes that a method (an ablation variant) uses; each mode's pairs are

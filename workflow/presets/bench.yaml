@@ -3,9 +3,9 @@
 # The paper's protocol at the scale of a CPU: a base policy that succeeds on its seen objects; selection rollouts of
 # the base policy and the scripted expert over a pool of 12 (seen, novel ID, OOD) at placements the evaluation does
 # not use pick the hard objects (base success <= 30%; an object the expert cannot do is no target) and Table 1's
-# failure objects (those the base never solved there); 8 augmented episodes per method and hard pair (32
-# MimicGen-style attempts); each method's policy continued from the base on original + that method's episodes at a
-# fine-tuning rate (lower than the base's, warm-up and decay); 3 training seeds; 8 rollouts per (policy, training
+# failure objects (those the base never solved there); 20 augmented episodes per method and hard object, spread over
+# every source episode it fits (32 MimicGen-style attempts per hard object); each method's policy continued from the
+# base on original + that method's episodes at a fine-tuning rate (lower than the base's, warm-up and decay); 3 training seeds; 8 rollouts per (policy, training
 # seed, object) at fresh placements every policy shares. Outcome: benchmarks/results/bench/.
 objects:
   robosuite_assets: [bottle, can, cereal, lemon, milk, bread]
@@ -34,8 +34,8 @@ quality: {frame_stride: 8, hard_seeds: 2} # the hard pairs measured for both ren
 failure_driven:
   include_unseen: false
   pairing: category
-  per_object: 1
-  seeds: [0, 1, 2, 3, 4, 5, 6, 7]
+  per_object: 0 # every source episode of the category that the hard object fits
+  episodes_per_object: 20 # spread over those pairs (and the MimicGen-style attempts too)
   selection_seeds: [100]
   expert_policy: expert
 datasets:

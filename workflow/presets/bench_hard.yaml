@@ -4,7 +4,8 @@
 # - Selection: the base policy and the scripted expert rolled out on a pool of 10 objects at selection placements
 #   (failure_driven.selection_seeds, disjoint from the evaluation's). Hard: base success <= 30% there; an object the
 #   expert never does is reported as undoable and is not a target.
-# - Each method augments the hard objects' pairs (4 seeds; 16 MimicGen-style attempts) and the base policy is
+# - Each method augments the hard objects' pairs (20 episodes per hard object, spread over every source episode it
+#   fits; 16 MimicGen-style attempts per hard object) and the base policy is
 #   fine-tuned on those episodes alone, briefly (400 steps, 5% of the base's 8000) at a lower learning rate with
 #   warm-up and cosine decay; the control base_ft is fine-tuned as long on the original episodes.
 # - Evaluation at fresh placements: the hard objects and two seen objects (what fine-tuning costs).
@@ -38,8 +39,8 @@ quality: {frame_stride: 8, hard_seeds: 2} # the hard pairs measured for both ren
 failure_driven:
   include_unseen: false
   pairing: category
-  per_object: 1
-  seeds: [0, 1, 2, 3]
+  per_object: 0 # every source episode of the category that the hard object fits
+  episodes_per_object: 20 # spread over those pairs (and the MimicGen-style attempts too)
   selection_seeds: [100]
   expert_policy: expert
 datasets:

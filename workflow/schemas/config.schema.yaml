@@ -490,7 +490,18 @@ properties:
         uniqueItems: true
         minItems: 1
         default: [0]
-        description: Augmentation seeds per pair (MimicGen-style makes baselines.mimicgen.attempts attempts).
+        description: >-
+          Augmentation seeds per pair (MimicGen-style makes baselines.mimicgen.attempts attempts); with
+          episodes_per_object, leave it at its default.
+      episodes_per_object:
+        type: integer
+        minimum: 0
+        default: 0
+        description: >-
+          Augmented episodes per hard object, spread over its pairs (every fitting source episode, up to
+          per_object): each of its n pairs gets seeds 0 .. ceil(N / n) - 1, so a hard object that fits one source
+          takes all N from it and one that fits four takes N / 4 from each. 0: every pair gets failure_driven.seeds.
+          baselines.mimicgen.attempts then count per hard object too, spread the same way.
   training:
     type: object
     description: Policies trained on the datasets (rule train), one job per named policy and seed.

@@ -60,7 +60,7 @@ rule compat:
     params:
         objects=lambda wc, input: os.path.dirname(input.targets[0]),  # the library's folder
         targets=as_json(list(OBJECTS)),
-        seeds=as_json(jobs.compat_seeds(config)),
+        seeds=as_json(selection.compat_seeds(config)),
         swap=get_swap_params,
     log:
         paths.log("compat", "{ep}"),

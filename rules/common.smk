@@ -8,7 +8,7 @@ from pathlib import Path
 
 from pose6daug.core.methods import DATASET_SOURCES, HARD_PREFIX, METHODS, VARIANTS
 from pose6daug.objects.library import library_specs
-from pose6daug.plan import jobs, paths
+from pose6daug.plan import jobs, paths, selection
 
 
 # Ids become path components and shell words: only letters, digits, '_' and '-'.

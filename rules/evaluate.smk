@@ -40,8 +40,8 @@ use rule rollout as rollout_expert with:
     priority: 0
 
 
-HARD_OBJECTS = jobs.hard_objects_params(config, OBJECTS)
-RESCALE_COMPAT = jobs.pairing_rescale_compat(config)  # rescale mode -> reports, for the variants' own pairs
+HARD_OBJECTS = selection.hard_objects_params(config, OBJECTS)
+RESCALE_COMPAT = selection.pairing_rescale_compat(config)  # rescale mode -> reports, for the variants' own pairs
 
 
 checkpoint hard_objects:
@@ -49,9 +49,9 @@ checkpoint hard_objects:
     (success <= evaluation.hard_threshold, or never seen in training), each paired with source episodes of its
     category; datasets with hard_* sources augment for these pairs."""
     input:
-        rollouts=jobs.base_rollout_outputs(config),  # exactly the script reads: stale files never enter
-        expert=jobs.expert_selection_outputs(config),
-        compat=jobs.pairing_compat_outputs(config),
+        rollouts=selection.base_rollout_outputs(config),  # exactly the script reads: stale files never enter
+        expert=selection.expert_selection_outputs(config),
+        compat=selection.pairing_compat_outputs(config),
         rescale_compat=sum(RESCALE_COMPAT.values(), []),
     output:
         targets=paths.HARD_TARGETS,

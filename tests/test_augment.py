@@ -318,6 +318,55 @@ def test_the_panda_default_pads_follow_the_simulated_fingers(expert_rollout):
     np.testing.assert_allclose(axis, closing_axis_eef(env), atol=1e-4)
 
 
+def test_the_hand_check_agrees_with_mujocos_collision_of_the_hand(expert_rollout, object_dir):
+    """The hand's points (``gripper.npz: hand_eef``, and the Panda default that stands in without one) against
+    MuJoCo's own collision of the hand geom with the object: at the grasp the source object is clear of the hand in
+    both (MuJoCo: within 1 mm, the grasp is deep); moved toward the palm along the approach axis, what MuJoCo finds
+    more than 5 mm inside the hand the check rejects (its depth past the source's by more than 5 mm), and what it passes MuJoCo finds
+    at most touching (the check's box is the bounding box of the hand's mesh)."""
+    import mujoco
+
+    from pose6daug.objects import load_object
+    from pose6daug.sim.gripper import PANDA_HAND_BOX, default_hand, eef_pose, grasp_interval, hand_points_eef
+    from pose6daug.swap.grasp import penetration_depths
+
+    env, traj = expert_rollout
+    onset, _ = grasp_interval(traj["gripper_closed"].to_numpy(), traj["gripper_opening_m"].to_numpy())
+    states = np.stack(traj["sim_state"].to_numpy())
+    hand = hand_points_eef(env)
+    assert hand is not None
+    for points in (hand, default_hand()):  # the same box: the Panda default is the simulated hand
+        np.testing.assert_allclose([points.min(0), points.max(0)], PANDA_HAND_BOX, atol=1e-3)
+    model, data = env.sim.model._model, env.sim.data._data
+    hand_geom = model.geom("gripper0_right_hand_collision").id
+    obj_geoms = [
+        g for g in range(model.ngeom) if model.geom_bodyid[g] == env.obj_body_id and model.geom_contype[g]
+    ]
+    src = load_object(object_dir).load_mesh()
+    v, f = np.asarray(src.vertices), np.asarray(src.faces)
+    env.sim.set_state_from_flattened(states[onset + 5])
+    env.sim.forward()
+    T_eef, T_obj0 = eef_pose(env), env.T_world_obj()
+    toward_palm = -T_eef[:3, 2]  # the approach axis points from the hand to the object
+    qadr = model.jnt_qposadr[model.body_jntadr[env.obj_body_id]]
+    checked, sim = [], []
+    for lift in (0.0, 0.003, 0.01, 0.02, 0.03):
+        env.sim.set_state_from_flattened(states[onset + 5])
+        data.qpos[qadr : qadr + 3] += lift * toward_palm
+        mujoco.mj_forward(model, data)
+        T_obj = T_obj0.copy()
+        T_obj[:3, 3] += lift * toward_palm
+        points = (T_eef[:3, :3] @ hand.T).T + T_eef[:3, 3]
+        checked.append(float(penetration_depths(points[None], T_obj[None], v, f, [0])[0]))
+        sim.append(min(mujoco.mj_geomDistance(model, data, hand_geom, g, 0.05, None) for g in obj_geoms))
+    checked, sim = np.array(checked), np.array(sim)
+    assert sim[0] > -1e-3 and checked[0] < 0.01  # the source's own grasp: clear of the hand
+    inside = sim < -0.005  # deeper than the bound
+    assert inside.any() and not inside.all()
+    assert (checked[inside] > checked[0] + 0.005).all()  # what MuJoCo finds in the hand, the check rejects
+    assert (sim[checked <= checked[0] + 0.005] > -0.006).all()  # and what it passes is at most touching it
+
+
 def test_a_rejection_names_a_scale_that_differs_from_its_bound():
     """0.698 printed as 0.70 read "a scale of 0.70 is outside [0.7, 1.3]"."""
     v, f = _box(0.05, 0.05, 0.1)

@@ -42,7 +42,11 @@ def imported(stock_demos, tmp_path_factory):
     from pose6daug.swap.poses import main as poses_main
 
     root = tmp_path_factory.mktemp("imported")
-    objects = {"robosuite_assets": [], "procedural": {"categories": ["can", "jar", "box"], "per_category": 2}}
+    # the grasps are from above: a target taller than the source would reach into the hand (check "hand")
+    objects = {
+        "robosuite_assets": ["lemon", "can"],
+        "procedural": {"categories": ["can", "box"], "per_category": 1},
+    }
     specs = library_specs(validate_config({"objects": objects})["objects"])
     out = {}
     for k, path in stock_demos.items():
@@ -559,3 +563,146 @@ def test_a_robomimic_layout_copy_of_the_stack_file_imports_alike(stack_demo, tmp
     for c in theirs.cameras:
         np.testing.assert_array_equal(ours.frames[c].seg, theirs.frames[c].seg)
         assert np.abs(ours.frames[c].rgb.astype(int) - theirs.frames[c].rgb).mean() < 1.0
+
+
+def _as_rig_folder(episode, out, mislabel_robot: bool = False):
+    """An imported episode written as a rig's folder would be: no model, no gripper record, no supports, no
+    lighting; ``mislabel_robot``: the robot's pixels labelled fixture, as a careless recorder (or a segmentation
+    model) may write them."""
+    import shutil
+
+    from pose6daug.core.contract import LABEL_FIXTURE, LABEL_ROBOT
+    from pose6daug.core.io_utils import save_npz
+
+    shutil.copytree(episode, out)
+    for name in ("source_model.xml", "gripper.npz"):
+        (out / name).unlink(missing_ok=True)
+    meta = json.loads((out / "meta.json").read_text())
+    for key in ("supports", "lighting", "mujoco_cameras", "visual_markers", "object_body"):
+        meta.pop(key, None)
+    (out / "meta.json").write_text(json.dumps(meta))
+    if mislabel_robot:
+        for c in meta["cameras"]:
+            z = dict(np.load(out / "frames" / f"{c}.npz"))
+            z["seg"] = np.where(z["seg"] == LABEL_ROBOT, LABEL_FIXTURE, z["seg"]).astype(z["seg"].dtype)
+            (out / "frames" / f"{c}.npz").unlink()
+            save_npz(out / "frames" / f"{c}.npz", **z)
+    return out
+
+
+@pytest.fixture(scope="session")
+def lift_rig(stock_demos, tmp_path_factory):
+    """robosuite's stock Lift demo as a rig's episode folder: agentview, eye-in-hand and a side view, 128 px (the
+    cube 30-45 pixels in the side view), imported through the folder source, its poses and plates made; and the
+    same folder with its robot labelled fixture."""
+    from pose6daug.objects.library import build_object, library_specs
+    from pose6daug.plan.config import validate_config
+    from pose6daug.sources.folder import import_folder
+    from pose6daug.sources.hdf5 import import_demo
+    from pose6daug.swap.plates import main as plates_main
+    from pose6daug.swap.poses import main as poses_main
+
+    root = tmp_path_factory.mktemp("lift_rig")
+    spec = {**_spec("lift", stock_demos["lift"]), "render": {"width": 128, "height": 128}}
+    import_demo(spec, root / "imported")
+    out = {}
+    for name, mislabel in (("rig", False), ("mislabelled", True)):
+        import_folder(name, _as_rig_folder(root / "imported", root / f"raw_{name}", mislabel), root / name, "box")
+        assert poses_main(["--episode", str(root / name), "--out", str(root / f"poses_{name}")]) == 0
+        assert plates_main(["--episode", str(root / name), "--out", str(root / f"plates_{name}")]) == 0
+        out[name] = (root / name, root / f"poses_{name}", root / f"plates_{name}")
+    cfg = validate_config(
+        {"objects": {"robosuite_assets": ["lemon"], "procedural": {"categories": ["can"], "per_category": 1}}}
+    )
+    specs = library_specs(cfg["objects"])
+    for name in ("rs_lemon", "can_0"):
+        build_object(specs[name], root / "objects" / name)
+    out["objects"] = root / "objects"
+    return out
+
+
+def _swap(rig, kind, target, tmp_path, **params):
+    from pose6daug.swap.augment import augment_episode
+
+    ep, poses, plates = rig[kind]
+    out = tmp_path / kind / target
+    return augment_episode(ep, poses, plates, rig["objects"] / target, 0, SwapParams(**params), out), out
+
+
+@pytest.mark.slow
+def test_a_small_object_in_a_far_view_gets_a_valid_swap_whose_silhouettes_agree(lift_rig, tmp_path):
+    """The cube covers 30-45 pixels of the side view. The lemon that fits the grasp is swapped in, not rejected by a
+    share of a few boundary pixels; an independent re-projection of its mesh (open3d, the robot's pixels and what
+    is nearer left out) agrees with its labels in every view, the far one included."""
+    ep = load_episode(lift_rig["rig"][0])
+    side = (ep.frames["side"].seg == LABEL_OBJECT).sum(axis=(1, 2))
+    assert 20 <= side.min() and side.max() <= 60
+    res, out = _swap(lift_rig, "rig", "rs_lemon", tmp_path)
+    assert res["qc"]["pass"], res["qc"]["reasons"]
+    aug = load_episode(out)
+    mesh = trimesh.load(out / "object_mesh.glb", force="mesh")
+    for cam in aug.cameras:
+        seg, depth = aug.frames[cam].seg, aug.frames[cam].depth_m
+        proj = _projection(aug, cam, mesh)
+        visible = np.isfinite(proj) & (proj <= depth + 0.003) & (seg != 1)  # 1: the robot's label
+        iou = _iou_per_frame(seg == LABEL_OBJECT, visible)
+        assert np.median(iou) > 0.85, (cam, np.median(iou))
+
+
+@pytest.mark.slow
+def test_a_target_too_tall_for_a_grasp_from_above_is_rejected_by_the_hand(lift_rig, tmp_path):
+    """The cube is grasped from above at its middle; a 10 cm can held there would rise 8 cm through the Panda's
+    palm (2.6 cm above the fingertips): the hand check rejects it before anything is rendered, naming the hand."""
+    res, out = _swap(lift_rig, "rig", "can_0", tmp_path, rescale_mode="paper")
+    assert not res["qc"]["pass"] and "hand" in res["qc"]["rejected_by"], res["qc"]["reasons"]
+    hand = res["qc"]["hand_penetration_m"]
+    assert hand["max"] > 0.02 and hand["source_max"] < 0.002
+    assert not (out / "frames").exists()  # a verdict alone
+
+
+@pytest.mark.slow
+def test_a_robot_labelled_fixture_is_rejected_for_its_labels(lift_rig, tmp_path):
+    """The same folder with the robot labelled fixture: in the static views, pixels labelled scene change depth as
+    the arm moves. plates.json counts them per view, and the swap that passes on the right labels is rejected with a
+    reason that names the labels, before anything is rendered."""
+    right = json.loads((lift_rig["rig"][2] / "plates.json").read_text())["scene_motion"]
+    wrong = json.loads((lift_rig["mislabelled"][2] / "plates.json").read_text())["scene_motion"]
+    assert all(m["moving_pixels"] == 0 for m in right.values() if m["static"])
+    assert wrong["agentview"]["moving_pixels"] > 500 and wrong["side"]["moving_pixels"] > 500
+    assert wrong["robot0_eye_in_hand"]["static"] is False  # a moving camera: no count
+    res, out = _swap(lift_rig, "mislabelled", "rs_lemon", tmp_path)
+    assert res["qc"]["rejected_by"] == ["labels"], res["qc"]["reasons"]
+    assert "labelled fixture, yet they move" in res["qc"]["reasons"][0] and not (out / "frames").exists()
+
+
+@pytest.mark.slow
+def test_the_label_check_forgives_a_pixel_and_not_labels_that_miss(lift_rig, tmp_path):
+    """The side view's cube labels shifted by two pixels (a rig's mask registered off) drop its strict IoU below
+    the bound at 20-45 pixels, yet mostly agree within a pixel: no rejection. Shifted by six, they miss the cube,
+    and the swap is rejected by its labels."""
+    import shutil
+
+    from pose6daug.core.io_utils import save_npz
+    from pose6daug.swap.plates import main as plates_main
+
+    ep_dir, poses, _ = lift_rig["rig"]
+    verdicts = {}
+    for shift in (2, 6):
+        folder = tmp_path / f"shift{shift}"
+        shutil.copytree(ep_dir, folder)
+        z = dict(np.load(folder / "frames" / "side.npz"))
+        obj = z["seg"] == LABEL_OBJECT
+        moved = np.roll(obj, shift, axis=2)
+        z["seg"] = np.where(obj & ~moved, 0, np.where(moved, LABEL_OBJECT, z["seg"])).astype(z["seg"].dtype)
+        (folder / "frames" / "side.npz").unlink()
+        save_npz(folder / "frames" / "side.npz", **z)
+        assert plates_main(["--episode", str(folder), "--out", str(tmp_path / f"plates{shift}")]) == 0
+        labels = json.loads((tmp_path / f"plates{shift}" / "plates.json").read_text())["labels"]["side"]
+        from pose6daug.swap.augment import augment_episode
+
+        res = augment_episode(folder, poses, tmp_path / f"plates{shift}", lift_rig["objects"] / "rs_lemon", 0,
+                              SwapParams(), tmp_path / f"aug{shift}")  # fmt: skip
+        verdicts[shift] = (labels, res["qc"])
+    (two, qc2), (six, qc6) = verdicts[2], verdicts[6]
+    assert two["min_iou"] < 0.5 <= two["min_agreement"] and "labels" not in qc2["rejected_by"], qc2["reasons"]
+    assert six["min_agreement"] < 0.5 and "labels" in qc6["rejected_by"]

@@ -8,7 +8,7 @@ import pytest
 import yaml
 
 from pose6daug.core.methods import DATASET_SOURCES, METHODS, get_method
-from pose6daug.plan import jobs
+from pose6daug.plan import jobs, selection
 from pose6daug.plan.config import ConfigError, load_schema, validate_config, workflow_config
 from tests.conftest import REPO, TEST_CONFIG
 
@@ -147,9 +147,9 @@ def test_rollout_outputs_are_exactly_the_configured_ones():
     out = jobs.rollout_outputs(cfg)
     assert len(out) == 2 * 2 * 2 and "results/rollouts/b/1/jar_0/3.parquet" in out
     assert jobs.rollout_outputs(cfg, ["a"]) == [o for o in out if o.startswith("results/rollouts/a/")]
-    assert jobs.base_rollout_outputs(cfg) == []  # no base policy: the failure-driven choice reads nothing
+    assert selection.base_rollout_outputs(cfg) == []  # no base policy: the failure-driven choice reads nothing
     cfg["evaluation"]["base_policy"] = "b"
-    assert jobs.base_rollout_outputs(cfg) == [o for o in out if o.startswith("results/rollouts/b/")]
+    assert selection.base_rollout_outputs(cfg) == [o for o in out if o.startswith("results/rollouts/b/")]
     # exactly the grid of policies x training seeds x evaluation objects x rollout seeds, nothing twice
     grid = [[p, str(t), o, "3.parquet"] for p in ("a", "b") for t in (0, 1) for o in ("rs_can", "jar_0")]
     assert sorted(o.split("/")[2:] for o in out) == sorted(grid)
@@ -192,11 +192,11 @@ def test_selection_rollouts_are_the_base_and_experts_at_their_own_seeds_and_the_
             "failure_driven": {"selection_seeds": [100], "expert_policy": "expert"},
         }
     )  # fmt: skip
-    assert jobs.base_rollout_outputs(cfg) == [
+    assert selection.base_rollout_outputs(cfg) == [
         f"results/rollouts/base/{t}/{o}/100.parquet" for t in (0, 1) for o in ("rs_can", "can_1")
     ]
     # the expert does not depend on the training seed: rolled out under the first only
-    assert jobs.expert_selection_outputs(cfg) == [
+    assert selection.expert_selection_outputs(cfg) == [
         f"results/rollouts/expert/0/{o}/100.parquet" for o in ("rs_can", "can_1")
     ]
     report = jobs.report_rollout_outputs(cfg, ["can_1"])
@@ -249,9 +249,9 @@ def test_episodes_per_object_spread_over_every_fitting_source():
     )
     assert "results/quality/pose6daug/e2/jar_0/0.json" in jobs.quality_outputs(cfg, pairs)
     assert "results/quality/pose6daug/e2/jar_0/1.json" not in jobs.quality_outputs(cfg, pairs)
-    assert jobs.compat_seeds(cfg) == [0]
+    assert selection.compat_seeds(cfg) == [0]
     uniform = config(failure_driven={"episodes_per_object": 3}, swap={"perturbation": "uniform"})
-    assert jobs.compat_seeds(uniform) == [0, 1, 2]  # a uniform draw fits seed by seed
+    assert selection.compat_seeds(uniform) == [0, 1, 2]  # a uniform draw fits seed by seed
     assert len(jobs.hard_method_jobs(config(), pairs, "pose6daug")) == 4  # off: failure_driven.seeds per pair
     with pytest.raises(ConfigError, match="failure_driven.episodes_per_object.*set one of them"):
         config(failure_driven={"episodes_per_object": 4, "seeds": [0, 1]})
@@ -265,7 +265,7 @@ def test_a_variant_with_another_rescale_is_paired_by_its_own_grasp_checks():
         baselines={"methods": ["mimicgen", "edit2d", "swap_raycast_fit", "swap_raycast_paper"]},
         failure_driven={"seeds": [0]},
     )
-    assert jobs.pairing_rescale_compat(cfg) == {
+    assert selection.pairing_rescale_compat(cfg) == {
         "fit": ["results/compat/rescale_fit/e0.json", "results/compat/rescale_fit/e1.json"]
     }
     pairs = [
@@ -290,5 +290,5 @@ def test_a_variant_with_another_rescale_is_paired_by_its_own_grasp_checks():
     ]
     # with section swap under fit, fit needs no reports of its own; paper does, for swap_raycast_paper
     fit = config(swap={"rescale_mode": "fit"}, baselines={"methods": ["swap_raycast_fit", "swap_raycast_paper"]})
-    assert list(jobs.pairing_rescale_compat(fit)) == ["paper"]
-    assert jobs.pairing_rescale_compat(config()) == {}
+    assert list(selection.pairing_rescale_compat(fit)) == ["paper"]
+    assert selection.pairing_rescale_compat(config()) == {}

@@ -190,3 +190,18 @@ def test_a_light_that_casts_shadows_puts_the_targets_shadow_on_the_scene(workflo
         assert render_target(plain, 0, T[0], ["left"])["left"][3] is None
     finally:
         plain.close()
+
+
+def test_a_loss_to_the_plate_rejects_past_a_share_and_a_floor_of_pixels():
+    """3 of a far view's 20 interior pixels hidden (15%, a boundary's noise) is no rejection, nor 5 of 600; 12 of
+    100 is, at its frame, and the record says by how many pixels."""
+    from pose6daug.core.settings import SwapParams
+    from pose6daug.swap.augment import plate_loss
+
+    params = SwapParams()  # 1% and at least 4 pixels
+    interior = np.array([20, 20, 600, 100])
+    assert plate_loss(interior, np.array([3, 0, 5, 0]), params)["past_bound_px"] <= 0
+    out = plate_loss(interior, np.array([3, 0, 5, 12]), params)
+    assert (out["frame"], out["lost_px"], out["interior_px"], out["past_bound_px"]) == (3, 12, 100, 8)
+    share_only = plate_loss(interior, np.array([3, 0, 5, 0]), SwapParams(min_lost_to_plate_px=0))
+    assert share_only["frame"] == 0 and share_only["past_bound_px"] > 0  # without the floor, 15% is a rejection

@@ -18,7 +18,7 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from pose6daug.plan import jobs, paths
+from pose6daug.plan import jobs, paths, selection
 from pose6daug.plan.config import workflow_config
 from tests.conftest import REPO, TEST_CONFIG, run_snakemake, write_config
 from tests.test_metrics import write_rollout
@@ -64,7 +64,7 @@ def make_workdir(wd: Path, stale: bool) -> dict:
     if stale:
         for f, outcomes in STALE.items():
             write_rollout(wd / f, outcomes, seed=int(Path(f).stem))
-    for f in jobs.pairing_compat_outputs(cfg):  # every pool object fits every episode's grasp
+    for f in selection.pairing_compat_outputs(cfg):  # every pool object fits every episode's grasp
         (wd / f).parent.mkdir(parents=True, exist_ok=True)
         (wd / f).write_text(
             json.dumps({"episode": Path(f).stem, "fitting": jobs.eval_objects(cfg), "targets": {}})
@@ -112,7 +112,7 @@ def runs(tmp_path_factory):
 def test_the_rules_declare_exactly_the_configured_rollouts(runs, stale):
     cfg, planned = runs[stale]["cfg"], runs[stale]["planned"]
     assert sorted(planned["hard_objects"]["input"]) == sorted(
-        jobs.rollout_outputs(cfg, ["base"]) + jobs.pairing_compat_outputs(cfg)
+        jobs.rollout_outputs(cfg, ["base"]) + selection.pairing_compat_outputs(cfg)
     )
     assert sorted(planned["report"]["input"]) == sorted(jobs.rollout_outputs(cfg) + [paths.HARD_TARGETS])
 

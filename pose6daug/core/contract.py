@@ -51,8 +51,9 @@ class Episode:
     T_cam_world: dict[str, np.ndarray]  # camera -> (T, 4, 4)
     frames: dict[str, CameraFrames]
     trajectory: pd.DataFrame
-    # ``pads_world (T, P, 3)``: points on the finger pads, left pad first; ``closing_axis_eef (3,)``; None when the
-    # episode records no gripper geometry (the swap then takes the Panda default, pose6daug.sim.gripper)
+    # ``pads_world (T, P, 3)``: points on the finger pads, left pad first; ``closing_axis_eef (3,)``; optionally
+    # ``hand_eef (M, 3)``: the hand's surface points in the eef frame; None when the episode records no gripper
+    # geometry (the swap then takes the Panda default, pose6daug.sim.gripper)
     gripper: dict | None = None
 
     @property
@@ -102,6 +103,7 @@ def write_episode_files(
             folder / GRIPPER_FILE,
             pads_world=np.asarray(ep.gripper["pads_world"], np.float32),
             closing_axis_eef=np.asarray(ep.gripper["closing_axis_eef"], np.float64),
+            **({"hand_eef": np.asarray(ep.gripper["hand_eef"], np.float32)} if "hand_eef" in ep.gripper else {}),
         )
     shutil.copyfile(object_mesh, folder / "object_mesh.glb")
     if preview:
@@ -294,8 +296,8 @@ def load_frames(ep_dir: str | os.PathLike, meta: dict, T: int) -> dict[str, Came
 
 
 def _load_gripper(path: Path, T: int) -> dict:
-    """``gripper.npz``: ``pads_world (T, P, 3)`` finite points (P even: the left pad's, then the right one's) and
-    ``closing_axis_eef (3,)`` a unit vector."""
+    """``gripper.npz``: ``pads_world (T, P, 3)`` finite points (P even: the left pad's, then the right one's),
+    ``closing_axis_eef (3,)`` a unit vector and, optionally, ``hand_eef (M, 3)`` finite points."""
     z = load_npz(path)
     for key in ("pads_world", "closing_axis_eef"):
         if key not in z:
@@ -307,4 +309,13 @@ def _load_gripper(path: Path, T: int) -> dict:
         _fail(path, "array 'pads_world' holds non-finite values")
     if axis.shape != (3,) or not np.all(np.isfinite(axis)) or abs(np.linalg.norm(axis) - 1) > 1e-3:
         _fail(path, f"array 'closing_axis_eef' must be a unit 3-vector, got {axis.tolist()}")
-    return {"pads_world": pads, "closing_axis_eef": axis}
+    out = {"pads_world": pads, "closing_axis_eef": axis}
+    if "hand_eef" in z:
+        hand = z["hand_eef"].astype(np.float64)
+        if hand.ndim != 2 or hand.shape[1] != 3 or not len(hand) or not np.all(np.isfinite(hand)):
+            _fail(
+                path,
+                f"array 'hand_eef' must be (M, 3) finite points (the hand in the eef frame), got {hand.shape}",
+            )
+        out["hand_eef"] = hand
+    return out

@@ -163,11 +163,14 @@ class SwapParams(Settings):
     width_tolerance_m: float = 0.004
     width_scale_bounds: tuple[float, float] = (0.7, 1.3)
     max_penetration_m: float = 0.004
+    max_hand_penetration_m: float = 0.005
     max_pose_error_mm: float = 20.0  # kinematic against recorded pose, beyond which on_pose_error applies
     on_pose_error: str = "sim"  # sim: follow the recorded pose; reject: reject the swap
     max_pad_gap_m: float = 0.006  # either finger pad's distance to the target at grasp onset
     max_target_lost_to_plate: float = 0.01  # share of the target's interior pixels a filled plate hole may hide
+    min_lost_to_plate_px: int = 4  # ... and at least this many pixels
     min_label_iou: float = 0.5  # the source object's labels against its projection, in every view and frame
+    max_moving_scene_px: int = 50  # pixels labelled scene that move in a static view
     # the recorded actions replayed open loop with the target in the source's place must put it in the cabinet
     # (episodes of the project's scene; about 9 CPU s each)
     physics_check: bool = True

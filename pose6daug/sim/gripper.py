@@ -1,8 +1,9 @@
-"""A gripper's geometry in a simulator state: finger-pad points and the finger-closing axis.
+"""A gripper's geometry in a simulator state: finger-pad points, the finger-closing axis and the hand.
 
 Whatever makes an episode (the project's recorder, an importer replaying a dataset in *its own* model) records both
 with it (``gripper.npz``, DESIGN.md section 3), so the swap and the quality checks need no simulator.  An episode
-that records neither gets :func:`default_pads`: the Panda gripper's pads about ``T_world_eef``, opened as recorded.
+that records neither gets :func:`default_pads`: the Panda gripper's pads about ``T_world_eef``, opened as recorded,
+and :func:`default_hand`, the Panda hand.  The hand is what a target too tall for a top-down grasp runs into.
 """
 
 from __future__ import annotations
@@ -21,6 +22,41 @@ PANDA_PAD_HALF = np.array([0.004, 0.008, 0.008])
 PANDA_PAD_OFFSET = 0.004
 PANDA_PAD_Z = -0.0036
 PANDA_CLOSING_AXIS_EEF = np.array([-1.0, 0.0, 0.0])
+# The Panda hand (the body the fingers slide in, its collision mesh's bounding box in the eef-site frame, measured in
+# robosuite's PandaGripper): its face toward the fingers 2.6 cm behind the eef site along the approach axis (z).
+PANDA_HAND_BOX = np.array([[-0.102, -0.032, -0.124], [0.106, 0.032, -0.026]])
+HAND_GEOM = "hand_collision"  # a robosuite gripper's hand geom: <naming prefix>hand_collision
+HAND_STEP_M = 0.005  # the hand's surface points are this far apart
+
+
+def box_surface(lo, hi, step: float = HAND_STEP_M) -> np.ndarray:
+    """Points on the faces of the axis-aligned box ``[lo, hi]``, at most ``step`` apart."""
+    lo, hi = np.asarray(lo, float), np.asarray(hi, float)
+    axes = [np.linspace(lo[i], hi[i], max(2, int(np.ceil((hi[i] - lo[i]) / step)) + 1)) for i in range(3)]
+    g = np.stack(np.meshgrid(*axes, indexing="ij"), -1).reshape(-1, 3)
+    return g[np.any(np.isclose(g, lo) | np.isclose(g, hi), axis=1)]
+
+
+def default_hand() -> np.ndarray:
+    """The Panda hand's surface points in the eef-site frame (:data:`PANDA_HAND_BOX`): the documented default for
+    an episode that records no gripper."""
+    return box_surface(*PANDA_HAND_BOX)
+
+
+def hand_points_eef(env) -> np.ndarray | None:
+    """Surface points of the gripper's hand (its geom ``<prefix>hand_collision``: the bounding box of that geom,
+    rigid with the eef site) in the eef-site frame, in the env's current state; None for a gripper without one."""
+    gripper = env.robots[0].gripper
+    gripper = gripper["right"] if isinstance(gripper, dict) else gripper
+    model, data = env.sim.model._model, env.sim.data._data
+    name = f"{gripper.naming_prefix}{HAND_GEOM}"
+    if name not in {model.geom(i).name for i in range(model.ngeom)}:
+        return None
+    i = model.geom(name).id
+    centre, half = model.geom_aabb[i][:3], model.geom_aabb[i][3:]
+    T_eef_geom = inv_T(eef_pose(env)) @ T_from_pos_mat(data.geom_xpos[i], data.geom_xmat[i].reshape(3, 3))
+    local = box_surface(centre - half, centre + half)
+    return transform_points(T_eef_geom, local)
 
 
 def _grid(n: int) -> np.ndarray:
@@ -108,14 +144,17 @@ def default_pads(T_world_eef: np.ndarray, opening_m: np.ndarray, n: int = 4) -> 
 
 def record_gripper(env, states: np.ndarray, geoms=PAD_GEOMS) -> dict:
     """What an episode records of its gripper (``gripper.npz``): the pad points in every recorded state
-    (:func:`pad_points`, replayed in the episode's own model) and the closing axis in the eef frame, from the
-    first state's pads and eef pose."""
+    (:func:`pad_points`, replayed in the episode's own model), the closing axis in the eef frame, from the
+    first state's pads and eef pose, and the hand's surface points in the eef frame (:func:`hand_points_eef`,
+    where the gripper has a hand geom)."""
     pads = pad_points(env, states, geoms=geoms)
     env.sim.set_state_from_flattened(states[0])
     env.sim.forward()
+    hand = hand_points_eef(env)
     return {
         "pads_world": pads.astype(np.float32),
         "closing_axis_eef": closing_axis_from_pads(pads[0], eef_pose(env)),
+        **({"hand_eef": hand.astype(np.float32)} if hand is not None else {}),
     }
 
 

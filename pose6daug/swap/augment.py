@@ -8,7 +8,9 @@
    the scale are baked into the target mesh, so ``T_world_tgt(t) = T_world_obj(t)`` holds for that mesh.
 3. Grasp compatibility at grasp onset: the target's width across the finger-closing axis at fingertip height against
    the source's (the gap the fingers closed to); a horizontal rescale within bounds, or rejection with a reason.
-   Gripper-object penetration over the whole trajectory, with the finger pads posed by the recorded robot state.
+   Gripper-object penetration over the whole trajectory, with the finger pads posed by the recorded robot state,
+   and the hand: a target too tall for a grasp from above reaches into the palm.  The episode's labels, as the
+   plates stage measured them (against the object's projection; scene pixels that move in a static view).
    Physics: the recorded actions replayed open loop with the target in the source's place (``pose6daug.sim.replay``)
    must still put it in the cabinet (episodes of the project's scene).
 4. Render the target in every camera (MuJoCo in the episode's model, ``pose6daug.swap.mjrender``; without one,
@@ -17,7 +19,7 @@
 
 Steps 1-3 run before anything is rendered, on the episode without its frames: a swap they reject is written as its
 verdict alone (``augment.json``, ``qc.json`` saying ``"pass": false`` and why, ``job.json``); one rejected by a check
-of the render (``plate``, ``labels``, ``depth``) is written whole.
+of the render (``plate``, ``depth``) is written whole.
 
     python -m pose6daug.swap.augment --episode results/episodes/ep000 --poses results/poses/ep000 \
         --plates results/plates/ep000 --target results/objects/jar_3 --seed 0 --params '{...}' \
@@ -94,25 +96,53 @@ def render_composite(renderer, K, T_cam_world, T_world_tgt, corners, plate: dict
 
 
 def rejected_by(reasons: list[str]) -> list[str]:
-    """The QC checks that the reasons name (height, width, penetration, pads, pose, physics, plate, labels,
+    """The QC checks that the reasons name (height, width, penetration, pads, hand, pose, physics, plate, labels,
     depth): each reason begins with its check, ``"<check>: ..."``."""
     return sorted({r.split(":", 1)[0] for r in reasons})
 
 
-def label_qc(plates_dir, min_iou: float) -> dict:
+def plate_loss(interior: np.ndarray, lost_px: np.ndarray, params: SwapParams) -> dict:
+    """One view's loss of the target to the plate, per frame (``interior``, ``lost_px``: :func:`lost_to_plate`'s
+    counts): its frame furthest past the bound, which is a share of the target's interior pixels
+    (``max_target_lost_to_plate``) and at least ``min_lost_to_plate_px`` pixels (a share of an object of 20 pixels
+    is a pixel or two, its boundary's noise), and by how many pixels (``past_bound_px``, > 0: rejected)."""
+    share = lost_px / np.maximum(interior, 1)
+    past = lost_px - np.maximum(params.min_lost_to_plate_px, params.max_target_lost_to_plate * interior)
+    k = int(past.argmax())
+    return {"max_share": float(share.max()), "frame_of_max": int(share.argmax()), "pixels": int(lost_px.sum()),
+            "frame": k, "lost_px": int(lost_px[k]), "interior_px": int(interior[k]),
+            "past_bound_px": float(past[k])}  # fmt: skip
+
+
+def label_qc(plates_dir, min_agreement: float, max_moving_px: int) -> dict:
     """The source object's labels against its projection, per frame, as the plates stage measured them
-    (``plates.json: labels``): the worst view and frame, and a reason when its IoU is below ``min_iou`` (labels
-    that miss the object leave it in the plate, beside the target)."""
-    per_view = read_json(Path(plates_dir) / "plates.json").get("labels") or {}
-    out = {"min_iou": None, "view": None, "frame": None, "bound": min_iou, "reason": None}
+    (``plates.json: labels``): the worst view and frame of their agreement within a pixel, and a reason when it is
+    below ``min_agreement`` (labels that miss the object leave it in the plate, beside the target); and a reason
+    when a static view has more than ``max_moving_px`` pixels labelled scene that move (``plates.json:
+    scene_motion``: the robot labelled fixture; the plates then take it for the scene)."""
+    info = read_json(Path(plates_dir) / "plates.json")
+    per_view = info.get("labels") or {}
+    key = "min_agreement" if all("min_agreement" in v for v in per_view.values()) else "min_iou"
+    out = {"min_agreement": None, "view": None, "frame": None, "bound": min_agreement, "measure": key,
+           "moving_scene_px": {}, "reasons": []}  # fmt: skip
     if per_view:
-        view = min(per_view, key=lambda c: per_view[c]["min_iou"])
-        out.update(min_iou=per_view[view]["min_iou"], view=view, frame=per_view[view]["frame_of_min"])
-        if out["min_iou"] < min_iou:
-            out["reason"] = (
-                f"labels: the source object's labels match its projection with IoU {out['min_iou']:.2f} in view "
-                f"{view!r} at frame {out['frame']} (bound {min_iou:g})"
+        view = min(per_view, key=lambda c: per_view[c][key])
+        frame = per_view[view]["frame_of_min_agreement" if key == "min_agreement" else "frame_of_min"]
+        out.update(min_agreement=per_view[view][key], view=view, frame=frame)
+        if out["min_agreement"] < min_agreement:
+            out["reasons"].append(
+                f"labels: the source object's labels match its projection with agreement {out['min_agreement']:.2f} "
+                f"(within a pixel) in view {view!r} at frame {frame} (bound {min_agreement:g})"
             )
+    motion = {c: m for c, m in (info.get("scene_motion") or {}).items() if m.get("moving_pixels")}
+    out["moving_scene_px"] = {c: m["moving_pixels"] for c, m in motion.items()}
+    if motion and max(out["moving_scene_px"].values()) > max_moving_px:
+        c = max(motion, key=lambda v: motion[v]["moving_pixels"])
+        out["reasons"].append(
+            f"labels: {motion[c]['moving_pixels']} pixels of static view {c!r} labelled background or fixture "
+            f"change depth by up to {100 * motion[c]['max_change_m']:.0f} cm over the episode (bound "
+            f"{max_moving_px} pixels): labelled fixture, yet they move: the robot?"
+        )
     return out
 
 
@@ -169,7 +199,11 @@ def augment_episode(ep_dir, poses_dir, plates_dir, target_dir, seed: int, params
     T_world_tgt = plan.T_world_tgt  # the perturbation is baked into the target's vertices
 
     reasons, checks = grasp_checks(plan, params)
+    reasons = list(reasons)  # the plan's cached checks stay as they are
     record.pop("reasons")
+    # the episode's labels (the plates stage measured them): wrong ones reject before anything is rendered
+    labels = label_qc(plates_dir, params.min_label_iou, params.max_moving_scene_px)
+    reasons += labels["reasons"]
     pen, pen_src, gaps = checks["penetration"], checks["penetration_source"], checks["pad_gaps"]
     lowest0 = transform_points(T_world_tgt[0], vertices)[:, 2].min()
     # the episode's supports, or those the poses stage estimated from its depth
@@ -199,9 +233,11 @@ def augment_episode(ep_dir, poses_dir, plates_dir, target_dir, seed: int, params
             "per_frame": pen.round(5).tolist(),
         },
         "pad_gap_m_at_onset": {"left": gaps[0], "right": gaps[1], "bound": params.max_pad_gap_m},
+        "hand_penetration_m": checks["hand"],
         "pose": record["pose"],
         "support_gap_m_at_t0": float(lowest0 - support0),
         "physics": physics,
+        "source_labels": labels,
         "renderer": renderer,
     }
     augment = {
@@ -230,7 +266,7 @@ def augment_episode(ep_dir, poses_dir, plates_dir, target_dir, seed: int, params
 
 def render_checked(ep, plan, tgt_tm, seed: int, supports, plates_dir, params: SwapParams, qc: dict):
     """The target rendered into every view and composited over the plates, and the checks that need the render
-    (``plate``, ``labels``, ``depth``): their measures go into ``qc``, their reasons into ``qc["reasons"]``.
+    (``plate``, ``depth``): their measures go into ``qc``, their reasons into ``qc["reasons"]``.
     Returns what :func:`write_augmented_files` writes: ``(episode with its frames, meta, frames, trajectory)``."""
     from pose6daug.core.runtime import configure_gl
     from pose6daug.sim import jit
@@ -265,27 +301,20 @@ def render_checked(ep, plan, tgt_tm, seed: int, supports, plates_dir, params: Sw
                 caster, ep.K[c], ep.T_cam_world[c], T_world_tgt, corners, plates[c]
             )
     for c in ep.cameras:
-        interior, lost_px = counts[c]
-        share = lost_px / np.maximum(interior, 1)
-        lost[c] = {
-            "max_share": float(share.max()),
-            "frame_of_max": int(share.argmax()),
-            "pixels": int(lost_px.sum()),
-        }
-    worst = max(lost, key=lambda c: lost[c]["max_share"])
-    if lost[worst]["max_share"] > params.max_target_lost_to_plate:
+        lost[c] = plate_loss(*counts[c], params)
+    worst = max(lost, key=lambda c: lost[c]["past_bound_px"])
+    if lost[worst]["past_bound_px"] > 0:
+        w = lost[worst]
         reasons.append(
-            f"plate: {100 * lost[worst]['max_share']:.1f}% of the target's pixels in view {worst!r} at frame "
-            f"{lost[worst]['frame_of_max']} are hidden by the plate where the source object was (bound "
-            f"{100 * params.max_target_lost_to_plate:g}%)"
+            f"plate: {w['lost_px']} of the target's {w['interior_px']} interior pixels "
+            f"({100 * w['lost_px'] / max(w['interior_px'], 1):.1f}%) in view {worst!r} at frame {w['frame']} are "
+            f"hidden by the plate where the source object was (bound {100 * params.max_target_lost_to_plate:g}% "
+            f"and at least {params.min_lost_to_plate_px} pixels)"
         )
-    labels = label_qc(plates_dir, params.min_label_iou)
-    if labels["reason"]:
-        reasons.append(labels["reason"])
     invalid = {c: depth_invalid(frames[c].depth_m) for c in ep.cameras}
     if any(invalid.values()):
         reasons.append(f"depth: pixels of invalid depth (not finite and > 0) in the written frames: {invalid}")
-    qc.update(target_lost_to_plate=lost, source_labels=labels, depth_invalid_pixels=invalid)
+    qc.update(target_lost_to_plate=lost, depth_invalid_pixels=invalid)
 
     traj = ep.trajectory.copy()
     traj["T_world_obj"] = list(T_world_tgt)

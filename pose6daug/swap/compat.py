@@ -55,6 +55,7 @@ def target_fit(ep_dir, poses_dir, target_dir, seeds: list[int], params: SwapPara
                 "source_width_m": rec["source_width_m"],
                 "penetration_max_m": float(checks["penetration"].max()),
                 "pad_gap_max_m": max(checks["pad_gaps"]),
+                "hand_penetration_max_m": checks["hand"]["max"] if checks["hand"] else None,
                 "rejected_by": rejected_by(reasons),
                 "reasons": reasons,
             }

@@ -23,14 +23,16 @@ def composite(plate_rgb, plate_depth, plate_seg, tgt_rgb, tgt_depth, tgt_mask):
 
 def lost_to_plate(tgt_mask, plate_seg, source_object, nearer) -> tuple[int, int]:
     """``(interior, lost)``: the target's interior pixels (``tgt_mask`` eroded by one pixel) and those of them that
-    the plate hides (``nearer``: whether the target is nearer than the plate) where the source object was seen
-    (``source_object``) and the plate is not the robot (which may stand in front).  There the plate is what lay
-    behind the source object, so it can hide a target in the source's place only when its depth is wrong; the
-    dilated ring around the source is left out, since a fixture in front of the target may show there."""
+    the plate hides (``nearer``: whether the target is nearer than the plate) in the core of where the source
+    object was seen (``source_object`` eroded by one pixel) and the plate is not the robot (which may stand in
+    front).  There the plate is what lay behind the source object, so it can hide a target in the source's place
+    only when its depth is wrong; the source's boundary pixels (whose depth and label may be either's) and the
+    dilated ring around the source are left out, since a fixture in front of the target may show there."""
     from scipy.ndimage import binary_erosion
 
     inner = binary_erosion(tgt_mask, border_value=0)
-    lost = inner & source_object & (plate_seg != LABEL_ROBOT) & ~nearer
+    core = binary_erosion(source_object, border_value=0)
+    lost = inner & core & (plate_seg != LABEL_ROBOT) & ~nearer
     return int(inner.sum()), int(lost.sum())
 
 

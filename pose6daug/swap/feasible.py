@@ -10,7 +10,9 @@ shift_m]``.  Each candidate is screened, at its cell's centre, by the checks a p
 - penetration: the finger pads' deepest point inside the target's convex hull (what MuJoCo collides) over the whole
   trajectory, as :func:`pose6daug.swap.grasp.penetration_depths` measures it, on the pads' distinct positions in the
   object's frame (rounded to 0.1 mm: the carry, where the object rides in the hand, is a few positions);
-- pads: each pad's distance to the hull's planes at grasp onset, a lower bound of its distance to the surface.
+- pads: each pad's distance to the hull's planes at grasp onset, a lower bound of its distance to the surface;
+- hand: the hand's deepest point inside the hull at the frames it is checked at, on its distinct positions in the
+  object's frame (rounded to 1 mm, and the bound widened by as much), where the episode's gripper has a hand.
 
 The screen can only pass what the full checks might fail (at the pads, by its bound), never the other way beyond
 its rounding, so every drawn pose is then put through the full grasp checks (:func:`pose6daug.swap.plan.grasp_checks`),
@@ -26,8 +28,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-CHECKS = ("height", "width", "penetration", "pads")
+CHECKS = ("height", "width", "penetration", "pads", "hand")
 _ROUND_M = 1e-4  # the pads' positions are screened at this resolution
+_HAND_ROUND_M = 1e-3  # the hand's
 
 
 @dataclass
@@ -70,6 +73,19 @@ def pose_grid(params, approach_xy: np.ndarray) -> PoseGrid:
     else:
         shift_step, shifts = 0.0, np.zeros(1)
     return PoseGrid(yaws, flips, shifts, float(yaw_step), float(shift_step))
+
+
+def distinct(points: np.ndarray, step: float) -> np.ndarray:
+    """The distinct positions of ``points (N, 3)`` rounded to ``step`` (one 64-bit key per point: a sort of N
+    integers, not of N rows)."""
+    q = np.round(np.asarray(points, float).reshape(-1, 3) / step).astype(np.int64)
+    if not len(q):
+        return np.zeros((0, 3))
+    q -= q.min(0)
+    span = q.max(0) + 1
+    key = (q[:, 0] * span[1] + q[:, 1]) * span[2] + q[:, 2]
+    _, first = np.unique(key, return_index=True)
+    return np.round(np.asarray(points, float).reshape(-1, 3)[first] / step) * step
 
 
 def pads_in_object_frame(pads_world: np.ndarray, T_world_obj: np.ndarray) -> np.ndarray:
@@ -118,9 +134,14 @@ def screen(pair, params, grid: PoseGrid, source_penetration_m: float) -> list[di
     a = np.array([*pair.grasp.approach_xy, 0.0])
     pads = pads_in_object_frame(pair.pads_world, pair.T_world_obj)
     onset = pads[pair.onset]
-    points = np.unique(np.round(pads.reshape(-1, 3) / _ROUND_M), axis=0) * _ROUND_M
+    points = distinct(pads, _ROUND_M)
     half = len(onset) // 2
     pen_bound = params.max_penetration_m + source_penetration_m
+    hand_points = np.zeros((0, 3))
+    if pair.hand is not None:
+        points_w, frames, hand_src = pair.hand
+        hand_bound = params.max_hand_penetration_m + hand_src + _HAND_ROUND_M  # no rejection by its rounding
+        hand_points = distinct(pads_in_object_frame(points_w, pair.T_world_obj[frames]), _HAND_ROUND_M)
     hull = _Hull(pair.tgt_vertices, pair.tgt_faces)
     out = []
     for flip in grid.flips:
@@ -133,6 +154,9 @@ def screen(pair, params, grid: PoseGrid, source_penetration_m: float) -> list[di
             n, d = hull.planes(v)
             reach = np.abs(grid.shifts).max() * np.abs(a)
             near = points[np.all((points >= v.min(0) - reach) & (points <= v.max(0) + reach), axis=1)]
+            near_hand = hand_points[
+                np.all((hand_points >= v.min(0) - reach) & (hand_points <= v.max(0) + reach), axis=1)
+            ]
             for s in grid.shifts:
                 pen = _deepest(near, n, d, s * a)
                 gap = np.maximum(0.0, ((onset - s * a) @ n.T + d).max(1))
@@ -141,13 +165,15 @@ def screen(pair, params, grid: PoseGrid, source_penetration_m: float) -> list[di
                     fails.append("penetration")
                 if max(gap[:half].min(), gap[half:].min()) > params.max_pad_gap_m:
                     fails.append("pads")
+                if len(near_hand) and _deepest(near_hand, n, d, s * a) > hand_bound:
+                    fails.append("hand")
                 out.append(_candidate(yaw, flip, s, fails))
     return out
 
 
 def _candidate(yaw, flip, shift, fails) -> dict:
     return {"yaw_rad": float(yaw), "flip": bool(flip), "shift_m": float(shift), "feasible": not fails,
-            "rejected_by": list(fails)}  # fmt: skip
+            "rejected_by": sorted(fails)}  # fmt: skip
 
 
 def summary(grid: PoseGrid, candidates: list[dict]) -> dict:

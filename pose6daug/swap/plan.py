@@ -18,7 +18,7 @@ from pose6daug.sim.gripper import pad_gaps
 from pose6daug.swap import feasible
 from pose6daug.swap.grasp import GraspGeometry, grasp_geometry, penetration_depths, plan_swap
 from pose6daug.swap.perturb import draw_perturbation, perturbation_rng
-from pose6daug.swap.pose_files import load_gripper, load_optional, load_poses
+from pose6daug.swap.pose_files import load_gripper, load_hand, load_optional, load_poses
 
 
 @dataclass
@@ -38,6 +38,7 @@ class SwapPlan:
     src_mesh: object  # the source's mesh in its canonical frame (pose ``T_world_tgt``)
     pads_world: np.ndarray  # (T, P, 3) points on the finger pads
     checks: tuple | None = None  # grasp_checks' result, where the plan was drawn by them
+    hand: tuple | None = None  # (points (F, M, 3) on the hand at the hand frames, those frames, source depth)
 
 
 @dataclass
@@ -57,6 +58,7 @@ class PairInputs:
     pads_world: np.ndarray
     pose: dict  # pose_check's record
     screened: tuple | None = None  # feasible_poses', once computed
+    hand: tuple | None = None  # hand_inputs': the hand's points at the frames checked, those frames, source depth
 
     def source_penetration(self) -> np.ndarray:
         """The pads' depth inside the source object over the trajectory (every 30th of it): what the penetration
@@ -95,8 +97,30 @@ def load_pair(ep_dir, poses_dir, target_dir, params: SwapParams, frames: bool = 
         np.asarray(src_mesh.faces),
         ep.trajectory["gripper_opening_m"].iloc[onset],
     )
-    return PairInputs(ep, target, T_world_obj, onset, release, grasp, np.asarray(tgt_mesh.vertices),
+    pair = PairInputs(ep, target, T_world_obj, onset, release, grasp, np.asarray(tgt_mesh.vertices),
                       np.asarray(tgt_mesh.faces), tgt_mesh.visual, src_mesh, pads, pose)  # fmt: skip
+    hand_eef = load_hand(poses_dir)
+    if hand_eef is not None:
+        pair.hand = hand_inputs(hand_eef, ep.matrices("T_world_eef"), T_world_obj, src_mesh, onset, release)
+    return pair
+
+
+def hand_frames(n_frames: int, onset: int, release: int) -> np.ndarray:
+    """The frames the hand is checked at: 12 over its approach, the grasp's onset (while it holds the object the
+    hand does not move against it, and at the onset it is nearest), and 6 after the release."""
+    after = np.linspace(release, n_frames - 1, 6) if release < n_frames else []
+    return np.unique(np.round(np.r_[np.linspace(0, onset, 13), after]).astype(int))
+
+
+def hand_inputs(hand_eef, T_world_eef, T_world_obj, src_mesh, onset: int, release: int) -> tuple:
+    """``(hand points (F, M, 3) in the world at the hand frames, the frames, the hand's depth inside the source)``:
+    the depth inside a target is counted from the source's (the hand's geometry is a box about its mesh)."""
+    frames = hand_frames(len(T_world_eef), onset, release)
+    T = np.asarray(T_world_eef, float)[frames]
+    points = np.einsum("fij,mj->fmi", T[:, :3, :3], hand_eef) + T[:, None, :3, 3]
+    v, f = np.asarray(src_mesh.vertices), np.asarray(src_mesh.faces)
+    src = penetration_depths(points, np.asarray(T_world_obj)[frames], v, f, np.arange(len(frames)))
+    return points, frames, float(src.max())
 
 
 def plan_pose(pair: PairInputs, params: SwapParams, pose: tuple[float, bool, float]) -> SwapPlan:
@@ -106,7 +130,7 @@ def plan_pose(pair: PairInputs, params: SwapParams, pose: tuple[float, bool, flo
     if pair.pose["reason"]:
         record["reasons"].append(pair.pose["reason"])
     return SwapPlan(pair.ep, pair.target, pair.T_world_obj, pair.onset, pair.release, pair.grasp, vertices,
-                    pair.tgt_faces, pair.visual, record, pair.src_mesh, pair.pads_world)  # fmt: skip
+                    pair.tgt_faces, pair.visual, record, pair.src_mesh, pair.pads_world, hand=pair.hand)  # fmt: skip
 
 
 def feasible_poses(pair: PairInputs, params: SwapParams) -> tuple[feasible.PoseGrid, list[dict], np.ndarray]:
@@ -159,7 +183,9 @@ def grasp_checks(plan: SwapPlan, params: SwapParams, pen_src=None) -> tuple[list
     plan's (height, width, pose) and: ``penetration``, the finger pads deeper inside the target than inside the
     source over the whole trajectory (descending around a too-wide target is caught as well as squeezing it), and
     ``pads``, either pad farther than ``max_pad_gap_m`` from the target at grasp onset (a target too narrow for
-    the grasp)."""
+    the grasp), and ``hand``, the gripper's hand deeper inside the target than ``max_hand_penetration_m`` beyond
+    its depth inside the source, at any of the frames checked (a target too tall for a grasp from above reaches into
+    the palm; no check where the episode's gripper record has no hand)."""
     if plan.checks is not None:
         return plan.checks
     frames = np.arange(len(plan.T_world_tgt))
@@ -171,6 +197,21 @@ def grasp_checks(plan: SwapPlan, params: SwapParams, pen_src=None) -> tuple[list
         )
     gaps = pad_gaps(plan.pads_world[plan.onset], plan.T_world_tgt[plan.onset], plan.vertices, plan.faces)
     reasons = list(plan.record["reasons"])
+    hand = None
+    if plan.hand is not None:
+        points, hframes, hand_src = plan.hand
+        depth = penetration_depths(
+            points, plan.T_world_tgt[hframes], plan.vertices, plan.faces, np.arange(len(hframes))
+        )
+        k = int(depth.argmax())
+        hand = {"max": float(depth[k]), "frame_of_max": int(hframes[k]), "source_max": hand_src,
+                "bound": params.max_hand_penetration_m}  # fmt: skip
+        if hand["max"] > params.max_hand_penetration_m + hand_src:
+            reasons.append(
+                f"hand: the gripper's hand is {hand['max'] * 1000:.1f} mm inside the target at frame "
+                f"{hand['frame_of_max']} (source object: {hand_src * 1000:.1f} mm, bound "
+                f"+{params.max_hand_penetration_m * 1000:g} mm): the target reaches into the hand"
+            )
     if pen.max() > params.max_penetration_m + pen_src.max():
         reasons.append(
             f"penetration: finger pads {pen.max() * 1000:.1f} mm inside the target (source object: "
@@ -181,7 +222,7 @@ def grasp_checks(plan: SwapPlan, params: SwapParams, pen_src=None) -> tuple[list
             f"pads: at grasp onset (frame {plan.onset}) the finger pads are {gaps[0] * 1000:.1f} and "
             f"{gaps[1] * 1000:.1f} mm from the target (bound {params.max_pad_gap_m * 1000:g} mm)"
         )
-    return reasons, {"penetration": pen, "penetration_source": pen_src, "pad_gaps": gaps}
+    return reasons, {"penetration": pen, "penetration_source": pen_src, "pad_gaps": gaps, "hand": hand}
 
 
 def pose_check(poses_dir, params: SwapParams) -> dict:

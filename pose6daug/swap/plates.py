@@ -15,7 +15,9 @@ Fill order, each method only where the previous ones left a hole:
 Every plate depth is valid: finite and positive (:func:`check_plate_depth`).
 
 The labels are checked against the object's mesh projected at its recorded pose, frame by frame
-(:func:`label_check`): the share of the object's visible projection its labels cover.  A visual-only marker in
+(:func:`label_check`): their overlap with the object's visible projection, within a pixel (an object of 20 pixels
+in a far view is not judged by its boundary); and in a static camera, the pixels labelled scene that move
+(:func:`scene_motion`: the robot labelled fixture).  A visual-only marker in
 front of the object (``LABEL_MARKER``; it hides nothing physically) is erased with the object.
 
 Per camera ``{cam}.npz`` holds ``rgb (T,H,W,3)``, ``depth (T,H,W)``, ``seg (T,H,W)`` (filled pixels carry the label of
@@ -40,11 +42,12 @@ import time
 import numpy as np
 
 from pose6daug.core import cli
-from pose6daug.core.contract import LABEL_FIXTURE, LABEL_MARKER, LABEL_OBJECT, LABEL_ROBOT, load_episode
-from pose6daug.core.geometry import inv_T, pixel_box, transform_points, unproject
+from pose6daug.core.contract import LABEL_FIXTURE, LABEL_OBJECT, LABEL_ROBOT, load_episode
+from pose6daug.core.geometry import inv_T, transform_points, unproject
 from pose6daug.core.io_utils import atomic, save_npz, write_json
 from pose6daug.core.runtime import configure_gl
 from pose6daug.objects.library import load_mesh_file
+from pose6daug.swap.labels import label_check, project_object, scene_motion
 from pose6daug.swap.mjrender import MODEL_FILE, episode_model_xml, has_model, restore_plate
 
 log = logging.getLogger("pose6daug.swap.plates")
@@ -199,48 +202,6 @@ def reprojection_sources(t: int, T: int, cams: list[str], cam: str, per_view: in
     return out
 
 
-def project_object(renderer, K, T_cam_world, T_world_obj, h: int, w: int) -> np.ndarray:
-    """The object's depth (T, H, W), inf off it: its mesh (``renderer``: a
-    :class:`~pose6daug.swap.raycast.MeshRenderer`) cast into every frame at its recorded pose, rays only inside
-    its projected bounding box."""
-    v = renderer.vertices
-    corners = np.array(np.meshgrid(*zip(v.min(0), v.max(0), strict=False))).reshape(3, -1).T
-    out = np.full((len(T_world_obj), h, w), np.inf, np.float32)
-    for t in range(len(T_world_obj)):
-        box = pixel_box(K, T_cam_world[t] @ T_world_obj[t], corners, h, w)
-        if box is None:
-            continue
-        v0, v1, u0, u1 = box
-        K_box = K.copy()
-        K_box[:2, 2] -= (u0, v0)
-        out[t, v0:v1, u0:u1] = renderer.depth(K_box, T_cam_world[t], T_world_obj[t], v1 - v0, u1 - u0)
-    return out
-
-
-def label_check(seg, depth, obj_depth, tol_m: float = 0.003, min_px: int = 10) -> tuple[dict, np.ndarray]:
-    """The object's labels against its projection (``obj_depth`` (T, H, W): :func:`project_object`), frame by
-    frame: ``(record, marker_on_object (T, H, W))``.  The visible projection is where the mesh is not behind what
-    the frame shows (within ``tol_m``), or behind a visual-only marker (which hides nothing physically; those
-    marker pixels count as the object's).  The record holds the per-frame IoU of labels and visible projection (frames
-    where either has ``min_px`` pixels): its minimum, the frame of it, its median and the frames checked."""
-    proj = np.isfinite(obj_depth)
-    marker_on_object = proj & (seg == LABEL_MARKER)
-    visible = proj & ((obj_depth <= depth + tol_m) | marker_on_object)
-    labelled = (seg == LABEL_OBJECT) | marker_on_object
-    inter = (visible & labelled).sum(axis=(1, 2))
-    union = (visible | labelled).sum(axis=(1, 2))
-    checked = (visible.sum(axis=(1, 2)) >= min_px) | (labelled.sum(axis=(1, 2)) >= min_px)
-    iou = np.where(checked, inter / np.maximum(union, 1), 1.0)
-    record = {
-        "min_iou": float(iou.min()),
-        "frame_of_min": int(iou.argmin()),
-        "median_iou": float(np.median(iou[checked])) if checked.any() else None,
-        "frames_checked": int(checked.sum()),
-        "marker_pixels_on_object": int(marker_on_object.sum()),
-    }
-    return record, marker_on_object
-
-
 def compute_plates(
     ep, dilate_px: int = 3, reprojection_frames: int = 4, max_depth_m: float = 10.0, mesh=None
 ) -> dict:
@@ -259,7 +220,7 @@ def compute_plates(
     cams = ep.cameras
     T = ep.n_frames
     H, W = ep.meta["image_size"]
-    out, stats, labels = {}, {}, {}
+    out, stats, labels, motion = {}, {}, {}, {}
     markers = {c: None for c in cams}
     for c in cams if renderer is not None else []:
         f = ep.frames[c]
@@ -281,6 +242,7 @@ def compute_plates(
         clean_c = clean[c] & ~hole
         method = np.zeros((T, H, W), np.uint8)
         fixed = np.allclose(ep.T_cam_world[c], ep.T_cam_world[c][0], atol=1e-9)
+        motion[c] = scene_motion(f.seg, f.depth_m, fixed)
         todo = hole.copy()
         if fixed:
             filled = fill_temporal(rgbl, depth, todo, clean_c)
@@ -329,7 +291,7 @@ def compute_plates(
             "hole": hole,
             "method": method,
         }
-    return {"plates": out, "stats": stats, "labels": labels}
+    return {"plates": out, "stats": stats, "labels": labels, "scene_motion": motion}
 
 
 def write_plates(out_dir, result: dict, episode: str, params: dict, cpu_seconds: float | None = None) -> None:
@@ -345,6 +307,7 @@ def write_plates(out_dir, result: dict, episode: str, params: dict, cpu_seconds:
                 "params": params,
                 "fill_share": result["stats"],
                 "labels": result.get("labels", {}),
+                "scene_motion": result.get("scene_motion", {}),
                 "model_render": result.get("model_render"),
                 "cpu_seconds": cpu_seconds,
             },
@@ -374,15 +337,21 @@ def main(argv=None) -> int:
     params["model_render"] = bool(args.model_render and has_model(ep))
     write_plates(args.out, result, ep.meta["episode"], params, time.process_time() - t0)
     for c, lab in result["labels"].items():
-        if lab["min_iou"] < 0.5:
+        if lab["min_agreement"] < 0.5:
             log.warning(
-                "%s %s: the object's labels miss its projection at frame %d (IoU %.2f): a swap of this episode "
-                "is rejected (swap.min_label_iou)", args.episode, c, lab["frame_of_min"], lab["min_iou"],
+                "%s %s: the object's labels miss its projection at frame %d (agreement %.2f): a swap of this "
+                "episode is rejected (swap.min_label_iou)", args.episode, c, lab["frame_of_min_agreement"],
+                lab["min_agreement"],
             )  # fmt: skip
         log.info(
-            "%s %s: object labels against its projection: IoU min %.2f (frame %d), median %.2f over %d frames",
-            args.episode, c, lab["min_iou"], lab["frame_of_min"], lab["median_iou"] or 1.0, lab["frames_checked"],
+            "%s %s: object labels against its projection: IoU min %.2f (frame %d), median %.2f over %d frames; "
+            "agreement within a pixel min %.2f", args.episode, c, lab["min_iou"], lab["frame_of_min"],
+            lab["median_iou"] or 1.0, lab["frames_checked"], lab["min_agreement"],
         )  # fmt: skip
+    for c, m in result["scene_motion"].items():
+        if m["moving_pixels"]:
+            log.warning("%s %s: %d pixels labelled background or fixture change depth by up to %.2f m in a static "
+                        "camera", args.episode, c, m["moving_pixels"], m["max_change_m"])  # fmt: skip
     for c, s in result["stats"].items():
         log.info(
             "%s %s: %d hole pixels; temporal %.1f%%, reprojection %.1f%%, inpaint %.1f%%",

@@ -26,6 +26,13 @@ def load_gripper(poses_dir, n_frames: int) -> tuple[np.ndarray, np.ndarray]:
     return pads, axis
 
 
+def load_hand(poses_dir) -> np.ndarray | None:
+    """``hand_eef (M, 3)``, the gripper's hand in the eef frame, written by the poses stage; None when the
+    episode's gripper record has none."""
+    with np.load(Path(poses_dir) / ARRAYS) as z:
+        return z["hand_eef"].astype(np.float64) if "hand_eef" in z else None
+
+
 def write_poses(out_dir, poses: dict, episode: str, cpu_seconds: float | None = None, gripper: str = "") -> dict:
     onset, release = (int(v) for v in poses["grasp"])
     grasped = slice(onset, release)

@@ -31,7 +31,7 @@ import numpy as np
 from pose6daug.core import cli
 from pose6daug.core.contract import GRIPPER_FILE, load_episode
 from pose6daug.core.geometry import T_obj_canon_at_rest, inv_T, rotation_angle_deg, transform_points
-from pose6daug.sim.gripper import default_pads, grasp_interval
+from pose6daug.sim.gripper import default_hand, default_pads, grasp_interval
 from pose6daug.swap.pose_files import write_poses
 from pose6daug.swap.support import episode_supports
 
@@ -158,16 +158,26 @@ def compute_poses(ep) -> dict:
 
 
 def gripper_geometry(ep) -> dict:
-    """Finger-pad points per frame (world) and the finger-closing axis (eef frame): the episode's own record
-    (``gripper.npz``, made when the episode was made, in its own model), else the documented default, the Panda
-    gripper's pads about the recorded ``T_world_eef`` at the recorded opening (:func:`default_pads`).  No
+    """Finger-pad points per frame (world), the finger-closing axis and the hand's points (eef frame): the episode's
+    own record (``gripper.npz``, made when the episode was made, in its own model; a record without the hand has
+    no hand check), else the documented default, the Panda gripper's pads about the recorded ``T_world_eef`` at the
+    recorded opening (:func:`default_pads`) and its hand (:func:`default_hand`).  No
     simulator: nothing is replayed here."""
     if ep.gripper is not None:
         g = ep.gripper
-        return {"pads_world": g["pads_world"].astype(np.float32), "closing_axis_eef": g["closing_axis_eef"]}
+        hand = {"hand_eef": g["hand_eef"].astype(np.float32)} if "hand_eef" in g else {}
+        return {
+            "pads_world": g["pads_world"].astype(np.float32),
+            "closing_axis_eef": g["closing_axis_eef"],
+            **hand,
+        }
     log.warning("%s: no %s; the Panda gripper about T_world_eef stands in for its gripper", ep.dir, GRIPPER_FILE)
     pads, axis = default_pads(ep.matrices("T_world_eef"), ep.trajectory["gripper_opening_m"].to_numpy())
-    return {"pads_world": pads.astype(np.float32), "closing_axis_eef": axis}
+    return {
+        "pads_world": pads.astype(np.float32),
+        "closing_axis_eef": axis,
+        "hand_eef": default_hand().astype(np.float32),
+    }
 
 
 def main(argv=None) -> int:

@@ -291,6 +291,14 @@ properties:
         maxItems: 2
         default: [0.7, 1.3]
       max_penetration_m: {type: number, minimum: 0, maximum: 0.05, default: 0.004, description: Finger-pad penetration beyond the source's that rejects a swap (m).}
+      max_hand_penetration_m:
+        type: number
+        minimum: 0
+        maximum: 0.05
+        default: 0.005
+        description: >-
+          The gripper's hand (palm) inside the target beyond its depth inside the source that rejects a swap (m): a
+          target too tall for a grasp from above reaches into the hand.
       max_pose_error_mm:
         type: number
         minimum: 0
@@ -320,15 +328,30 @@ properties:
         description: >-
           QC bound: the largest share of the target's interior pixels, in any view and frame, that the plate's
           filled hole may hide (a filled hole is what lies behind the source object; hiding the target means its
-          depth is wrong).
+          depth is wrong), counted in the core of the source's pixels (its boundary left out).
+      min_lost_to_plate_px:
+        type: integer
+        minimum: 0
+        default: 4
+        description: >-
+          QC bound, with max_target_lost_to_plate: a loss is a rejection only past this many pixels too (a share
+          of an object 20 pixels across is a pixel or two of its boundary).
       min_label_iou:
         type: number
         minimum: 0
         maximum: 1
         default: 0.5
         description: >-
-          QC bound: the least IoU, in any view and frame, of the source object's labels against its mesh projected
-          at its recorded pose (plates.json: labels); labels that miss the object leave it in the plate.
+          QC bound: the least agreement, in any view and frame, of the source object's labels with its mesh
+          projected at its recorded pose (plates.json: labels, min_agreement: the Dice overlap within one pixel,
+          the robot's pixels left out); labels that miss the object leave it in the plate.
+      max_moving_scene_px:
+        type: integer
+        minimum: 0
+        default: 50
+        description: >-
+          QC bound: pixels of a static view labelled background or fixture whose depth changes over the episode
+          (plates.json: scene_motion); past it, something that moves (the robot) is labelled as scene.
       physics_check:
         type: boolean
         default: true

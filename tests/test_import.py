@@ -122,6 +122,32 @@ def test_the_swap_matches_mujocos_own_render_in_the_stock_model(imported, task):
 
 
 @pytest.mark.slow
+def test_an_imported_demo_is_physics_checked_in_its_own_model(imported, tmp_path):
+    """The import's swap is replayed in the demo's own model with the target colliding in its object's place, as
+    robosuite's playback does: the target that passed is carried (Lift's own success check). The same target at
+    40 kg and slippery, which every geometric check passes, is rejected by physics alone."""
+    import shutil
+
+    from pose6daug.swap.augment import augment_episode
+
+    lift = imported["lift"]
+    qc = lift["result"]["qc"]
+    assert qc["pass"] and qc["physics"]["run"] and qc["physics"]["success"], qc["physics"]
+    assert qc["physics"]["check"] == "Lift._check_success" and qc["physics"]["final_position_error_m"] < 0.03
+    name = lift["result"]["augment"]["target"]
+    heavy = tmp_path / "objects" / name
+    shutil.copytree(lift["episode"].parent.parent / "objects" / name, heavy)
+    info = json.loads((heavy / "info.json").read_text())
+    info["physics"]["mass_kg"], info["physics"]["friction"] = 40.0, [0.05, 0.005, 0.0001]
+    (heavy / "info.json").write_text(json.dumps(info))
+    plates = lift["episode"].parent.parent / "plates" / "lift"
+    out = augment_episode(lift["episode"], lift["poses"], plates, heavy, 0, SwapParams(), tmp_path / "aug")["qc"]
+    assert out["rejected_by"] == ["physics"], out["reasons"]
+    assert "fail the task's own success check (Lift._check_success)" in out["reasons"][0]
+    assert out["physics"]["mass_kg"] > 30 and not out["physics"]["success"]
+
+
+@pytest.mark.slow
 def test_imported_episodes_and_their_swaps_become_a_lerobot_dataset(imported, tmp_path):
     from lerobot.datasets.lerobot_dataset import LeRobotDataset
 

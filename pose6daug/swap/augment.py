@@ -11,8 +11,9 @@
    Gripper-object penetration over the whole trajectory, with the finger pads posed by the recorded robot state,
    and the hand: a target too tall for a grasp from above reaches into the palm.  The episode's labels, as the
    plates stage measured them (against the object's projection; scene pixels that move in a static view).
-   Physics: the recorded actions replayed open loop with the target in the source's place (``pose6daug.sim.replay``)
-   must still put it in the cabinet (episodes of the project's scene).
+   Physics (``pose6daug.swap.physics``): the recorded actions replayed open loop with the target in the source's
+   place must still put it in the cabinet (episodes of the project's scene), or pass the environment's own success
+   check in the demo's own model (imported demos).
 4. Render the target in every camera (MuJoCo in the episode's model, ``pose6daug.swap.mjrender``; without one,
    ``pose6daug.swap.raycast``) and composite over the plate: the target shows where
    it is nearer than the plate (whose robot pixels keep their depth), so the robot stays on top where it is in front.
@@ -33,7 +34,6 @@ import dataclasses
 import json
 import logging
 import sys
-import tempfile
 import time
 from dataclasses import asdict
 from pathlib import Path
@@ -45,9 +45,10 @@ from pose6daug.core.contract import LABEL_OBJECT, CameraFrames, load_frames
 from pose6daug.core.geometry import pixel_box, transform_points
 from pose6daug.core.io_utils import atomic, folder_fingerprint, read_json, write_job, write_json
 from pose6daug.core.settings import SwapParams
-from pose6daug.sim.replay import physics_replay, replayable, target_env  # robosuite on first use
 from pose6daug.swap.composite import composite, lost_to_plate
+from pose6daug.swap.grasp import rejected_by
 from pose6daug.swap.mjrender import MODEL_FILE, ModelRenderer, render_composite_mujoco, render_simulator
+from pose6daug.swap.physics import physics_check
 from pose6daug.swap.plan import grasp_checks, load_plates, plan_target
 from pose6daug.swap.pose_files import load_summary
 from pose6daug.swap.raycast import Lighting, MeshRenderer
@@ -95,12 +96,6 @@ def render_composite(renderer, K, T_cam_world, T_world_tgt, corners, plate: dict
     return CameraFrames(rgb, depth, seg), interior, lost
 
 
-def rejected_by(reasons: list[str]) -> list[str]:
-    """The QC checks that the reasons name (height, width, penetration, pads, hand, pose, physics, plate, labels,
-    depth): each reason begins with its check, ``"<check>: ..."``."""
-    return sorted({r.split(":", 1)[0] for r in reasons})
-
-
 def plate_loss(interior: np.ndarray, lost_px: np.ndarray, params: SwapParams) -> dict:
     """One view's loss of the target to the plate, per frame (``interior``, ``lost_px``: :func:`lost_to_plate`'s
     counts): its frame furthest past the bound, which is a share of the target's interior pixels
@@ -142,36 +137,6 @@ def label_qc(plates_dir, min_agreement: float, max_moving_px: int) -> dict:
             f"labels: {motion[c]['moving_pixels']} pixels of static view {c!r} labelled background or fixture "
             f"change depth by up to {100 * motion[c]['max_change_m']:.0f} cm over the episode (bound "
             f"{max_moving_px} pixels): labelled fixture, yet they move: the robot?"
-        )
-    return out
-
-
-def physics_check(ep_dir, ep, mesh, target, T_world_tgt, params: SwapParams, reasons: list[str]) -> dict:
-    """The recorded actions replayed open loop with the target in the source's place (``pose6daug.sim.replay``),
-    for an episode of the project's scene whose source succeeded: a reason when the target does not end in the
-    cabinet (the motion that carried the source does not carry it).  Not run when it is off, when the episode
-    cannot be replayed (imported with its own model, or no success to reproduce), or when an earlier check has
-    already rejected the swap."""
-    if not params.physics_check:
-        return {"run": False, "why": "swap.physics_check is off"}
-    if not replayable(ep_dir, ep):
-        return {
-            "run": False,
-            "why": "no recorded states and actions of a successful episode of the project's scene",
-        }
-    if reasons:
-        return {"run": False, "why": f"already rejected by {', '.join(rejected_by(reasons))}"}
-    with tempfile.TemporaryDirectory() as tmp:
-        env = target_env(ep.meta, mesh, target, Path(tmp))
-        try:
-            out = {"run": True} | physics_replay(env, ep.vectors("sim_state"), ep.vectors("action"), T_world_tgt)
-        finally:
-            env.close()
-    if not out["success"]:
-        out["reason"] = (
-            f"physics: the recorded actions, replayed with the target in the source's place, leave it "
-            f"{100 * out['final_position_error_m']:.1f} cm from its final pose in the swap, "
-            f"{'inside' if out['object_in_cabinet'] else 'outside'} the cabinet (the source episode succeeds)"
         )
     return out
 

@@ -28,7 +28,7 @@ from pose6daug.core import cli
 from pose6daug.core.io_utils import atomic_write_text
 from pose6daug.core.settings import SwapParams
 from pose6daug.swap import feasible
-from pose6daug.swap.augment import rejected_by
+from pose6daug.swap.grasp import rejected_by
 from pose6daug.swap.plan import grasp_checks, load_pair, plan_target
 
 log = logging.getLogger("pose6daug.swap.compat")

@@ -129,7 +129,7 @@ def _deepest(points: np.ndarray, n: np.ndarray, d: np.ndarray, offset: np.ndarra
 def screen(pair, params, grid: PoseGrid, source_penetration_m: float) -> list[dict]:
     """Every candidate of ``grid`` for ``pair`` (:class:`pose6daug.swap.plan.PairInputs`), screened: ``yaw_rad``,
     ``flip``, ``shift_m``, ``feasible`` and the checks it fails (``rejected_by``)."""
-    from pose6daug.swap.grasp import plan_swap
+    from pose6daug.swap.grasp import plan_swap, rejected_by
 
     a = np.array([*pair.grasp.approach_xy, 0.0])
     pads = pads_in_object_frame(pair.pads_world, pair.T_world_obj)
@@ -147,7 +147,7 @@ def screen(pair, params, grid: PoseGrid, source_penetration_m: float) -> list[di
     for flip in grid.flips:
         for yaw in grid.yaws:
             v, rec = plan_swap(pair.tgt_vertices, pair.tgt_faces, pair.grasp, params, pose=(float(yaw), flip, 0.0))
-            fails = sorted({r.split(":", 1)[0] for r in rec["reasons"]})
+            fails = rejected_by(rec["reasons"])
             if fails:
                 out += [_candidate(yaw, flip, s, fails) for s in grid.shifts]
                 continue

@@ -126,6 +126,12 @@ def plan_swap(
     return v, record
 
 
+def rejected_by(reasons: list[str]) -> list[str]:
+    """The QC checks that the reasons name (height, width, penetration, pads, hand, pose, physics, plate, labels,
+    depth): each reason begins with its check, ``"<check>: ..."``."""
+    return sorted({r.split(":", 1)[0] for r in reasons})
+
+
 def penetration_depths(pads_world: np.ndarray, T_world_tgt, vertices, faces, frames) -> np.ndarray:
     """Deepest finger-pad point (``pads_world (T, P, 3)``, from :func:`pad_points`) inside the mesh's convex hull at
     ``T_world_tgt`` (m, 0 when none) at each of ``frames``.

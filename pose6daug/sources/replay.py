@@ -70,7 +70,7 @@ def replay_import(
     from pose6daug.sources.hdf5 import make_source_env
     from pose6daug.sources.model import T_world_body, body_id
 
-    args = meta["source"]
+    args = meta.get("source") or {}
     where = f"meta.json: source.env_name ({args['env_name']})"
     env = make_source_env(args["env_name"], dict(args.get("env_kwargs") or {}), where)
     try:
@@ -82,7 +82,7 @@ def replay_import(
             env.step(a)
         success = bool(env._check_success())
         model, data = env.sim.model._model, env.sim.data._data
-        final = T_world_body(data, body_id(model, meta["object_body"], where))
+        final = T_world_body(data, body_id(model, meta.get("object_body"), where))
     finally:
         env.close()
     error = float(np.linalg.norm(final[:3, 3] - np.asarray(T_world_body_end)[:3, 3]))

@@ -66,7 +66,7 @@ def imported_check(ep_dir, ep, mesh, target, T_world_tgt) -> dict:
     info = read_json(Path(target.dir) / "info.json")["physics"]
     hull = trimesh.Trimesh(np.asarray(mesh.vertices), np.asarray(mesh.faces), process=True).convex_hull
     mass = float(target.mass_kg * hull.volume / max(info.get("hull_volume_m3", hull.volume), 1e-12))
-    xml = imported.target_model_xml((Path(ep_dir) / "source_model.xml").read_text(), ep.meta["object_body"], v,
+    xml = imported.target_model_xml((Path(ep_dir) / "source_model.xml").read_text(), ep.meta.get("object_body"), v,
                                     np.asarray(mesh.faces), mass, info["friction"])  # fmt: skip
     out = {"run": True, "model": "the episode's own", "mass_kg": mass}
     out |= imported.replay_import(ep.meta, xml, ep.vectors("sim_state"), ep.vectors("action"), T_world_body[-1])

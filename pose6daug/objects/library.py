@@ -241,13 +241,22 @@ def build_object(spec: dict, out_dir: str | os.PathLike) -> dict:
     return info
 
 
+def scaled_physics(base: ObjectInfo, vertices, faces) -> dict:
+    """The physics of the library object ``base`` for a mesh derived from it (``vertices``, ``faces``: its
+    perturbation and scale baked in): its mass scaled with the convex hull's volume, its friction kept."""
+    import trimesh
+
+    physics = dict(read_json(base.dir / "info.json")["physics"])
+    hull = trimesh.Trimesh(np.asarray(vertices, float), np.asarray(faces), process=True).convex_hull
+    physics["mass_kg"] = float(base.mass_kg * hull.volume / max(physics.get("hull_volume_m3", hull.volume), 1e-12))
+    physics["hull_volume_m3"] = float(hull.volume)
+    return physics
+
+
 def entry_from_mesh(mesh, base: ObjectInfo, obj_id: str, out_dir: str | os.PathLike) -> dict:
     """A simulator entry (``object.xml``, ``mesh.obj``, texture, ``info.json``) for a mesh derived from the library
     object ``base`` (e.g. a swap target with its perturbation and scale baked in): body frame = the mesh's frame,
     mass scaled with the convex hull's volume, friction kept.  No drop test: the mesh may be posed arbitrarily."""
-    import trimesh
-
-    base_info = read_json(base.dir / "info.json")
     visual = mesh.visual
     image = getattr(getattr(visual, "material", None), "baseColorTexture", None) or getattr(
         getattr(visual, "material", None), "image", None
@@ -255,12 +264,7 @@ def entry_from_mesh(mesh, base: ObjectInfo, obj_id: str, out_dir: str | os.PathL
     if getattr(visual, "uv", None) is None or image is None:
         raise ValueError(f"mesh for {obj_id!r}: a textured mesh (per-vertex UVs and an image) is needed")
     tm = TexturedMesh(np.asarray(mesh.vertices, float), np.asarray(mesh.faces, np.int64), np.asarray(visual.uv))
-    hull = trimesh.Trimesh(tm.vertices, tm.faces, process=True).convex_hull
-    physics = dict(base_info["physics"])
-    physics["mass_kg"] = float(
-        base.mass_kg * hull.volume / max(base_info["physics"].get("hull_volume_m3", hull.volume), 1e-12)
-    )
-    physics["hull_volume_m3"] = float(hull.volume)
+    physics = scaled_physics(base, tm.vertices, tm.faces)
     lo, hi = tm.bounds
     dims = hi - lo
     with atomic(out_dir, folder=True) as tmp:

@@ -17,8 +17,8 @@ from pathlib import Path
 import numpy as np
 
 from pose6daug.core.geometry import inv_T
-from pose6daug.core.io_utils import read_json
 from pose6daug.core.settings import SwapParams
+from pose6daug.objects.library import scaled_physics
 from pose6daug.sim.replay import physics_replay, replayable, target_env  # robosuite on first use
 from pose6daug.sources import replay as imported
 from pose6daug.swap.grasp import rejected_by
@@ -57,17 +57,14 @@ def physics_check(ep_dir, ep, mesh, target, T_world_tgt, params: SwapParams, rea
 def imported_check(ep_dir, ep, mesh, target, T_world_tgt) -> dict:
     """An import's replay in its own model with ``mesh`` (the target in its canonical frame, posed by
     ``T_world_tgt``) in the object body's place, with the library target's friction and its mass scaled with the
-    hull's volume (as :func:`pose6daug.objects.library.entry_from_mesh` does)."""
-    import trimesh
-
+    hull's volume (:func:`pose6daug.objects.library.scaled_physics`, as the scene's replay has it)."""
     T_world_body = ep.matrices("T_world_obj")
     T_body_tgt = inv_T(T_world_body[0]) @ np.asarray(T_world_tgt)[0]
     v = np.asarray(mesh.vertices, float) @ T_body_tgt[:3, :3].T + T_body_tgt[:3, 3]
-    info = read_json(Path(target.dir) / "info.json")["physics"]
-    hull = trimesh.Trimesh(np.asarray(mesh.vertices), np.asarray(mesh.faces), process=True).convex_hull
-    mass = float(target.mass_kg * hull.volume / max(info.get("hull_volume_m3", hull.volume), 1e-12))
+    physics = scaled_physics(target, mesh.vertices, mesh.faces)
+    mass = physics["mass_kg"]
     xml = imported.target_model_xml((Path(ep_dir) / "source_model.xml").read_text(), ep.meta.get("object_body"), v,
-                                    np.asarray(mesh.faces), mass, info["friction"])  # fmt: skip
+                                    np.asarray(mesh.faces), mass, physics["friction"])  # fmt: skip
     out = {"run": True, "model": "the episode's own", "mass_kg": mass}
     out |= imported.replay_import(ep.meta, xml, ep.vectors("sim_state"), ep.vectors("action"), T_world_body[-1])
     if not out["success"]:

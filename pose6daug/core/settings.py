@@ -167,6 +167,10 @@ class SwapParams(Settings):
     max_pose_error_mm: float = 20.0  # kinematic against recorded pose, beyond which on_pose_error applies
     on_pose_error: str = "sim"  # sim: follow the recorded pose; reject: reject the swap
     max_pad_gap_m: float = 0.006  # either finger pad's distance to the target at grasp onset
+    # retarget: the fingers close on the target at its own width, within their stroke, where the episode has a model
+    # and states to re-render the robot in (pose6daug.swap.fingers); recorded: they keep the recording's closure
+    fingers: str = "retarget"
+    max_finger_gap_m: float = 0.001  # retargeted: each pad's distance to the target over the grasp
     max_target_lost_to_plate: float = 0.01  # share of the target's interior pixels a filled plate hole may hide
     min_lost_to_plate_px: int = 4  # ... and at least this many pixels
     min_label_iou: float = 0.5  # the source object's labels against its projection, in every view and frame
@@ -201,6 +205,13 @@ class SwapParams(Settings):
             "renderer",
             "must be 'mujoco', 'raycast' or 'simulator'",
             self.renderer,
+        )
+        check_setting(
+            self.fingers in ("retarget", "recorded"),
+            self.SECTION,
+            "fingers",
+            "must be 'retarget' or 'recorded'",
+            self.fingers,
         )
         check_setting(
             self.perturbation in ("feasible", "uniform"),

@@ -7,6 +7,9 @@ Per augmented episode (rule ``quality``: ``python -m pose6daug.quality ...``), w
   imported episode: in its own model, :mod:`pose6daug.quality.reference`);
   target-mask IoU per view, PSNR and SSIM over the edited region (source object, augmented object and simulated
   object) and over the whole frame.  MimicGen-style episodes are simulator renders: identical by construction.
+  The reference's fingers are where the physics replay closed them on the target (the swap's ``qc.json:
+  physics.finger_qpos``), the arm at its recorded state; the fingers' PSNR is over the pixels where the robot's
+  labels differ between the source, the augmented episode and the reference.
 * **cross-view consistency**: the object's centre triangulated from the mask centroids of the two static
   (exocentric) views, reprojected into the moving (wrist) view, against the mask centroid there (pixels); the same
   for the simulator's render gives the floor of the measure (centroids of partly occluded masks are not centres).
@@ -34,7 +37,7 @@ from pathlib import Path
 import numpy as np
 
 from pose6daug.core import cli
-from pose6daug.core.contract import LABEL_OBJECT, load_episode
+from pose6daug.core.contract import LABEL_OBJECT, LABEL_ROBOT, load_episode
 from pose6daug.core.io_utils import read_job, read_json, write_json
 from pose6daug.core.methods import JOB_FILE, METHODS, get_method
 from pose6daug.core.settings import QualityParams
@@ -79,7 +82,9 @@ def evaluate(aug_dir, source_dir, target_dir, method: str, params: QualityParams
     valid, cost = method_cost(aug_dir)
     augment = read_json(aug_dir / "augment.json") if (aug_dir / "augment.json").exists() else {}
     renderer, perturbation = augment.get("renderer"), augment.get("perturbation") or {}
+    fingers = (perturbation.get("fingers") or {}).get("mode")
     result = {"method": m.name, "episode": str(aug_dir), "valid": valid, "method_cpu_seconds": cost, "renderer": renderer,
+              "fingers": fingers,
               "scales": {k: perturbation[k] for k in ("scale_z", "scale_xy") if k in perturbation} or None,
               "rejected_by": sorted({str(r).split(":", 1)[0] for r in read_job(aug_dir)["reasons"]})}  # fmt: skip
     if not valid:
@@ -108,7 +113,8 @@ def evaluate(aug_dir, source_dir, target_dir, method: str, params: QualityParams
         elif imported:
             ref = render_swap_reference(source_dir, ep.matrices("T_world_obj"), mesh, frames)
         else:
-            ref = simulator_reference(env, ep, frames)
+            # the fingers where the replay closed them on the target (the arm where it was recorded)
+            ref = simulator_reference(env, ep, frames, (replay or {}).get("finger_qpos"))
         pen = None  # a 2D edit has no 3D object
         if m.object_3d:
             pen = penetration_depths(
@@ -128,11 +134,18 @@ def evaluate(aug_dir, source_dir, target_dir, method: str, params: QualityParams
         m_aug = ep.frames[c].seg[frames] == LABEL_OBJECT
         ref_rgb, _, ref_seg = ref[c]
         m_ref = ref_seg == LABEL_OBJECT
-        src_seg = None
+        src_seg = src_rgb = None
         if not m.simulated:
             with np.load(source_dir / "frames" / f"{c}.npz") as z:
-                src_seg = z["seg"][frames]
+                src_seg, src_rgb = z["seg"][frames], z["rgb"][frames]
         region = m_aug | m_ref | (src_seg == LABEL_OBJECT if src_seg is not None else False)
+        # the robot's pixels that the fingers move: the robot's that the swap changed, and wherever the source, ours
+        # and the reference disagree on the robot
+        robot_aug, robot_ref = ep.frames[c].seg[frames] == LABEL_ROBOT, ref_seg == LABEL_ROBOT
+        finger_region = robot_aug != robot_ref
+        if src_seg is not None:
+            robot_src = src_seg == LABEL_ROBOT
+            finger_region |= (robot_src != robot_ref) | ((robot_src | robot_aug) & (src_rgb != rgb).any(-1))
         masks_aug[c], masks_ref[c] = m_aug, m_ref
         ious = [iou(a, b) for a, b in zip(m_aug, m_ref, strict=False)]
         if m.simulated:
@@ -155,6 +168,9 @@ def evaluate(aug_dir, source_dir, target_dir, method: str, params: QualityParams
                 # the region apart: where both show the target, and where neither does (the plate shows)
                 "psnr_target_db": psnr(rgb, ref_rgb, m_aug & m_ref),
                 "psnr_plate_db": psnr(rgb, ref_rgb, region & ~m_aug & ~m_ref),
+                # the fingers: where the robot's pixels differ between the source, ours and the reference
+                "psnr_fingers_db": psnr(rgb, ref_rgb, finger_region) if finger_region.any() else None,
+                "fingers_px": int(finger_region.sum()),
                 "ssim_frame": float(np.mean(ssim)),
                 "ssim_region": float(np.mean(np.stack(ssim)[region])) if region.any() else None,
             }
@@ -178,7 +194,7 @@ def evaluate(aug_dir, source_dir, target_dir, method: str, params: QualityParams
             "fidelity": per_view,
             "cross_view_px": cross,
             "penetration_m": None if pen is None else {"max": float(pen.max()), "mean": float(pen.mean())},
-            "physics_replay": replay,
+            "physics_replay": None if replay is None else {k: v for k, v in replay.items() if k != "finger_qpos"},
             "quality_cpu_seconds": time.process_time() - t0,
         }
     )

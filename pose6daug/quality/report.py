@@ -50,14 +50,16 @@ def _view_psnr(camera: str, vals: list) -> str | None:
 def aggregate(rows: list[dict]) -> list[dict]:
     shared = _shared_cpu(rows)
     table = []
-    groups = dict.fromkeys((r["method"], r.get("renderer")) for r in rows)
-    for m, renderer in sorted(groups, key=lambda g: (list(METHODS).index(g[0]), str(g[1]))):
-        rs = [r for r in rows if r["method"] == m and r.get("renderer") == renderer]
+    groups = dict.fromkeys((r["method"], r.get("renderer"), r.get("fingers")) for r in rows)
+    for m, renderer, fingers in sorted(groups, key=lambda g: (list(METHODS).index(g[0]), str(g[1]), str(g[2]))):
+        rs = [r for r in rows if (r["method"], r.get("renderer"), r.get("fingers")) == (m, renderer, fingers)]
         ok = [r for r in rs if r["valid"]]
         by_view: dict[str, list] = {}
+        finger_view: dict[str, list] = {}
         for r in ok:
             for c, v in r["fidelity"].items():
                 by_view.setdefault(c, []).append(v.get("psnr_region_db"))
+                finger_view.setdefault(c, []).append(v.get("psnr_fingers_db"))
         cpu = sum(r["method_cpu_seconds"] for r in rs)
         views = [v for r in ok for v in r["fidelity"].values()]
         replays = [r["physics_replay"] for r in ok if r.get("physics_replay")]
@@ -71,6 +73,7 @@ def aggregate(rows: list[dict]) -> list[dict]:
                 "description": METHODS[m].label,
                 # the swap's renderer (mujoco, raycast); a baseline's frames are its own
                 "renderer": renderer or ("simulator" if METHODS[m].simulated else "2D edit"),
+                "fingers": fingers or "n/a",
                 "attempted": len(rs),
                 "valid": len(ok),
                 "yield": len(ok) / len(rs),
@@ -82,6 +85,10 @@ def aggregate(rows: list[dict]) -> list[dict]:
                 "psnr_region_db_by_view": ", ".join(filter(None, (_view_psnr(c, v) for c, v in by_view.items())))
                 or None,
                 "psnr_target_db": _mean([v.get("psnr_target_db") for v in views]),
+                "psnr_fingers_db_by_view": ", ".join(
+                    filter(None, (_view_psnr(c, v) for c, v in finger_view.items()))
+                )
+                or None,
                 "psnr_plate_db": _mean([v.get("psnr_plate_db") for v in views]),
                 "psnr_frame_db": _mean([v["psnr_frame_db"] for v in views]),
                 "ssim_region": _mean([v["ssim_region"] for v in views]),
@@ -118,6 +125,7 @@ def write_report(rows: list[dict], out_prefix: Path) -> list[dict]:
     cols = [
         ("description", "method"),
         ("renderer", "renderer"),
+        ("fingers", "fingers"),
         ("valid", "valid"),
         ("attempted", "attempted"),
         ("yield", "yield"),
@@ -128,6 +136,7 @@ def write_report(rows: list[dict], out_prefix: Path) -> list[dict]:
         ("psnr_region_db", "PSNR region dB"),
         ("psnr_region_db_by_view", "PSNR region dB by view"),
         ("psnr_target_db", "PSNR target dB"),
+        ("psnr_fingers_db_by_view", "PSNR fingers dB by view"),
         ("psnr_plate_db", "PSNR plate dB"),
         ("psnr_frame_db", "PSNR frame dB"),
         ("ssim_region", "SSIM region"),

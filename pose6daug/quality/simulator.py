@@ -24,11 +24,15 @@ def target_env(ep, ep_dir: Path, target_dir: Path, workdir: Path):
     return replay.target_env(ep.meta, mesh, load_object(target_dir), workdir), mesh
 
 
-def simulator_reference(env, ep, frames):
+def simulator_reference(env, ep, frames, finger_qpos=None):
     """MuJoCo renders (rgb, depth, seg per camera) of the episode's recorded states with the target moved to the
-    episode's ``T_world_obj`` at each of ``frames``."""
+    episode's ``T_world_obj`` at each of ``frames``; ``finger_qpos (T, 2)``: the finger joints set to these (the
+    physics replay's, closed on the target), the arm kept at its recorded state."""
 
-    states = ep.vectors("sim_state")
+    states = ep.vectors("sim_state").copy()
+    if finger_qpos is not None:
+        idx = env.robots[0]._ref_gripper_joint_pos_indexes["right"]
+        states[:, 1 + np.asarray(idx)] = np.asarray(finger_qpos, float)[: len(states)]
     T_world_obj = ep.matrices("T_world_obj")
     H, W = ep.meta["image_size"]
     model, data = env.sim.model._model, env.sim.data._data

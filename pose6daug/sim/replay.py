@@ -47,19 +47,26 @@ def target_env(meta: dict, mesh, base, workdir: Path):
 def physics_replay(env, states: np.ndarray, actions: np.ndarray, T_world_obj: np.ndarray) -> dict:
     """From the recorded first state (``states (T, 1 + nq + nv)``, MuJoCo's flattened ``time, qpos, qvel``) with the
     object at ``T_world_obj[0]``, step the recorded ``actions (T, A)`` as ``env.step`` would
-    (:func:`pose6daug.sim.osc.env_step`); the outcome and how far the object ends from ``T_world_obj[-1]``."""
+    (:func:`pose6daug.sim.osc.env_step`); the outcome, how far the object ends from ``T_world_obj[-1]``, and the
+    finger joints at each frame (``finger_qpos (T, 2)``)."""
     from pose6daug.sim import jit
     from pose6daug.sim.osc import env_step
 
     env.sim.set_state_from_flattened(states[0])
     env.set_object_pose(T_world_obj[0])
     step = env_step(env)
+    fingers = env.robots[0]._ref_gripper_joint_pos_indexes["right"]
+    finger_qpos = [env.sim.data.qpos[fingers].copy()]
     for a in actions:
         step(a)
+        finger_qpos.append(env.sim.data.qpos[fingers].copy())
     jit.mark_jit_warm()  # robosuite's jitted functions have run in this process
     final = env.T_world_obj()
     return {
         "success": bool(env.is_success()),
         "object_in_cabinet": bool(env.object_in_cabinet()),
         "final_position_error_m": float(np.linalg.norm(final[:3, 3] - T_world_obj[-1][:3, 3])),
+        # the finger joints the replay closed on the object, one row per recorded frame (the quality stage renders
+        # its reference at them)
+        "finger_qpos": np.round(np.asarray(finger_qpos[: len(states)]), 6).tolist(),
     }

@@ -8,6 +8,8 @@
    the scale are baked into the target mesh, so ``T_world_tgt(t) = T_world_obj(t)`` holds for that mesh.
 3. Grasp compatibility at grasp onset: the target's width across the finger-closing axis at fingertip height against
    the source's (the gap the fingers closed to); a horizontal rescale within bounds, or rejection with a reason.
+   With ``swap.fingers: retarget`` (``pose6daug.swap.fingers``) the fingers close on the target at its own width
+   instead, within the widest they open, and the robot is re-drawn where its fingers move.
    Gripper-object penetration over the whole trajectory, with the finger pads posed by the recorded robot state,
    and the hand: a target too tall for a grasp from above reaches into the palm.  The episode's labels, as the
    plates stage measured them (against the object's projection; scene pixels that move in a static view).
@@ -45,9 +47,10 @@ from pose6daug.core.contract import LABEL_OBJECT, CameraFrames, load_frames
 from pose6daug.core.geometry import pixel_box, transform_points
 from pose6daug.core.io_utils import atomic, folder_fingerprint, read_json, write_job, write_json
 from pose6daug.core.settings import SwapParams
+from pose6daug.swap import fingers
 from pose6daug.swap.composite import composite, lost_to_plate
 from pose6daug.swap.grasp import rejected_by
-from pose6daug.swap.mjrender import MODEL_FILE, ModelRenderer, render_composite_mujoco, render_simulator
+from pose6daug.swap.mjrender import MODEL_FILE, ModelRenderer, has_model, render_composite_mujoco, render_simulator
 from pose6daug.swap.physics import physics_check
 from pose6daug.swap.plan import grasp_checks, load_plates, plan_target
 from pose6daug.swap.pose_files import load_summary
@@ -199,6 +202,7 @@ def augment_episode(ep_dir, poses_dir, plates_dir, target_dir, seed: int, params
         },
         "pad_gap_m_at_onset": {"left": gaps[0], "right": gaps[1], "bound": params.max_pad_gap_m},
         "hand_penetration_m": checks["hand"],
+        "fingers": {**record["fingers"], "contact": checks["finger_contact"]},
         "pose": record["pose"],
         "support_gap_m_at_t0": float(lowest0 - support0),
         "physics": physics,
@@ -245,16 +249,35 @@ def render_checked(ep, plan, tgt_tm, seed: int, supports, plates_dir, params: Sw
     plates = load_plates(plates_dir, ep)
     model_xml, renderer = Path(plates_dir) / MODEL_FILE, qc["renderer"]
     frames, lost, counts = {}, {}, {}
+    offsets = plan.fingers["offsets"] if plan.fingers is not None else None
+    traj = ep.trajectory.copy()
+    gripper = ep.gripper
     if renderer in ("mujoco", "simulator"):
         mr = ModelRenderer(ep, model_xml.read_text(), tgt_tm, shadows=params.shadows)
         try:
             if renderer == "mujoco":
-                frames, counts = render_composite_mujoco(mr, T_world_tgt, plates, ep)
+                frames, counts, repainted = render_composite_mujoco(mr, T_world_tgt, plates, ep, offsets)
+                if offsets is not None:
+                    qc["fingers"]["robot_repainted_px"] = {c: int(v.sum()) for c, v in repainted.items()}
             else:  # nothing is composited: the plate plays no part
-                frames = render_simulator(mr, T_world_tgt, ep)
+                frames = render_simulator(mr, T_world_tgt, ep, offsets)
                 counts = {c: (np.ones(ep.n_frames, np.int64), np.zeros(ep.n_frames, np.int64)) for c in ep.cameras}
+            states = ep.vectors("sim_state")
+            if offsets is not None:  # the state the frames show: the finger joints and the opening retargeted
+                states = fingers.retargeted_states(mr, states, offsets)
+                traj["sim_state"] = list(states)
+                traj["gripper_opening_m"] = plan.fingers["opening_m"]
+                if gripper is not None:
+                    gripper = {**gripper, "pads_world": plan.fingers["pads_world"].astype(np.float32)}
+            replayed = qc["physics"].get("finger_qpos")
+            if replayed is not None and has_model(ep) and ep.meta.get("scene"):
+                qc["fingers"]["replay_error_mm"] = fingers.replay_error(
+                    mr.finger_joints.qpos_adr, states, np.asarray(replayed), plan.onset, plan.release
+                )
         finally:
             mr.close()
+    elif offsets is not None:
+        raise ValueError(f"{ep.dir}: retargeted fingers need the episode's model to render the robot in")
     else:
         # the lights of the episode's own model where its import recorded them (meta.json: lighting), else the default
         lighting = ep.meta.get("lighting")
@@ -281,12 +304,18 @@ def render_checked(ep, plan, tgt_tm, seed: int, supports, plates_dir, params: Sw
         reasons.append(f"depth: pixels of invalid depth (not finite and > 0) in the written frames: {invalid}")
     qc.update(target_lost_to_plate=lost, depth_invalid_pixels=invalid)
 
-    traj = ep.trajectory.copy()
     traj["T_world_obj"] = list(T_world_tgt)
     meta = augmented_meta(ep, plan.target, vertices, seed, "pose6daug")
+    if offsets is not None:
+        meta["sim_state_describes"] = "the source episode (with the source object), its finger joints retargeted"
+        meta["fingers"] = {
+            "mode": "retarget",
+            "actions": "unchanged: the recorded gripper command (open, close) does not depend on the object's "
+            "width; observation.state's gripper opening and the finger joints follow the retargeted fingers",
+        }
     if supports:
         meta["supports"] = supports
-    return ep, meta, frames, traj
+    return dataclasses.replace(ep, gripper=gripper), meta, frames, traj
 
 
 def augment_batch(

@@ -14,6 +14,11 @@ shift_m]``.  Each candidate is screened, at its cell's centre, by the checks a p
 - hand: the hand's deepest point inside the hull at the frames it is checked at, on its distinct positions in the
   object's frame (rounded to 1 mm, and the bound widened by as much), where the episode's gripper has a hand.
 
+With retargeted fingers (``swap.fingers: retarget``, :mod:`pose6daug.swap.fingers`) the width is held against the
+widest the fingers open; penetration is screened at the frames where the fingers are open as wide as they go (there
+they cannot open to clear the target: the arm's path through it), and pads are left to the full checks of the drawn
+pose: the fingers close on the target wherever the pose puts it.
+
 The screen can only pass what the full checks might fail (at the pads, by its bound), never the other way beyond
 its rounding, so every drawn pose is then put through the full grasp checks (:func:`pose6daug.swap.plan.grasp_checks`),
 and a cell whose centre fails them is dropped and the draw repeated.  The draw: a flip with probability
@@ -31,6 +36,7 @@ import numpy as np
 CHECKS = ("height", "width", "penetration", "pads", "hand")
 _ROUND_M = 1e-4  # the pads' positions are screened at this resolution
 _HAND_ROUND_M = 1e-3  # the hand's
+OPEN_M = 1e-3  # retargeted fingers: a frame whose opening is within this of the widest cannot open further
 
 
 @dataclass
@@ -134,6 +140,9 @@ def screen(pair, params, grid: PoseGrid, source_penetration_m: float) -> list[di
     a = np.array([*pair.grasp.approach_xy, 0.0])
     pads = pads_in_object_frame(pair.pads_world, pair.T_world_obj)
     onset = pads[pair.onset]
+    if pair.retarget:  # only where the fingers are open as wide as they go do retargeted pads keep their place
+        opening = pair.ep.trajectory["gripper_opening_m"].to_numpy()
+        pads = pads[opening >= pair.grasp.widest_m - OPEN_M]
     points = distinct(pads, _ROUND_M)
     half = len(onset) // 2
     pen_bound = params.max_penetration_m + source_penetration_m
@@ -146,7 +155,8 @@ def screen(pair, params, grid: PoseGrid, source_penetration_m: float) -> list[di
     out = []
     for flip in grid.flips:
         for yaw in grid.yaws:
-            v, rec = plan_swap(pair.tgt_vertices, pair.tgt_faces, pair.grasp, params, pose=(float(yaw), flip, 0.0))
+            v, rec = plan_swap(pair.tgt_vertices, pair.tgt_faces, pair.grasp, params, pose=(float(yaw), flip, 0.0),
+                               retarget=pair.retarget)  # fmt: skip
             fails = rejected_by(rec["reasons"])
             if fails:
                 out += [_candidate(yaw, flip, s, fails) for s in grid.shifts]
@@ -163,7 +173,8 @@ def screen(pair, params, grid: PoseGrid, source_penetration_m: float) -> list[di
                 fails = []
                 if pen > pen_bound:
                     fails.append("penetration")
-                if max(gap[:half].min(), gap[half:].min()) > params.max_pad_gap_m:
+                # retargeted fingers close on the target wherever it sits
+                if max(gap[:half].min(), gap[half:].min()) > params.max_pad_gap_m and not pair.retarget:
                     fails.append("pads")
                 if len(near_hand) and _deepest(near_hand, n, d, s * a) > hand_bound:
                     fails.append("hand")

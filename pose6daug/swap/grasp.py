@@ -46,10 +46,11 @@ class GraspGeometry:
     approach_xy: np.ndarray  # (2,) unit horizontal part of the approach axis (zeros when vertical)
     source_width_m: float
     opening_m: float
+    widest_m: float = float("inf")  # the widest the fingers open in the recording (their stroke is at least that)
 
 
 def grasp_geometry(
-    T_obj_onset, T_eef_onset, closing_axis_eef, src_vertices, src_faces, opening_m
+    T_obj_onset, T_eef_onset, closing_axis_eef, src_vertices, src_faces, opening_m, widest_m=float("inf")
 ) -> GraspGeometry:
     T_canon_eef = inv_T(T_obj_onset) @ T_eef_onset
     tip = T_canon_eef[:3, 3]
@@ -59,14 +60,16 @@ def grasp_geometry(
     w = width_at_height(
         src_vertices, src_faces, float(np.clip(tip[2], 1e-4, src_vertices[:, 2].max() - 1e-4)), c_xy
     )
-    return GraspGeometry(tip, closing, a_xy, w, float(opening_m))
+    return GraspGeometry(tip, closing, a_xy, w, float(opening_m), float(widest_m))
 
 
 def plan_swap(
-    tgt_vertices, tgt_faces, grasp: GraspGeometry, params: SwapParams, rng=None, pose=None
+    tgt_vertices, tgt_faces, grasp: GraspGeometry, params: SwapParams, rng=None, pose=None, retarget=False
 ) -> tuple[np.ndarray, dict]:
     """Perturb and scale the target (canonical frame); returns its vertices and the record of what was done.  The
-    perturbation is ``pose`` (``(yaw_rad, flip, shift_m)``), or drawn uniformly from ``rng``."""
+    perturbation is ``pose`` (``(yaw_rad, flip, shift_m)``), or drawn uniformly from ``rng``.  ``retarget``: the
+    fingers will close on the target at its own width (:mod:`pose6daug.swap.fingers`), so its width is only held
+    against the widest the fingers open, and it is not rescaled across them."""
     yaw, flip, shift = pose if pose is not None else draw_perturbation(rng, params, grasp.approach_xy)
     v = reseat(tgt_vertices @ perturbation_rotation(yaw, flip).T)
     v[:, :2] -= (v[:, :2].max(0) + v[:, :2].min(0)) / 2  # footprint centred on the canonical origin
@@ -102,6 +105,12 @@ def plan_swap(
     record["source_width_m"] = grasp.source_width_m
     if w <= 0:
         record["reasons"].append("width: the target has no cross-section at fingertip height")
+    elif retarget:
+        if w > grasp.widest_m:
+            record["reasons"].append(
+                f"width: {w * 100:.1f} cm across the fingers, wider than the {grasp.widest_m * 100:.1f} cm they open "
+                "to in the recording (the fingers retargeted to the target)"
+            )
     elif paper or not params.rescale:
         # its true width: wider than the gap the fingers closed to, they would be inside it; narrower, the pads'
         # gap at grasp onset decides (pose6daug.swap.plan.grasp_checks)

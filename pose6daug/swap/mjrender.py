@@ -5,7 +5,8 @@ colour.  Each render draws a subset of the model's geoms, the others hidden:
 * ``scene``: the static scene (fixtures, floor, walls; not the robot, not the object);
 * ``robot``: the robot at the recorded state;
 * ``source``: the scene with the source object at its recorded ``T_world_obj``;
-* ``target``: the target at the swap's pose, with the scene where the model's lights cast shadows (else alone).
+* ``target``: the target at the swap's pose, with the scene where the model's lights cast shadows (else alone);
+* ``world``: the scene and the robot, for re-drawing the robot where retargeted fingers change it.
 
 The plates stage (:func:`restore_plate`, once per episode) uses the first three: where the source object hid the
 robot (the fingers behind it), the plate's hole shows what lay behind the robot; the robot's render fills it
@@ -131,7 +132,7 @@ class ModelRenderer:
         scene = ~special & np.isin(labels, (0, LABEL_FIXTURE))
         self.group = m.geom_group.copy()
         self.shadows = shadows and bool(m.light_castshadow.any())  # robosuite's arenas' lights cast none
-        self.sets = {"scene": scene, "robot": labels == LABEL_ROBOT}
+        self.sets = {"scene": scene, "robot": labels == LABEL_ROBOT, "world": scene | (labels == LABEL_ROBOT)}
         for key, n in (("target", TARGET), ("source", SOURCE)):
             if n in gid:
                 self.sets[key] = scene.copy() if self.shadows else np.zeros(m.ngeom, bool)
@@ -151,8 +152,12 @@ class ModelRenderer:
             c: bool(np.allclose(ep.T_cam_world[c], ep.T_cam_world[c][0], atol=1e-9)) for c in ep.cameras
         }
         self._cache: dict = {}
+        self._fingers = None
 
-    def set_frame(self, t: int, T_world_tgt: np.ndarray | None = None) -> None:
+    def set_frame(self, t: int, T_world_tgt: np.ndarray | None = None, finger_offsets=None) -> None:
+        """The model at the recorded state of frame ``t``, the target at ``T_world_tgt``; ``finger_offsets (2,)``:
+        the left and right pad moved outward by as much along the closing axis (retargeted fingers,
+        :mod:`pose6daug.swap.fingers`)."""
         import mujoco
 
         m, d, s = self.model, self.data, self.states[t]
@@ -164,8 +169,21 @@ class ModelRenderer:
                 d.mocap_pos[self.mocap[name]] = T[:3, 3]
                 d.mocap_quat[self.mocap[name]] = quat_wxyz_from_matrix(T[:3, :3])
         self._pose = {"scene": None, "robot": None, "target": T_world_tgt, "source": self.T_world_obj[t],
-                      "simulator": None}  # fmt: skip
+                      "simulator": None, "world": None}  # fmt: skip
         mujoco.mj_forward(m, d)
+        if finger_offsets is not None and np.any(finger_offsets):
+            fj = self.finger_joints
+            d.qpos[fj.qpos_adr] = fj.qpos(d, finger_offsets)
+            mujoco.mj_forward(m, d)
+
+    @property
+    def finger_joints(self):
+        """The model's finger joints (:class:`pose6daug.swap.fingers.FingerJoints`)."""
+        from pose6daug.swap.fingers import FingerJoints
+
+        if self._fingers is None:
+            self._fingers = FingerJoints(self.model)
+        return self._fingers
 
     def render(self, subset: str, cameras, segmentation: bool = False) -> dict:
         """Per camera ``(rgb uint8, depth float32)`` (and ``seg`` with ``segmentation``) of the geoms of ``subset``
@@ -175,7 +193,7 @@ class ModelRenderer:
         todo = []
         for c in cameras:
             hit = self._cache.get((subset, c))
-            if not (self.static[c] and subset not in ("robot", "simulator") and hit is not None) or (
+            if not (self.static[c] and subset not in ("robot", "simulator", "world") and hit is not None) or (
                 pose is not None and not np.allclose(hit[0], pose, atol=POSE_TOL)
             ):
                 todo.append(c)
@@ -241,9 +259,29 @@ def restore_plate(ep, plates: dict, xml: str) -> dict:
     return stats
 
 
-def render_target(mr: ModelRenderer, t: int, T_world_tgt: np.ndarray, cameras) -> dict:
+def repaint_robot(mr: ModelRenderer, t: int, offsets, plates: dict, cameras) -> dict:
+    """In place, frame ``t`` of every camera's plate re-drawn where the robot's render changes when its fingers
+    move by ``offsets (2,)`` (:mod:`pose6daug.swap.fingers`): there the plate takes the render of the scene and the
+    robot at the new finger joints (the new fingers; a robot-free background where the recorded ones were).
+    Returns per camera the pixels re-drawn."""
+    mr.set_frame(t)
+    before = mr.render("world", cameras)
+    mr.set_frame(t, None, offsets)
+    after = mr.render("world", cameras, segmentation=True)
+    out = {}
+    for c in cameras:
+        (b_rgb, b_d), (a_rgb, a_d, a_seg) = before[c], after[c]
+        changed = (np.abs(a_d - b_d) > 1e-4 * np.minimum(a_d, b_d)) | (a_rgb != b_rgb).any(-1)
+        p = plates[c]
+        p["rgb"][t][changed], p["depth"][t][changed], p["seg"][t][changed] = (
+            a_rgb[changed], a_d[changed], a_seg[changed])  # fmt: skip
+        out[c] = int(changed.sum())
+    return out
+
+
+def render_target(mr: ModelRenderer, t: int, T_world_tgt: np.ndarray, cameras, finger_offsets=None) -> dict:
     """Per camera ``(rgb, depth with inf off the target, mask, shadow ratio or None)`` of the target at frame ``t``."""
-    mr.set_frame(t, T_world_tgt)
+    mr.set_frame(t, T_world_tgt, finger_offsets)
     tgt = mr.render("target", cameras)
     scene = mr.render("scene", cameras) if mr.shadows else {}
     out = {}
@@ -260,14 +298,23 @@ def render_target(mr: ModelRenderer, t: int, T_world_tgt: np.ndarray, cameras) -
     return out
 
 
-def render_composite_mujoco(mr: ModelRenderer, T_world_tgt, plates: dict, ep):
-    """Every camera's frames: the plate, relit by the target's shadow where it shows the model's scene, then the
-    target over it by depth (:func:`pose6daug.swap.composite.composite`).  Returns ``(frames, counts)``: per camera
-    ``CameraFrames`` and ``(interior, lost)`` per frame (:func:`pose6daug.swap.composite.lost_to_plate`)."""
+def render_composite_mujoco(mr: ModelRenderer, T_world_tgt, plates: dict, ep, finger_offsets=None):
+    """Every camera's frames: the plate, with the robot re-drawn where retargeted fingers (``finger_offsets (T,
+    2)``, :mod:`pose6daug.swap.fingers`) change it, relit by the target's shadow where it shows the model's scene,
+    then the target over it by depth (:func:`pose6daug.swap.composite.composite`).  Returns ``(frames, counts,
+    repainted)``: per camera ``CameraFrames``, ``(interior, lost)`` per frame
+    (:func:`pose6daug.swap.composite.lost_to_plate`) and the robot's pixels re-drawn per frame."""
     cams = list(ep.cameras)
     counts = {c: (np.zeros(ep.n_frames, np.int64), np.zeros(ep.n_frames, np.int64)) for c in cams}
+    repainted = {c: np.zeros(ep.n_frames, np.int64) for c in cams}
     for t in range(ep.n_frames):
-        for c, (rgb, depth, mask, ratio, scene_depth) in render_target(mr, t, T_world_tgt[t], cams).items():
+        offsets = None if finger_offsets is None else finger_offsets[t]
+        if offsets is not None and np.abs(offsets).max() > 1e-5:
+            for c, k in repaint_robot(mr, t, offsets, plates, cams).items():
+                repainted[c][t] = k
+        for c, (rgb, depth, mask, ratio, scene_depth) in render_target(
+            mr, t, T_world_tgt[t], cams, offsets
+        ).items():
             p = plates[c]
             if ratio is not None:
                 p["rgb"][t] = relight(p["rgb"][t], p["depth"][t], p["seg"][t], ratio, scene_depth)
@@ -276,15 +323,17 @@ def render_composite_mujoco(mr: ModelRenderer, T_world_tgt, plates: dict, ep):
             p["rgb"][t], p["depth"][t], p["seg"][t] = composite(
                 p["rgb"][t], p["depth"][t], p["seg"][t], rgb, depth, mask
             )
-    return {c: CameraFrames(plates[c]["rgb"], plates[c]["depth"], plates[c]["seg"]) for c in cams}, counts
+    frames = {c: CameraFrames(plates[c]["rgb"], plates[c]["depth"], plates[c]["seg"]) for c in cams}
+    return frames, counts, repainted
 
 
-def render_simulator(mr: ModelRenderer, T_world_tgt, ep) -> dict:
+def render_simulator(mr: ModelRenderer, T_world_tgt, ep, finger_offsets=None) -> dict:
     """The ablation's appearance ceiling: per camera the whole scene rendered by MuJoCo (colour, depth, labels) with
-    the target at ``T_world_tgt`` and the robot at the recorded states, the source object hidden."""
+    the target at ``T_world_tgt`` and the robot at the recorded states (its fingers moved by ``finger_offsets``
+    where retargeted), the source object hidden."""
     out = {c: ([], [], []) for c in ep.cameras}
     for t in range(ep.n_frames):
-        mr.set_frame(t, T_world_tgt[t])
+        mr.set_frame(t, T_world_tgt[t], None if finger_offsets is None else finger_offsets[t])
         for c, arrays in mr.render("simulator", list(ep.cameras), segmentation=True).items():
             for lst, a in zip(out[c], arrays, strict=False):
                 lst.append(a)

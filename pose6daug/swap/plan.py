@@ -15,7 +15,7 @@ from pose6daug.core.settings import SwapParams
 from pose6daug.objects import load_object
 from pose6daug.objects.library import load_mesh_file
 from pose6daug.sim.gripper import pad_gaps
-from pose6daug.swap import feasible
+from pose6daug.swap import feasible, fingers
 from pose6daug.swap.grasp import GraspGeometry, grasp_geometry, penetration_depths, plan_swap
 from pose6daug.swap.perturb import draw_perturbation, perturbation_rng
 from pose6daug.swap.pose_files import load_gripper, load_hand, load_optional, load_poses
@@ -39,6 +39,7 @@ class SwapPlan:
     pads_world: np.ndarray  # (T, P, 3) points on the finger pads
     checks: tuple | None = None  # grasp_checks' result, where the plan was drawn by them
     hand: tuple | None = None  # (points (F, M, 3) on the hand at the hand frames, those frames, source depth)
+    fingers: dict | None = None  # retargeted fingers (pose6daug.swap.fingers.retarget); None: as recorded
 
 
 @dataclass
@@ -59,6 +60,30 @@ class PairInputs:
     pose: dict  # pose_check's record
     screened: tuple | None = None  # feasible_poses', once computed
     hand: tuple | None = None  # hand_inputs': the hand's points at the frames checked, those frames, source depth
+    fingers_note: str | None = None  # why the fingers keep the recording's closure; None: they are retargeted
+    _source_contact: np.ndarray | None = None
+    _source_gaps: dict | None = None
+
+    def source_contact(self) -> np.ndarray:
+        """The recorded pads' contact offsets with the source object (:func:`pose6daug.swap.fingers.contact_offsets`):
+        how deep they were in it, which retargeted pads keep in the target."""
+        if self._source_contact is None:
+            v, f = np.asarray(self.src_mesh.vertices), np.asarray(self.src_mesh.faces)
+            self._source_contact = fingers.contact_offsets(self.pads_world, self.T_world_obj, v, f)
+        return self._source_contact
+
+    def source_gaps(self) -> dict:
+        """Each recorded pad's distance to the source's surface (:func:`pose6daug.sim.gripper.pad_gaps`) at the
+        frames the retargeted pads are checked at (:func:`pose6daug.swap.fingers.grasp_frames`)."""
+        if self._source_gaps is None:
+            v, f = np.asarray(self.src_mesh.vertices), np.asarray(self.src_mesh.faces)
+            frames = fingers.grasp_frames(self.onset, self.release, len(self.T_world_obj))
+            self._source_gaps = {int(t): pad_gaps(self.pads_world[t], self.T_world_obj[t], v, f) for t in frames}
+        return self._source_gaps
+
+    @property
+    def retarget(self) -> bool:
+        return self.fingers_note is None
 
     def source_penetration(self) -> np.ndarray:
         """The pads' depth inside the source object over the trajectory (every 30th of it): what the penetration
@@ -96,9 +121,13 @@ def load_pair(ep_dir, poses_dir, target_dir, params: SwapParams, frames: bool = 
         np.asarray(src_mesh.vertices),
         np.asarray(src_mesh.faces),
         ep.trajectory["gripper_opening_m"].iloc[onset],
+        float(ep.trajectory["gripper_opening_m"].max()),
     )
+    note = ("swap.fingers is 'recorded'" if params.fingers == "recorded"
+            else "swap.renderer is 'raycast': the robot is not re-rendered" if params.renderer == "raycast"
+            else fingers.unsupported(ep))  # fmt: skip
     pair = PairInputs(ep, target, T_world_obj, onset, release, grasp, np.asarray(tgt_mesh.vertices),
-                      np.asarray(tgt_mesh.faces), tgt_mesh.visual, src_mesh, pads, pose)  # fmt: skip
+                      np.asarray(tgt_mesh.faces), tgt_mesh.visual, src_mesh, pads, pose, fingers_note=note)  # fmt: skip
     hand_eef = load_hand(poses_dir)
     if hand_eef is not None:
         pair.hand = hand_inputs(hand_eef, ep.matrices("T_world_eef"), T_world_obj, src_mesh, onset, release)
@@ -125,12 +154,31 @@ def hand_inputs(hand_eef, T_world_eef, T_world_obj, src_mesh, onset: int, releas
 
 def plan_pose(pair: PairInputs, params: SwapParams, pose: tuple[float, bool, float]) -> SwapPlan:
     """The plan of ``pair`` with the target perturbed by ``pose`` (``(yaw_rad, flip, shift_m)``)."""
-    vertices, record = plan_swap(pair.tgt_vertices, pair.tgt_faces, pair.grasp, params, pose=pose)
+    vertices, record = plan_swap(pair.tgt_vertices, pair.tgt_faces, pair.grasp, params, pose=pose,
+                                 retarget=pair.retarget)  # fmt: skip
     record["pose"] = pair.pose
     if pair.pose["reason"]:
         record["reasons"].append(pair.pose["reason"])
-    return SwapPlan(pair.ep, pair.target, pair.T_world_obj, pair.onset, pair.release, pair.grasp, vertices,
+    plan = SwapPlan(pair.ep, pair.target, pair.T_world_obj, pair.onset, pair.release, pair.grasp, vertices,
                     pair.tgt_faces, pair.visual, record, pair.src_mesh, pair.pads_world, hand=pair.hand)  # fmt: skip
+    record["fingers"] = {"mode": "retarget" if pair.retarget else "recorded", "note": pair.fingers_note}
+    if pair.retarget and not record["reasons"]:
+        traj = pair.ep.trajectory
+        plan.fingers = fingers.retarget(pair.pads_world, traj["gripper_opening_m"].to_numpy(),
+                                        traj["gripper_closed"].to_numpy(), pair.onset, pair.release,
+                                        pair.T_world_obj, vertices, pair.tgt_faces, pair.source_contact())  # fmt: skip
+        plan.pads_world = plan.fingers["pads_world"]
+        plan.fingers["source_gaps"] = pair.source_gaps()
+        plan.fingers["recorded_pads_world"] = pair.pads_world
+        record["reasons"] += plan.fingers["reasons"]
+        held = slice(pair.onset, pair.release)
+        opening = plan.fingers["opening_m"]
+        record["fingers"].update(
+            opening_held_m=[float(opening[held].min()), float(opening[held].max())],
+            recorded_opening_held_m=[float(traj["gripper_opening_m"].iloc[held].min()),
+                                     float(traj["gripper_opening_m"].iloc[held].max())],
+        )  # fmt: skip
+    return plan
 
 
 def feasible_poses(pair: PairInputs, params: SwapParams) -> tuple[feasible.PoseGrid, list[dict], np.ndarray]:
@@ -190,13 +238,31 @@ def grasp_checks(plan: SwapPlan, params: SwapParams, pen_src=None) -> tuple[list
         return plan.checks
     frames = np.arange(len(plan.T_world_tgt))
     pen = penetration_depths(plan.pads_world, plan.T_world_tgt, plan.vertices, plan.faces, frames)
-    if pen_src is None:
+    if pen_src is None:  # the recorded pads in the source
         src_v, src_f = np.asarray(plan.src_mesh.vertices), np.asarray(plan.src_mesh.faces)
+        recorded = plan.pads_world if plan.fingers is None else plan.fingers["recorded_pads_world"]
         pen_src = penetration_depths(
-            plan.pads_world, plan.T_world_tgt, src_v, src_f, frames[:: max(1, len(frames) // 30)]
+            recorded, plan.T_world_tgt, src_v, src_f, frames[:: max(1, len(frames) // 30)]
         )
     gaps = pad_gaps(plan.pads_world[plan.onset], plan.T_world_tgt[plan.onset], plan.vertices, plan.faces)
     reasons = list(plan.record["reasons"])
+    contact = None
+    if plan.fingers is not None:
+        # retargeted: each pad as near the target's surface as the recorded one was to the source's, over the grasp
+        worst = (0.0, plan.onset, 0.0)
+        for t, src_gaps in plan.fingers["source_gaps"].items():
+            gaps_t = pad_gaps(plan.pads_world[t], plan.T_world_tgt[t], plan.vertices, plan.faces)
+            k = int(np.argmax(np.subtract(gaps_t, src_gaps)))
+            if gaps_t[k] - src_gaps[k] > worst[0]:
+                worst = (gaps_t[k] - src_gaps[k], t, gaps_t[k])
+        contact = {"max_excess_gap_m": float(worst[0]), "frame": int(worst[1]), "gap_m": float(worst[2]),
+                   "bound": params.max_finger_gap_m, "frames": len(plan.fingers["source_gaps"])}  # fmt: skip
+        if worst[0] > params.max_finger_gap_m:
+            reasons.append(
+                f"pads: retargeted, a finger pad is {worst[2] * 1000:.1f} mm from the target's surface at frame "
+                f"{worst[1]}, {worst[0] * 1000:.1f} mm farther than the recorded pad from the source's (bound "
+                f"{params.max_finger_gap_m * 1000:g} mm): the target's hull touches it, its surface does not"
+            )
     hand = None
     if plan.hand is not None:
         points, hframes, hand_src = plan.hand
@@ -222,7 +288,8 @@ def grasp_checks(plan: SwapPlan, params: SwapParams, pen_src=None) -> tuple[list
             f"pads: at grasp onset (frame {plan.onset}) the finger pads are {gaps[0] * 1000:.1f} and "
             f"{gaps[1] * 1000:.1f} mm from the target (bound {params.max_pad_gap_m * 1000:g} mm)"
         )
-    return reasons, {"penetration": pen, "penetration_source": pen_src, "pad_gaps": gaps, "hand": hand}
+    return reasons, {"penetration": pen, "penetration_source": pen_src, "pad_gaps": gaps, "hand": hand,
+                     "finger_contact": contact}  # fmt: skip
 
 
 def pose_check(poses_dir, params: SwapParams) -> dict:

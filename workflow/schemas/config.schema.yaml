@@ -320,6 +320,25 @@ properties:
         description: >-
           QC bound: the largest distance (m) of either finger pad from the target's surface at grasp onset (a pad
           far from the object holds nothing: a wrong object body, a target too narrow for the grasp).
+      fingers:
+        enum: [retarget, recorded]
+        default: retarget
+        description: >-
+          retarget: the fingers close on the target at its own width, within the widest they open in the recording,
+          where the episode has a model and states to re-draw its robot in (the project's scene, an imported HDF5
+          demo with the Panda gripper): the arm keeps its recorded states, the actions are unchanged, and
+          observation.state's gripper opening and the finger joints follow the new fingers (docs/swap.md).
+          recorded: the recording's closure, and a target wider than it is rejected (a rig's folder always has
+          it).
+      max_finger_gap_m:
+        type: number
+        minimum: 0
+        maximum: 0.05
+        default: 0.001
+        description: >-
+          QC bound for retargeted fingers: how much farther (m) either pad may be from the target's surface than the
+          recorded pad was from the source's, at any of 24 frames over the grasp (a concave target whose hull the
+          pads touch but whose surface they do not).
       max_target_lost_to_plate:
         type: number
         minimum: 0

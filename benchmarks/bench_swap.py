@@ -39,6 +39,7 @@ TIMED = [
     ("pose6daug.swap.augment", "load_plates", "load plates"),
     ("pose6daug.swap.mjrender", "ModelRenderer.__init__", "build the model (MuJoCo)"),
     ("pose6daug.swap.augment", "render_composite_mujoco", "render (MuJoCo)"),
+    ("pose6daug.swap.mjrender", "repaint_robot", "  robot re-drawn (retargeted fingers)"),
     ("pose6daug.swap.mjrender", "render_target", "  target and scene passes"),
     ("pose6daug.swap.mjrender", "relight", "  relight"),
     ("pose6daug.swap.mjrender", "composite", "  composite"),

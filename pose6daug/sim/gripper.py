@@ -169,29 +169,36 @@ def pad_gaps(pads_world: np.ndarray, T_world_obj: np.ndarray, vertices, faces) -
     ``pads_world (P, 3)`` holds the left pad's points, then the right pad's (:func:`pad_points`),
     the object is the mesh at ``T_world_obj``.  At grasp onset both are within a few millimetres: a pad far from
     the object holds something else (a wrong object body, a target too narrow for the grasp)."""
-    from scipy.spatial import ConvexHull, cKDTree
-    from trimesh.triangles import closest_point
+    return tuple(float(g) for g in pad_gaps_many(np.asarray(pads_world)[None], np.asarray(T_world_obj)[None],
+                                                 vertices, faces)[0])  # fmt: skip
+
+
+def pad_gaps_many(
+    pads_world: np.ndarray, T_world_obj: np.ndarray, vertices, faces, hull: bool = True
+) -> np.ndarray:
+    """:func:`pad_gaps` at several frames at once: ``pads_world (F, P, 3)``, ``T_world_obj (F, 4, 4)``; ``(F, 2)``.
+    A point inside the mesh's convex hull (what MuJoCo collides) is at 0; one outside, at its distance to the
+    surface (open3d's ray-casting scene, a bounding-volume hierarchy over the triangles).  ``hull=False``: every
+    point at its distance to the surface itself, inside the hull or not (where the frames show the pad against the
+    object: a pad in a concavity's hull, off its surface, is apart from it)."""
+    import open3d as o3d
+    from scipy.spatial import ConvexHull
 
     vertices, faces = np.asarray(vertices, float), np.asarray(faces)
-    p = transform_points(inv_T(T_world_obj), np.asarray(pads_world, float))
-    hull = ConvexHull(vertices[np.unique(faces)])
-    inside = (p @ hull.equations[:, :3].T + hull.equations[:, 3]).max(1) <= 0  # as MuJoCo collides the mesh
-    # each point's distance to the surface: to its nearest point on the triangles that can hold one nearer than
-    # its nearest vertex (their centroids within that distance plus the largest centroid-to-corner radius;
-    # trimesh's closest point, vectorised over those pairs)
-    tri = vertices[faces]
-    centroid = tri.mean(1)
-    radius = float(np.linalg.norm(tri - centroid[:, None], axis=2).max())
-    bound = cKDTree(vertices[np.unique(faces)]).query(p)[0]
-    near = cKDTree(centroid).query_ball_point(p, bound + radius + 1e-12)
-    point = np.repeat(np.arange(len(p)), [len(n) for n in near])
-    face = np.concatenate([np.asarray(n, int) for n in near])
-    dist_pair = np.linalg.norm(closest_point(tri[face], p[point]) - p[point], axis=1)
-    dist = np.full(len(p), np.inf)
-    np.minimum.at(dist, point, dist_pair)
-    dist = np.where(inside, 0.0, np.minimum(dist, bound))
-    half = len(p) // 2
-    return float(dist[:half].min()), float(dist[half:].min())
+    T = np.asarray(T_world_obj, float)
+    pads = np.asarray(pads_world, float)
+    n_frames, n_points = pads.shape[:2]
+    p = np.einsum("fji,fpj->fpi", T[:, :3, :3], pads - T[:, None, :3, 3]).reshape(-1, 3)
+    inside = np.zeros(len(p), bool)
+    if hull:
+        eq = ConvexHull(vertices[np.unique(faces)]).equations
+        inside = (p @ eq[:, :3].T + eq[:, 3]).max(1) <= 0
+    scene = o3d.t.geometry.RaycastingScene()
+    scene.add_triangles(o3d.core.Tensor(vertices.astype(np.float32)), o3d.core.Tensor(faces.astype(np.uint32)))
+    dist = scene.compute_distance(o3d.core.Tensor(p.astype(np.float32))).numpy().astype(float)
+    dist = np.where(inside, 0.0, dist).reshape(n_frames, n_points)
+    half = n_points // 2
+    return np.stack([dist[:, :half].min(1), dist[:, half:].min(1)], 1)
 
 
 def grasp_interval(gripper_closed: np.ndarray, opening_m: np.ndarray, settle_m: float = 5e-4) -> tuple[int, int]:

@@ -16,8 +16,9 @@ shift_m]``.  Each candidate is screened, at its cell's centre, by the checks a p
 
 With retargeted fingers (``swap.fingers: retarget``, :mod:`pose6daug.swap.fingers`) the width is held against the
 widest the fingers open; penetration is screened at the frames where the fingers are open as wide as they go (there
-they cannot open to clear the target: the arm's path through it), and pads are left to the full checks of the drawn
-pose: the fingers close on the target wherever the pose puts it.
+they cannot open to clear the target: the arm's path through it), and the pads by the retargeted pads' distance to
+the target's surface, against the recorded pads' to the source's, at the frames the full checks hold it at (exactly
+as they do): the fingers close on the target wherever the pose puts it.
 
 The screen can only pass what the full checks might fail (at the pads, by its bound), never the other way beyond
 its rounding, so every drawn pose is then put through the full grasp checks (:func:`pose6daug.swap.plan.grasp_checks`),
@@ -152,6 +153,11 @@ def screen(pair, params, grid: PoseGrid, source_penetration_m: float) -> list[di
         hand_bound = params.max_hand_penetration_m + hand_src + _HAND_ROUND_M  # no rejection by its rounding
         hand_points = distinct(pads_in_object_frame(points_w, pair.T_world_obj[frames]), _HAND_ROUND_M)
     hull = _Hull(pair.tgt_vertices, pair.tgt_faces)
+    if pair.retarget:  # the retargeted pads' contact at the frames the full checks hold it at
+        from pose6daug.swap import fingers
+
+        held = np.array(list(pair.source_gaps()))
+        src_delta, src_gaps = pair.source_contact()[held], np.array([pair.source_gaps()[int(t)] for t in held])
     out = []
     for flip in grid.flips:
         for yaw in grid.yaws:
@@ -173,8 +179,13 @@ def screen(pair, params, grid: PoseGrid, source_penetration_m: float) -> list[di
                 fails = []
                 if pen > pen_bound:
                     fails.append("penetration")
-                # retargeted fingers close on the target wherever it sits
-                if max(gap[:half].min(), gap[half:].min()) > params.max_pad_gap_m and not pair.retarget:
+                if pair.retarget:  # the fingers close on the target wherever it sits: do they touch its surface?
+                    T = pair.T_world_obj[held].copy()
+                    T[:, :3, 3] += T[:, :3, :3] @ (s * a)
+                    if fingers.contact_excess(pair.pads_world[held], T, v, pair.tgt_faces, src_delta,
+                                              src_gaps) > params.max_finger_gap_m:  # fmt: skip
+                        fails.append("pads")
+                elif max(gap[:half].min(), gap[half:].min()) > params.max_pad_gap_m:
                     fails.append("pads")
                 if len(near_hand) and _deepest(near_hand, n, d, s * a) > hand_bound:
                     fails.append("hand")

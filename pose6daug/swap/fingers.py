@@ -202,6 +202,26 @@ def retarget(pads_world, opening_m, closed, onset: int, release: int, T_world_tg
     return {"offsets": offsets, "pads_world": moved, "opening_m": new_opening, "reasons": reasons, "delta": delta}
 
 
+def contact_excess(pads_world, T_world_tgt, vertices, faces, source_delta, source_gaps) -> float:
+    """The most (m) that a retargeted pad is farther from the target's surface than the recorded one was from the
+    source's, at the frames given (``pads_world (F, P, 3)``, ``T_world_tgt (F, 4, 4)``, the source's
+    :func:`contact_offsets` and pad gaps ``(F, 2)`` there): the check of :func:`pose6daug.swap.plan.grasp_checks`
+    at those frames, for the feasible screen."""
+    from pose6daug.sim.gripper import pad_gaps_many
+
+    pads = np.asarray(pads_world, float)
+    delta = contact_offsets(pads, T_world_tgt, vertices, faces) - np.where(
+        np.isfinite(source_delta), source_delta, 0
+    )
+    if not np.isfinite(delta).all():
+        return float("inf")
+    u, half = closing_axes(pads), pads.shape[1] // 2
+    moved = pads.copy()
+    moved[:, :half] += delta[:, :1, None] * u[:, None]
+    moved[:, half:] -= delta[:, 1:, None] * u[:, None]
+    return float((pad_gaps_many(moved, T_world_tgt, vertices, faces, hull=False) - np.asarray(source_gaps)).max())
+
+
 def grasp_frames(onset: int, release: int, n_frames: int, most: int = 24) -> np.ndarray:
     """At most ``most`` frames spread over the grasp (onset to release), the first and last included: where the
     retargeted pads' contact is checked."""

@@ -14,7 +14,7 @@ from pose6daug.core.io_utils import load_npz
 from pose6daug.core.settings import SwapParams
 from pose6daug.objects import load_object
 from pose6daug.objects.library import load_mesh_file
-from pose6daug.sim.gripper import pad_gaps
+from pose6daug.sim.gripper import pad_gaps, pad_gaps_many
 from pose6daug.swap import feasible, fingers
 from pose6daug.swap.grasp import GraspGeometry, grasp_geometry, penetration_depths, plan_swap
 from pose6daug.swap.perturb import draw_perturbation, perturbation_rng
@@ -73,12 +73,13 @@ class PairInputs:
         return self._source_contact
 
     def source_gaps(self) -> dict:
-        """Each recorded pad's distance to the source's surface (:func:`pose6daug.sim.gripper.pad_gaps`) at the
-        frames the retargeted pads are checked at (:func:`pose6daug.swap.fingers.grasp_frames`)."""
+        """Each recorded pad's distance to the source's surface (:func:`pose6daug.sim.gripper.pad_gaps_many`, the
+        surface itself) at the frames the retargeted pads are checked at (:func:`pose6daug.swap.fingers.grasp_frames`)."""
         if self._source_gaps is None:
             v, f = np.asarray(self.src_mesh.vertices), np.asarray(self.src_mesh.faces)
             frames = fingers.grasp_frames(self.onset, self.release, len(self.T_world_obj))
-            self._source_gaps = {int(t): pad_gaps(self.pads_world[t], self.T_world_obj[t], v, f) for t in frames}
+            gaps = pad_gaps_many(self.pads_world[frames], self.T_world_obj[frames], v, f, hull=False)
+            self._source_gaps = {int(t): tuple(g) for t, g in zip(frames, gaps, strict=True)}
         return self._source_gaps
 
     @property
@@ -250,11 +251,14 @@ def grasp_checks(plan: SwapPlan, params: SwapParams, pen_src=None) -> tuple[list
     if plan.fingers is not None:
         # retargeted: each pad as near the target's surface as the recorded one was to the source's, over the grasp
         worst = (0.0, plan.onset, 0.0)
-        for t, src_gaps in plan.fingers["source_gaps"].items():
-            gaps_t = pad_gaps(plan.pads_world[t], plan.T_world_tgt[t], plan.vertices, plan.faces)
+        frames_held = np.array(list(plan.fingers["source_gaps"]))
+        held_gaps = pad_gaps_many(plan.pads_world[frames_held], plan.T_world_tgt[frames_held], plan.vertices,
+                                  plan.faces, hull=False)  # fmt: skip
+        for t, gaps_t in zip(frames_held, held_gaps, strict=True):
+            src_gaps = plan.fingers["source_gaps"][int(t)]
             k = int(np.argmax(np.subtract(gaps_t, src_gaps)))
             if gaps_t[k] - src_gaps[k] > worst[0]:
-                worst = (gaps_t[k] - src_gaps[k], t, gaps_t[k])
+                worst = (float(gaps_t[k] - src_gaps[k]), int(t), float(gaps_t[k]))
         contact = {"max_excess_gap_m": float(worst[0]), "frame": int(worst[1]), "gap_m": float(worst[2]),
                    "bound": params.max_finger_gap_m, "frames": len(plan.fingers["source_gaps"])}  # fmt: skip
         if worst[0] > params.max_finger_gap_m:

@@ -17,15 +17,11 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
-import subprocess
 import sys
 from pathlib import Path
 
 import numpy as np
-
-
-def _git(repo: Path, *args: str) -> str:
-    return subprocess.run(["git", "-C", str(repo), *args], capture_output=True, text=True).stdout.strip()
+from _record import emit, git
 
 
 def summary(rows: dict) -> dict:
@@ -87,13 +83,10 @@ def main(argv=None) -> int:
         out["renderers"][key] = {"pairs": rows, **summary(rows)}
     out["run"] = {
         "dir": str(run),
-        "commit": _git(run, "rev-parse", "HEAD"),
-        "dirty": bool(_git(run, "status", "--porcelain")),
+        "commit": git(run, "rev-parse", "HEAD"),
+        "dirty": bool(git(run, "status", "--porcelain")),
     }
-    text = json.dumps(out, indent=1)
-    if args.out:
-        Path(args.out).write_text(text + "\n")
-    print(text)
+    emit(out, args.out)
     return 0
 
 

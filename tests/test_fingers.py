@@ -172,3 +172,15 @@ def test_the_redrawn_robot_is_mujocos_at_the_new_finger_joints(wide_swap, tmp_pa
                 (ours != sim).sum(),
             )
     assert json.loads((out / "qc.json").read_text())["fingers"]["robot_repainted_px"]["wrist"] > 0
+
+
+def test_the_ablation_swaps_the_same_pairs_with_the_recorded_fingers():
+    from pose6daug.plan import jobs
+    from pose6daug.plan.config import validate_config
+
+    cfg = validate_config({"episodes": {"e0": {"object": "rs_can", "seed": 0}}, "swap": {"targets": ["can_1"]},
+                           "baselines": {"methods": ["swap_fingers_recorded"]}})  # fmt: skip
+    assert jobs.swap_params(cfg, "swap_fingers_recorded")["fingers"] == "recorded"
+    assert jobs.swap_params(cfg)["fingers"] == "retarget"
+    assert {m for m, *_ in jobs.method_jobs(cfg)} == {"pose6daug", "swap_fingers_recorded"}
+    assert jobs.method_folder("swap_fingers_recorded", "e0", "can_1", 0).startswith("results/ablation/")

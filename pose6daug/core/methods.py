@@ -65,6 +65,12 @@ METHODS: dict[str, Method] = {
                 ("simulator", "paper", "3D swap: simulator's render (appearance ceiling), the paper's rescale"),
             )
         ),
+        # ... and the swap with the recorded fingers on the same pairs: what retargeting them buys
+        Method(
+            "swap_fingers_recorded", "3D swap: the recorded fingers (not retargeted)", "augment_variant",
+            "ablation/swap_fingers_recorded/{ep}/{target}/{seed}", "swap.seeds", ("poses", "plates"), simulated=False,
+            object_3d=True, baseline=True, batched=False, swap=(("fingers", "recorded"),),
+        ),
     )
 }  # fmt: skip
 VARIANTS = [m.name for m in METHODS.values() if m.swap]

@@ -157,6 +157,9 @@ def plan_pose(pair: PairInputs, params: SwapParams, pose: tuple[float, bool, flo
     """The plan of ``pair`` with the target perturbed by ``pose`` (``(yaw_rad, flip, shift_m)``)."""
     vertices, record = plan_swap(pair.tgt_vertices, pair.tgt_faces, pair.grasp, params, pose=pose,
                                  retarget=pair.retarget)  # fmt: skip
+    if params.fingers == "retarget" and not pair.retarget:  # say why the fingers could not close on it
+        record["reasons"] = [f"{r}; fingers not retargeted: {pair.fingers_note}" if r.startswith("width:") else r
+                             for r in record["reasons"]]  # fmt: skip
     record["pose"] = pair.pose
     if pair.pose["reason"]:
         record["reasons"].append(pair.pose["reason"])

@@ -390,7 +390,9 @@ properties:
       methods:
         type: array
         description: Which baselines to run.
-        items: {type: string, enum: [mimicgen, edit2d, swap_raycast_fit, swap_raycast_paper, swap_simulator_paper]}
+        items:
+          type: string
+          enum: [mimicgen, edit2d, swap_raycast_fit, swap_raycast_paper, swap_simulator_paper, swap_fingers_recorded]
         uniqueItems: true
         default: [mimicgen, edit2d]
       mimicgen:
@@ -468,8 +470,8 @@ properties:
       items:
         type: string
         enum: [original, pose6daug, mimicgen, edit2d, swap_raycast_fit, swap_raycast_paper, swap_simulator_paper,
-               hard_pose6daug, hard_mimicgen, hard_edit2d, hard_swap_raycast_fit, hard_swap_raycast_paper,
-               hard_swap_simulator_paper]
+               swap_fingers_recorded, hard_pose6daug, hard_mimicgen, hard_edit2d, hard_swap_raycast_fit,
+               hard_swap_raycast_paper, hard_swap_simulator_paper, hard_swap_fingers_recorded]
       minItems: 1
       uniqueItems: true
   dataset_parts:

@@ -17,3 +17,11 @@ def emit(out: dict, path: str | None) -> None:
     if path:
         Path(path).write_text(text + "\n")
     print(text)
+
+
+def provenance(run: Path) -> dict:
+    """The run measured and the code that measured it: the run's folder, the commit its results were made at (when
+    it is a checkout), and this checkout's commit and whether its tree was clean."""
+    here = Path(__file__).resolve().parent
+    return {"dir": str(run), "results_made_at": git(run, "rev-parse", "HEAD") or None,
+            "commit": git(here, "rev-parse", "HEAD"), "dirty": bool(git(here, "status", "--porcelain"))}  # fmt: skip

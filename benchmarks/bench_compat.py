@@ -18,7 +18,7 @@ import sys
 import time
 from pathlib import Path
 
-from _record import emit, git
+from _record import emit, provenance
 
 
 def coverage(reports: list[dict]) -> dict:
@@ -65,9 +65,7 @@ def main(argv=None) -> int:
                    for e in episodes]  # fmt: skip
         out["modes"][mode] = coverage(reports) | {"cpu_s_per_pair": (time.process_time() - t0) / (
             len(episodes) * len(targets))}  # fmt: skip
-    here = Path(__file__).resolve().parent
-    out["run"] = {"dir": str(run), "results_made_at": git(run, "rev-parse", "HEAD") or None,
-                  "commit": git(here, "rev-parse", "HEAD"), "dirty": bool(git(here, "status", "--porcelain"))}  # fmt: skip
+    out["run"] = provenance(run)
     emit(out, args.out)
     return 0
 

@@ -21,7 +21,7 @@ import sys
 from pathlib import Path
 
 import numpy as np
-from _record import emit, git
+from _record import emit, provenance
 
 
 def summary(rows: dict) -> dict:
@@ -81,11 +81,7 @@ def main(argv=None) -> int:
                    for k in ("psnr_region_db", "psnr_target_db", "psnr_plate_db", "psnr_fingers_db")},
             }  # fmt: skip
         out["renderers"][key] = {"pairs": rows, **summary(rows)}
-    out["run"] = {
-        "dir": str(run),
-        "commit": git(run, "rev-parse", "HEAD"),
-        "dirty": bool(git(run, "status", "--porcelain")),
-    }
+    out["run"] = provenance(run)
     emit(out, args.out)
     return 0
 

@@ -146,7 +146,9 @@ def retarget(pads_world, opening_m, closed, onset: int, release: int, T_world_tg
     # as deep in the target as the recorded pad was in the source (no deeper than that outside the grasp)
     depth = np.where(np.isfinite(src), src, 0.0)
     held = np.arange(onset, min(release, n))
-    depth[np.setdiff1d(np.arange(n), held)] = np.maximum(depth[np.setdiff1d(np.arange(n), held)], 0.0)
+    free = np.ones(n, bool)
+    free[held] = False
+    depth[free] = np.maximum(depth[free], 0.0)
     delta = contact_offsets(pads, T_world_tgt, vertices, faces) - depth
     offsets = np.zeros((n, 2))
     reasons = []
@@ -159,11 +161,8 @@ def retarget(pads_world, opening_m, closed, onset: int, release: int, T_world_tg
         return {"offsets": offsets, "pads_world": pads, "opening_m": opening, "reasons": reasons, "delta": delta}
     offsets[held] = delta[held]
     # a narrower target: the extra closure spread over the closing frames, undone over as many after the release
-    start = (
-        int(np.argmax(np.asarray(closed, bool)[: onset + 1]))
-        if np.asarray(closed, bool)[: onset + 1].any()
-        else onset
-    )
+    closing = np.flatnonzero(np.asarray(closed, bool)[: onset + 1])
+    start = int(closing[0]) if len(closing) else onset
     ramp = onset - start + 1
     if len(held):
         extra_in, extra_out = np.minimum(delta[onset], 0.0), np.minimum(delta[held[-1]], 0.0)
@@ -171,8 +170,6 @@ def retarget(pads_world, opening_m, closed, onset: int, release: int, T_world_tg
             offsets[t] = extra_in * (k + 1) / ramp
         for k, t in enumerate(range(held[-1] + 1, min(n, held[-1] + 1 + ramp))):
             offsets[t] = extra_out * (1 - (k + 1) / (ramp + 1))
-    free = np.ones(n, bool)
-    free[held] = False
     offsets[free] = np.maximum(offsets[free], delta[free])
     # no wider than the fingers open: where a free pad would need more (the arm's path through the target), it
     # stays inside, and the penetration check says so

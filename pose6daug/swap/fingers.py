@@ -191,12 +191,19 @@ def retarget(pads_world, opening_m, closed, onset: int, release: int, T_world_tg
                        "narrower than the pads can close on)")  # fmt: skip
     offsets[np.abs(offsets) < MIN_OFFSET_M] = 0.0
     new_opening = opening + offsets.sum(1)
-    u = closing_axes(pads)
-    half = pads.shape[1] // 2
+    return {"offsets": offsets, "pads_world": move_pads(pads, offsets), "opening_m": new_opening, "reasons": reasons,
+            "delta": delta}  # fmt: skip
+
+
+def move_pads(pads_world: np.ndarray, offsets: np.ndarray) -> np.ndarray:
+    """``pads_world (T, P, 3)`` (left pad's points first) with each pad moved outward along the closing axis by
+    ``offsets (T, 2)``."""
+    pads = np.asarray(pads_world, float)
+    u, half = closing_axes(pads), pads.shape[1] // 2
     moved = pads.copy()
     moved[:, :half] += offsets[:, :1, None] * u[:, None]
     moved[:, half:] -= offsets[:, 1:, None] * u[:, None]
-    return {"offsets": offsets, "pads_world": moved, "opening_m": new_opening, "reasons": reasons, "delta": delta}
+    return moved
 
 
 def contact_excess(pads_world, T_world_tgt, vertices, faces, source_delta, source_gaps) -> float:
@@ -212,10 +219,7 @@ def contact_excess(pads_world, T_world_tgt, vertices, faces, source_delta, sourc
     )
     if not np.isfinite(delta).all():
         return float("inf")
-    u, half = closing_axes(pads), pads.shape[1] // 2
-    moved = pads.copy()
-    moved[:, :half] += delta[:, :1, None] * u[:, None]
-    moved[:, half:] -= delta[:, 1:, None] * u[:, None]
+    moved = move_pads(pads, delta)
     return float((pad_gaps_many(moved, T_world_tgt, vertices, faces, hull=False) - np.asarray(source_gaps)).max())
 
 

@@ -67,10 +67,12 @@ def test_the_fingers_close_on_the_target_at_its_own_width(width):
 
 
 def test_the_source_itself_keeps_its_recorded_fingers():
+    # the recorded pads 1 mm inside the source on each side, as MuJoCo's soft contacts leave them
     pads, opening, closed, onset, release = _trajectory()
     T = np.broadcast_to(np.eye(4), (len(pads), 4, 4))
-    source = fingers.contact_offsets(pads, T, *_box(0.05))
-    out = fingers.retarget(pads, opening, closed, onset, release, T, *_box(0.05), source)
+    source = fingers.contact_offsets(pads, T, *_box(0.052))
+    assert np.allclose(source[onset:release], 0.001)
+    out = fingers.retarget(pads, opening, closed, onset, release, T, *_box(0.052), source)
     assert not out["reasons"] and not out["offsets"].any()
     np.testing.assert_array_equal(out["pads_world"], pads)
 
